@@ -1,0 +1,109 @@
+"""``python -m srl_gym.demo``: build the default SRL + human scene, print its summary, render a PNG.
+
+This is ``make demo`` until the training CLI lands.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from srl_gym.rendering import ensure_headless_gl
+
+ensure_headless_gl()
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from srl_gym.design import PRESETS, SRLDesign  # noqa: E402
+from srl_gym.errors import SRLGymError  # noqa: E402
+from srl_gym.models import TASKS, make_scene  # noqa: E402
+from srl_gym.rendering import render_cameras  # noqa: E402
+
+
+def _parse_design(text: str | None) -> SRLDesign:
+    if text is None:
+        return SRLDesign.coerce(None)
+    if text in PRESETS:
+        return PRESETS[text]
+    try:
+        values = [float(v) for v in text.replace(",", " ").split()]
+    except ValueError:
+        return SRLDesign.preset(text)  # raises with the list of presets
+    return SRLDesign.from_vector(values)
+
+
+def _demo_posture(scene, data: mujoco.MjData) -> None:
+    """A representative posture: in upper-limb mode the SRL reaches forward over the table."""
+    m = scene.model
+    data.qpos[:] = m.key_qpos[0]
+    if scene.mode == "upper":
+        for name, deg in (("q1", 80.0), ("q2", 70.0), ("q3", 30.0), ("q4", -20.0)):
+            data.qpos[m.joint("srl/" + name).qposadr[0]] = np.deg2rad(deg)
+        data.qpos[m.joint("human/shoulder_flex_l").qposadr[0]] = np.deg2rad(40.0)
+        data.qpos[m.joint("human/elbow_flex_l").qposadr[0]] = np.deg2rad(60.0)
+    mujoco.mj_forward(m, data)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m srl_gym.demo", description=__doc__.splitlines()[0])
+    parser.add_argument("--task", default="grasp_reach", choices=list(TASKS), help="scene to build")
+    parser.add_argument("--design", default=None,
+                        help=f"preset ({', '.join(PRESETS)}) or 5 numbers 'l1 l2 l3 l4 c' [m]")
+    parser.add_argument("--human", default="healthy_male", help="human config name or YAML path")
+    parser.add_argument("--out", default="runs/demo", help="output folder for the PNG and summary JSON")
+    parser.add_argument("--width", type=int, default=480, help="width of each camera view [px]")
+    args = parser.parse_args(argv)
+
+    try:
+        design = _parse_design(args.design)
+        scene = make_scene(design, args.human, args.task)
+    except SRLGymError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    summary = scene.summary()
+    _print_summary(summary)
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    data = mujoco.MjData(scene.model)
+    _demo_posture(scene, data)
+    cams = ("side", "front", "track")
+    images = render_cameras(scene.model, data, cams, width=args.width, height=args.width)
+    png = out / f"scene_{args.task}.png"
+    _save_png(np.concatenate(images, axis=1), png)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    print(f"rendered {', '.join(cams)} views -> {png}")
+    print(f"summary -> {out / 'summary.json'}")
+    return 0
+
+
+def _print_summary(summary: dict) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"srl-gym scene: {summary['task']} (SRL {summary['srl_mode']}-limb mode)")
+    table.add_column("item")
+    table.add_column("value")
+    d = summary["design"]
+    table.add_row("design", f"l = [{d['l1']:.3f}, {d['l2']:.3f}, {d['l3']:.3f}, {d['l4']:.3f}] m, c = {d['c']:.3f} m")
+    for key in ("bodies", "joints", "dofs", "actuators", "human_actuators"):
+        table.add_row(key, str(summary[key]))
+    table.add_row("srl actuators", ", ".join(summary["srl_actuators"]))
+    table.add_row("cameras", ", ".join(summary["cameras"]))
+    table.add_row("total SRL mass", f"{summary['srl_mass_kg']:.3f} kg")
+    table.add_row("human mass", f"{summary['human_mass_kg']:.1f} kg")
+    table.add_row("model hash", summary["model_hash"])
+    Console().print(table)
+
+
+def _save_png(image: np.ndarray, path: Path) -> None:
+    from PIL import Image
+
+    Image.fromarray(image).save(path)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,270 @@
+"""Batched product-of-exponentials kinematics (Huo eqs. 5-7) for the SRL and the human limbs.
+
+A :class:`Chain` holds, per design, the revolute joints' unit axes ``omega`` and a point ``point`` on
+each axis at the zero configuration (the twist of Huo eq. 6 is ``xi = (-omega x point, omega)``) and
+the tool frame ``g_st(0)``. Arrays carry a leading design axis: ``omega`` (D, J, 3), joint angles
+(D, N, J) or (N, J) broadcast over designs, results (D, N, ...). Pure numpy, no per-sample loop.
+
+Forward kinematics of a point never forms 4x4 matrices: ``g_st(theta) p0 = e^{xi_1 theta_1}(... e^{xi_J
+theta_J}(p0))``, so the point is rotated about each joint axis, distal joint first (Rodrigues).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from srl_gym.design import SRLDesign, validate_design_array
+from srl_gym.human import SIDE_SUFFIX, Human, Side
+from srl_gym.robot import Mode, SRLStructure
+
+
+@dataclass(frozen=True)
+class Chain:
+    """Serial chain of revolute joints in PoE form, batched over D designs.
+
+    ``omega``, ``point``: (D, J, 3) axes / axis points at the zero configuration, base frame.
+    ``tool``: (D, 3) tool point at zero; ``tool_rotation``: (D, 3, 3) tool orientation at zero.
+    ``lower``/``upper``: (J,) joint limits [rad]. ``names``: joint names.
+    """
+
+    names: tuple[str, ...]
+    omega: np.ndarray
+    point: np.ndarray
+    tool: np.ndarray
+    tool_rotation: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+
+    @property
+    def n_designs(self) -> int:
+        return self.omega.shape[0]
+
+    @property
+    def n_joints(self) -> int:
+        return self.omega.shape[1]
+
+    def twists(self) -> np.ndarray:
+        """Unit twists xi_i = (-omega_i x q_i, omega_i) of Huo eq. (6), shape (D, J, 6)."""
+        v = -np.cross(self.omega, self.point)
+        return np.concatenate([v, self.omega], axis=-1)
+
+    def lock(self, angles: dict[int, float]) -> Chain:
+        """Chain with joints ``index -> angle [rad]`` fixed (e.g. q1, q4 in the SRL's lower-limb mode).
+
+        Moving the fixed factor e^{xi_k a} to the right conjugates every distal twist and the tool by it.
+        """
+        omega, point = self.omega.copy(), self.point.copy()
+        tool, tool_rot = self.tool.copy(), self.tool_rotation.copy()
+        for k in sorted(angles, reverse=True):
+            a = float(angles[k])
+            w, q = omega[:, k], point[:, k]
+            c, s = np.cos(a), np.sin(a)
+            Rk = rotation_matrix(w, np.full(w.shape[0], a))  # (D, 3, 3)
+            omega[:, k + 1 :] = _rotate(omega[:, k + 1 :], w[:, None], c, s)
+            point[:, k + 1 :] = q[:, None] + _rotate(point[:, k + 1 :] - q[:, None], w[:, None], c, s)
+            tool = q + _rotate(tool - q, w, c, s)
+            tool_rot = Rk @ tool_rot
+        keep = [i for i in range(self.n_joints) if i not in angles]
+        return Chain(
+            tuple(self.names[i] for i in keep), omega[:, keep], point[:, keep], tool, tool_rot,
+            self.lower[keep], self.upper[keep],
+        )
+
+    def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """Uniform joint samples within the limits, shape (n, J) (for Monte-Carlo workspaces)."""
+        return rng.uniform(self.lower, self.upper, size=(n, self.n_joints))
+
+
+# ---------------------------------------------------------------------------------- primitives
+def _rotate(v: np.ndarray, w: np.ndarray, c, s) -> np.ndarray:
+    """Rodrigues rotation of vectors ``v`` about unit axes ``w`` by angle with cos ``c``, sin ``s``."""
+    c = np.asarray(c)[..., None]
+    s = np.asarray(s)[..., None]
+    cross = np.stack(
+        [w[..., 1] * v[..., 2] - w[..., 2] * v[..., 1],
+         w[..., 2] * v[..., 0] - w[..., 0] * v[..., 2],
+         w[..., 0] * v[..., 1] - w[..., 1] * v[..., 0]],
+        axis=-1,
+    )
+    dot = np.sum(w * v, axis=-1, keepdims=True)
+    return v * c + cross * s + w * dot * (1.0 - c)
+
+
+def rotation_matrix(omega: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """e^{[omega] theta} for unit axes (..., 3) and angles (...), shape (..., 3, 3) (Rodrigues)."""
+    w = np.asarray(omega, float)
+    t = np.asarray(theta, float)
+    K = np.zeros(w.shape[:-1] + (3, 3))
+    K[..., 0, 1], K[..., 0, 2] = -w[..., 2], w[..., 1]
+    K[..., 1, 0], K[..., 1, 2] = w[..., 2], -w[..., 0]
+    K[..., 2, 0], K[..., 2, 1] = -w[..., 1], w[..., 0]
+    s, c = np.sin(t)[..., None, None], np.cos(t)[..., None, None]
+    return np.eye(3) + s * K + (1.0 - c) * (K @ K)
+
+
+def _theta(chain: Chain, theta: np.ndarray) -> np.ndarray:
+    th = np.asarray(theta, dtype=float)
+    if th.ndim == 2:
+        th = th[None]
+    if th.ndim != 3 or th.shape[-1] != chain.n_joints:
+        raise ValueError(
+            f"joint angles must have shape (N, {chain.n_joints}) or (D, N, {chain.n_joints}), got {np.shape(theta)}"
+        )
+    if th.shape[0] not in (1, chain.n_designs) and chain.n_designs != 1:
+        raise ValueError(f"joint angles for {th.shape[0]} designs given to a chain of {chain.n_designs} designs")
+    return th
+
+
+def _apply_chain(chain: Chain, th: np.ndarray, p: np.ndarray, upto: int) -> np.ndarray:
+    """Apply e^{xi_1 th_1} ... e^{xi_upto th_upto} to points ``p`` (D', N, 3)."""
+    c, s = np.cos(th), np.sin(th)
+    for i in range(upto - 1, -1, -1):
+        w = chain.omega[:, None, i]  # (D, 1, 3)
+        q = chain.point[:, None, i]
+        p = q + _rotate(p - q, w, c[..., i], s[..., i])
+    return p
+
+
+# ---------------------------------------------------------------------------------- kinematics
+def forward_kinematics(chain: Chain, theta: np.ndarray) -> np.ndarray:
+    """Tool-point positions g_st(theta) p_tool (Huo eqs. 5, 7), shape (D, N, 3)."""
+    th = _theta(chain, theta)
+    D = max(chain.n_designs, th.shape[0])
+    p = np.broadcast_to(chain.tool[:, None, :], (D, th.shape[1], 3))
+    return _apply_chain(chain, th, p, chain.n_joints)
+
+
+def joint_positions(chain: Chain, theta: np.ndarray) -> np.ndarray:
+    """Positions of every joint axis point and the tool, shape (D, N, J + 1, 3)."""
+    th = _theta(chain, theta)
+    D = max(chain.n_designs, th.shape[0])
+    out = np.empty((D, th.shape[1], chain.n_joints + 1, 3))
+    for k in range(chain.n_joints):
+        p0 = np.broadcast_to(chain.point[:, None, k], (D, th.shape[1], 3))
+        out[:, :, k] = _apply_chain(chain, th, p0, k)
+    out[:, :, -1] = forward_kinematics(chain, th)
+    return out
+
+
+def current_axes(chain: Chain, theta: np.ndarray) -> np.ndarray:
+    """Joint axes omega'_i = R_{1..i-1} omega_i at ``theta``, shape (D, N, J, 3)."""
+    th = _theta(chain, theta)
+    D = max(chain.n_designs, th.shape[0])
+    c, s = np.cos(th), np.sin(th)
+    out = np.empty((D, th.shape[1], chain.n_joints, 3))
+    for k in range(chain.n_joints):
+        w = np.broadcast_to(chain.omega[:, None, k], (D, th.shape[1], 3))
+        for i in range(k - 1, -1, -1):
+            w = _rotate(w, chain.omega[:, None, i], c[..., i], s[..., i])
+        out[:, :, k] = w
+    return out
+
+
+def space_jacobian(chain: Chain, theta: np.ndarray) -> np.ndarray:
+    """Spatial manipulator Jacobian J_s = [xi'_1 ... xi'_J] (Murray et al. 1994, eq. 3.54), (D, N, 6, J).
+
+    Column i is the twist of joint i at ``theta``: (-omega'_i x q'_i, omega'_i).
+    """
+    w = current_axes(chain, theta)
+    q = joint_positions(chain, theta)[:, :, :-1]
+    v = -np.cross(w, q)
+    return np.concatenate([v, w], axis=-1).swapaxes(-1, -2)
+
+
+def point_jacobian(chain: Chain, theta: np.ndarray) -> np.ndarray:
+    """End-point (tool position) Jacobian dp/dtheta, columns omega'_i x (p - q'_i), shape (D, N, 3, J)."""
+    w = current_axes(chain, theta)
+    jp = joint_positions(chain, theta)
+    p = jp[:, :, -1:, :]
+    return np.cross(w, p - jp[:, :, :-1]).swapaxes(-1, -2)
+
+
+def forward_kinematics_se3(chain: Chain, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Full tool pose g_st(theta) = prod e^{xi_i theta_i} g_st(0): rotations (D, N, 3, 3), positions (D, N, 3)."""
+    th = _theta(chain, theta)
+    D = max(chain.n_designs, th.shape[0])
+    R = np.broadcast_to(np.eye(3), (D, th.shape[1], 3, 3))
+    for i in range(chain.n_joints):
+        Ri = rotation_matrix(chain.omega[:, None, i], th[..., i])
+        R = R @ Ri
+    R = R @ chain.tool_rotation[:, None]
+    return R, forward_kinematics(chain, th)
+
+
+def transform_points(p: np.ndarray, rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
+    """Express points given in a base frame in the world: ``R p + t`` (batched over leading axes)."""
+    return np.einsum("ij,...j->...i", np.asarray(rotation), p) + np.asarray(translation)
+
+
+# ---------------------------------------------------------------------------------- chain builders
+def srl_chain(
+    designs: SRLDesign | np.ndarray | list,
+    structure: SRLStructure,
+    human: Human,
+    mode: Mode = "upper",
+    side: Side | None = None,
+) -> Chain:
+    """SRL chain in the human's pelvis frame for one design or a population (D, 5) of designs.
+
+    Zero configuration: links hang along -z from the q1 pivot; joint i sits at l_1 + ... + l_{i-1}
+    below it and the tool point at l_1 + ... + l_4. ``mode="lower"`` locks q1 and q4 (Huo §II-A-2b).
+    """
+    if isinstance(designs, SRLDesign):
+        X = designs.to_vector()[None]
+    else:
+        X = validate_design_array(np.asarray(designs, dtype=float))
+    side = side or human.config.impaired_side
+    D = X.shape[0]
+    L = X[:, :4]
+    base = structure.mount_position(human, side)
+    axes = structure.axes(side)
+    depth = np.concatenate([np.zeros((D, 1)), np.cumsum(L, axis=1)], axis=1)  # (D, 5)
+    down = np.array([0.0, 0.0, -1.0])
+    points = base + depth[:, :4, None] * down  # (D, 4, 3)
+    tool = base + depth[:, 4, None] * down
+    rng = structure.joint_ranges()
+    chain = Chain(
+        structure.joint_names, np.broadcast_to(axes, (D, 4, 3)).copy(), points, tool,
+        np.broadcast_to(np.eye(3), (D, 3, 3)).copy(), rng[:, 0].copy(), rng[:, 1].copy(),
+    )
+    locked = structure.locked(mode)
+    return chain.lock(locked) if locked else chain
+
+
+def expand_locked(structure: SRLStructure, mode: Mode, theta_free: np.ndarray) -> np.ndarray:
+    """All four joint angles (..., 4) from the free joints' angles of ``mode`` (locked ones inserted)."""
+    th = np.asarray(theta_free, dtype=float)
+    free = structure.free_joints(mode)
+    if th.shape[-1] != len(free):
+        raise ValueError(f"mode {mode!r} has {len(free)} free joints, got angles of shape {th.shape}")
+    full = np.empty(th.shape[:-1] + (4,))
+    for i, a in structure.locked(mode).items():
+        full[..., i] = a
+    full[..., list(free)] = th
+    return full
+
+
+def _human_chain(human: Human, joint_names: tuple[str, ...], tool: np.ndarray) -> Chain:
+    omega = np.stack([human.joints[j].axis for j in joint_names])
+    point = np.stack([human.segment_origin(human.joints[j].segment) for j in joint_names])
+    rng = np.stack([human.joints[j].range for j in joint_names])
+    return Chain(joint_names, omega[None], point[None], np.asarray(tool, float)[None], np.eye(3)[None],
+                 rng[:, 0].copy(), rng[:, 1].copy())
+
+
+def human_arm_chain(human: Human, side: Side = "right", include_trunk: bool = False) -> Chain:
+    """Arm chain (shoulder flex/abd/rot, elbow, wrist) to the grip point, in the pelvis frame.
+
+    With ``include_trunk`` the three lumbar joints come first (the trunk bending of Huo's grasping task).
+    """
+    names = human.chain_joints("arm", side)
+    if include_trunk:
+        names = human.chain_joints("trunk") + names
+    return _human_chain(human, names, human.landmarks["hand" + SIDE_SUFFIX[side]])
+
+
+def human_leg_chain(human: Human, side: Side = "right") -> Chain:
+    """Leg chain (hip flex/abd, knee, ankle) to the sole point under the ankle, in the pelvis frame."""
+    return _human_chain(human, human.chain_joints("leg", side), human.landmarks["foot" + SIDE_SUFFIX[side]])

@@ -1,0 +1,227 @@
+"""Scene builder: floor, lights, cameras, task props, the human and the SRL, compiled in memory."""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Literal
+
+import mujoco
+import numpy as np
+
+from srl_gym.design import SRLDesign
+from srl_gym.errors import InvalidDesignError
+from srl_gym.human import Human, HumanConfig, make_human
+from srl_gym.models._spec import GEOM, WORLD_CONAFFINITY, WORLD_CONTYPE, add_visual_geom
+from srl_gym.models.human_model import RootType, add_human
+from srl_gym.models.srl_model import add_srl
+from srl_gym.robot import Mode, SRLStructure, srl_total_mass
+
+Task = Literal["grasp_reach", "gait_follow", "sit_to_stand"]
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """What a task puts in the scene: SRL mode, human root joint and props."""
+
+    mode: Mode
+    root: RootType
+    description: str
+
+
+TASKS: MappingProxyType[str, TaskSpec] = MappingProxyType(
+    {
+        "grasp_reach": TaskSpec("upper", "fixed", "standing human, SRL in upper-limb mode, a table in front"),
+        "gait_follow": TaskSpec("lower", "free", "human on a treadmill deck, SRL in lower-limb mode"),
+        "sit_to_stand": TaskSpec("lower", "free", "human seated on a chair, SRL in lower-limb mode"),
+    }
+)
+CAMERAS = ("side", "front", "top", "track")
+TIMESTEP = 0.002
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A compiled scene and what it was built from."""
+
+    model: mujoco.MjModel
+    design: SRLDesign
+    human: Human
+    structure: SRLStructure
+    task: str
+    mode: Mode
+    init_qpos: np.ndarray = field(repr=False)
+    srl_mass: float = 0.0
+
+    def summary(self) -> dict:
+        """Counts and masses a user wants to see (``make demo`` prints this)."""
+        m = self.model
+        srl_bodies = [i for i in range(m.nbody) if m.body(i).name.startswith("srl/")]
+        human_bodies = [i for i in range(m.nbody) if m.body(i).name.startswith("human/")]
+        return {
+            "task": self.task,
+            "srl_mode": self.mode,
+            "design": self.design.as_dict(),
+            "bodies": int(m.nbody),
+            "joints": int(m.njnt),
+            "dofs": int(m.nv),
+            "actuators": int(m.nu),
+            "srl_actuators": [m.actuator(i).name for i in range(m.nu) if m.actuator(i).name.startswith("srl/")],
+            "human_actuators": sum(m.actuator(i).name.startswith("human/") for i in range(m.nu)),
+            "cameras": [m.camera(i).name for i in range(m.ncam)],
+            "srl_mass_kg": float(sum(m.body_mass[i] for i in srl_bodies)),
+            "human_mass_kg": float(sum(m.body_mass[i] for i in human_bodies)),
+            "model_hash": model_hash(m),
+        }
+
+
+def model_hash(model: mujoco.MjModel) -> str:
+    """Short content hash of a compiled model (provenance for studies)."""
+    h = hashlib.sha256()
+    for arr in (model.body_mass, model.body_pos, model.body_inertia, model.jnt_axis, model.jnt_range,
+                model.actuator_ctrlrange, model.geom_size, model.site_pos):
+        h.update(np.ascontiguousarray(arr).tobytes())
+    return h.hexdigest()[:16]
+
+
+def build_scene(
+    design: SRLDesign | str | np.ndarray | list | None = None,
+    human: Human | HumanConfig | str | None = None,
+    task: Task = "grasp_reach",
+    *,
+    root: RootType | None = None,
+    structure: SRLStructure | str = "srl_huo2025",
+) -> mujoco.MjModel:
+    """Compiled ``MjModel`` of the human wearing the SRL for ``task`` (see :func:`make_scene`)."""
+    return make_scene(design, human, task, root=root, structure=structure).model
+
+
+def make_scene(
+    design: SRLDesign | str | np.ndarray | list | None = None,
+    human: Human | HumanConfig | str | None = None,
+    task: Task = "grasp_reach",
+    *,
+    root: RootType | None = None,
+    structure: SRLStructure | str = "srl_huo2025",
+) -> Scene:
+    """Build the scene in memory with ``mujoco.MjSpec`` and compile it.
+
+    ``design``: :class:`SRLDesign`, preset name or 5-vector (default ``huo2025_optimal``);
+    ``human``: :class:`Human`, :class:`HumanConfig` or config name (default ``healthy_male``);
+    ``task``: one of :data:`TASKS` (sets the SRL mode, the human's root joint and the props);
+    ``root``: override the human's root joint (``"free"`` or ``"fixed"``).
+    A compile failure raises :class:`InvalidDesignError` naming the link.
+    """
+    design = SRLDesign.coerce(design)
+    hum = make_human(human)
+    struct = structure if isinstance(structure, SRLStructure) else SRLStructure.load(structure)
+    if task not in TASKS:
+        import difflib
+
+        hint = difflib.get_close_matches(str(task), list(TASKS), n=1)
+        extra = f"; did you mean {hint[0]!r}?" if hint else ""
+        raise ValueError(f"unknown task {task!r}{extra} (available: {', '.join(TASKS)})")
+    tspec = TASKS[task]
+    root = root or tspec.root
+
+    spec = mujoco.MjSpec()
+    spec.modelname = f"srl_gym_{task}"
+    spec.option.timestep = TIMESTEP
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.compiler.degree = False
+    spec.visual.global_.offwidth = 1280
+    spec.visual.global_.offheight = 960
+
+    ground_z = _add_world(spec, task, hum)
+    seated = task == "sit_to_stand"
+    pelvis_pos = np.array([0.0, 0.0, ground_z + hum.pelvis_height])
+    pelvis = add_human(spec, spec.worldbody, hum, pelvis_pos, root=root)
+    add_srl(spec, pelvis, design, struct, hum, tspec.mode)
+    _add_cameras(spec, pelvis, hum)
+
+    try:
+        model = spec.compile()
+    except ValueError as exc:  # mujoco reports compile errors as ValueError
+        raise InvalidDesignError(f"design {design} does not compile for task {task!r}: {exc}") from exc
+    init_qpos = _initial_qpos(model, hum, seated, ground_z)
+    spec.add_key(name="init", qpos=init_qpos)
+    model = spec.compile()
+    return Scene(model, design, hum, struct, task, tspec.mode, init_qpos, srl_total_mass(struct, design, tspec.mode))
+
+
+def _add_world(spec: mujoco.MjSpec, task: str, human: Human) -> float:
+    """Floor, lights and the task's props; returns the height of the surface the human stands on."""
+    spec.add_texture(name="floor_tex", type=mujoco.mjtTexture.mjTEXTURE_2D,
+                     builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=[0.82, 0.82, 0.80],
+                     rgb2=[0.68, 0.70, 0.72], width=512, height=512)
+    mat = spec.add_material(name="floor_mat", texrepeat=[8, 8], reflectance=0.05)
+    mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "floor_tex"
+    wb = spec.worldbody
+    deck = 0.0
+    if task == "gait_follow":
+        deck = 0.10  # treadmill deck top above the room floor
+    add_visual_geom(wb, "floor", WORLD_CONTYPE, WORLD_CONAFFINITY, type=GEOM.mjGEOM_PLANE, size=[6, 6, 0.1],
+                    material="floor_mat", pos=[0, 0, 0])
+    wb.add_light(name="key", pos=[1.5, -2.0, 3.5], dir=[-0.4, 0.5, -1.0], diffuse=[0.8, 0.8, 0.8],
+                 castshadow=True)
+    wb.add_light(name="fill", pos=[-2.0, 2.0, 3.0], dir=[0.5, -0.5, -1.0], diffuse=[0.35, 0.35, 0.35],
+                 castshadow=False)
+    ct, ca = WORLD_CONTYPE, WORLD_CONAFFINITY
+    H = human.height
+    if task == "grasp_reach":
+        top = 0.45 * H  # table top at 0.79 m for 1.75 m
+        add_visual_geom(wb, "table", ct, ca, type=GEOM.mjGEOM_BOX, pos=[0.55, -0.25, top - 0.02],
+                        size=[0.25, 0.40, 0.02], rgba=[0.55, 0.40, 0.25, 1.0])
+        add_visual_geom(wb, "table_leg", ct, ca, type=GEOM.mjGEOM_BOX, pos=[0.55, -0.25, 0.5 * (top - 0.04)],
+                        size=[0.04, 0.04, 0.5 * (top - 0.04)], rgba=[0.45, 0.32, 0.2, 1.0])
+    elif task == "gait_follow":
+        add_visual_geom(wb, "treadmill_deck", ct, ca, type=GEOM.mjGEOM_BOX, pos=[0, 0, 0.5 * deck],
+                        size=[0.9, 0.45, 0.5 * deck], rgba=[0.15, 0.15, 0.15, 1.0], friction=[1.0, 0.005, 0.0001])
+    elif task == "sit_to_stand":
+        seat = _seat_height(human)
+        add_visual_geom(wb, "chair_seat", ct, ca, type=GEOM.mjGEOM_BOX, pos=[-0.05, 0, seat - 0.02],
+                        size=[0.22, 0.25, 0.02], rgba=[0.35, 0.25, 0.2, 1.0])
+        add_visual_geom(wb, "chair_base", ct, ca, type=GEOM.mjGEOM_BOX, pos=[-0.05, 0, 0.5 * (seat - 0.04)],
+                        size=[0.18, 0.2, 0.5 * (seat - 0.04)], rgba=[0.3, 0.22, 0.18, 1.0])
+    return deck
+
+
+def _seat_height(human: Human) -> float:
+    """Chair seat top: knee level minus the thigh's drawn radius, so thighs rest on it at 90 deg."""
+    from srl_gym.models.human_model import _limb_radius
+
+    thigh = human.segments["thigh_r"]
+    knee_level = human.pelvis_height - thigh.length
+    return knee_level - _limb_radius(thigh.mass, thigh.length)
+
+
+def _add_cameras(spec: mujoco.MjSpec, pelvis: mujoco.MjsBody, human: Human) -> None:
+    z = 0.55 * human.height
+    wb = spec.worldbody
+    wb.add_camera(name="side", pos=[0.35, -3.2, z], xyaxes=[1, 0, 0, 0, 0, 1], fovy=45)
+    wb.add_camera(name="front", pos=[3.2, -0.15, z], xyaxes=[0, 1, 0, 0, 0, 1], fovy=45)
+    wb.add_camera(name="top", pos=[0.2, 0.0, 3.8], xyaxes=[1, 0, 0, 0, 1, 0], fovy=45)
+    pelvis.add_camera(name="track", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM, pos=[1.9, -2.3, 0.4],
+                      xyaxes=[0.77, 0.64, 0, -0.12, 0.14, 0.98], fovy=50)
+
+
+def _initial_qpos(model: mujoco.MjModel, human: Human, seated: bool, ground_z: float) -> np.ndarray:
+    """Standing (or seated for sit-to-stand) initial posture; the SRL at its zero configuration."""
+    qpos = model.qpos0.copy()
+    if not seated:
+        return qpos
+    hip_z = _seat_height(human) + human.segments["thigh_r"].mass * 0 + _thigh_radius(human)
+    if model.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE and model.joint(0).name == "human/root":
+        qpos[2] = hip_z
+    for side in ("r", "l"):
+        qpos[model.joint(f"human/hip_flex_{side}").qposadr[0]] = np.pi / 2
+        qpos[model.joint(f"human/knee_flex_{side}").qposadr[0]] = np.pi / 2
+    return qpos
+
+
+def _thigh_radius(human: Human) -> float:
+    from srl_gym.models.human_model import _limb_radius
+
+    t = human.segments["thigh_r"]
+    return _limb_radius(t.mass, t.length)
