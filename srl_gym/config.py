@@ -45,9 +45,11 @@ def config_dir() -> Path:
 def resolve_config_path(name_or_path: str | os.PathLike, kind: str) -> Path:
     """Path of a config given a file path or a bare name looked up in ``configs/<kind>/``."""
     p = Path(name_or_path)
-    if p.suffix in (".yaml", ".yml") and p.exists():
+    if p.is_file():
         return p
-    candidate = config_dir() / kind / f"{p.name if p.suffix else p.name + '.yaml'}"
+    if len(p.parts) > 1:
+        raise ConfigError(f"cannot read config file {p}: no such file")
+    candidate = config_dir() / kind / (p.name if p.suffix in (".yaml", ".yml") else p.name + ".yaml")
     if candidate.exists():
         return candidate
     available = sorted(f.stem for f in (config_dir() / kind).glob("*.yaml"))

@@ -268,3 +268,53 @@ def human_arm_chain(human: Human, side: Side = "right", include_trunk: bool = Fa
 def human_leg_chain(human: Human, side: Side = "right") -> Chain:
     """Leg chain (hip flex/abd, knee, ankle) to the sole point under the ankle, in the pelvis frame."""
     return _human_chain(human, human.chain_joints("leg", side), human.landmarks["foot" + SIDE_SUFFIX[side]])
+
+
+def srl_lower_ik(
+    designs: SRLDesign | np.ndarray | list,
+    structure: SRLStructure,
+    human: Human,
+    target: np.ndarray,
+    branch: int = -1,
+    side: Side | None = None,
+) -> np.ndarray:
+    """(q2, q3) placing the lower-limb-mode tool point on ``target`` (pelvis frame), per design.
+
+    In lower-limb mode q2 and q3 share one axis (the sagittal plane of Huo §II-A-2b), so this is planar
+    two-link inverse kinematics about q2 with links |q3 - q2| = l2 and |tool - q3| = l3 + l4.
+    ``branch = -1`` bends q3 negative (the "knee" points forward, as a human knee), ``+1`` the other way.
+    ``target`` is (3,) or (D, 3). Unreachable targets (too far, too near, off the plane, outside the
+    joint ranges) give NaN rows.
+    """
+    if branch not in (-1, 1):
+        raise ValueError(f"branch must be -1 or +1, got {branch!r}")
+    chain = srl_chain(designs, structure, human, "lower", side)
+    if chain.n_joints != 2:
+        raise ValueError("srl_lower_ik needs a lower-limb mode with exactly two free joints (q2, q3)")
+    w = chain.omega[:, 0]
+    if not np.allclose(np.abs(np.sum(w * chain.omega[:, 1], axis=-1)), 1.0, atol=1e-9):
+        raise ValueError("q2 and q3 axes are not parallel in lower-limb mode; planar IK does not apply")
+    q2, q3, tool = chain.point[:, 0], chain.point[:, 1], chain.tool
+    tgt = np.broadcast_to(np.asarray(target, dtype=float), q2.shape)
+    # In-plane basis: e1 along the first link at zero, e2 = w x e1 (direction of positive rotation).
+    link_a = q3 - q2
+    a = np.linalg.norm(link_a, axis=-1)
+    e1 = link_a / a[:, None]
+    e2 = np.cross(w, e1)
+    t = tool - q3
+    b_vec = np.stack([np.sum(t * e1, -1), np.sum(t * e2, -1)], -1)
+    b = np.linalg.norm(b_vec, axis=-1)
+    phi = np.arctan2(b_vec[:, 1], b_vec[:, 0])
+    d = tgt - q2
+    off_plane = np.sum(d * w, -1) - np.sum(t * w, -1)
+    d1, d2 = np.sum(d * e1, -1), np.sum(d * e2, -1)
+    cos3 = (d1**2 + d2**2 - a**2 - b**2) / (2 * a * b)
+    with np.errstate(invalid="ignore"):
+        th3p = branch * np.arccos(cos3)
+    th2 = np.arctan2(d2, d1) - np.arctan2(b * np.sin(th3p), a + b * np.cos(th3p))
+    th3 = th3p - phi
+    th2 = (th2 + np.pi) % (2 * np.pi) - np.pi
+    out = np.stack([th2, th3], axis=-1)
+    bad = (np.abs(cos3) > 1) | (np.abs(off_plane) > 1e-9) | np.any((out < chain.lower) | (out > chain.upper), -1)
+    out[bad] = np.nan
+    return out

@@ -112,9 +112,17 @@ class EndEffector:
             raise ConfigError(f"end effector {self.label!r}: a {self.shape} needs {need} size values, got {list(self.size)}")
 
     @property
-    def reach(self) -> float:
-        """Extent of the effector along the last link, from its base to the tool point [m]."""
-        return self.size[2] if self.shape == "box" else 2.0 * self.size[0]
+    def tube_inset(self) -> float:
+        """How far the effector covers the end of link 4, measured back from the tool point [m].
+
+        A box gripper's tip is the tool point; a sphere foot is centred on it.
+        """
+        return self.size[2] if self.shape == "box" else 0.0
+
+    @property
+    def contact_offset(self) -> float:
+        """Height of the tool point above flat ground when the effector stands on it [m] (sphere radius)."""
+        return self.size[0] if self.shape == "sphere" else 0.0
 
 
 @dataclass(frozen=True)
@@ -251,7 +259,7 @@ def srl_parts(structure: SRLStructure, design: SRLDesign, mode: Mode, side: Side
         com = np.array([0.0, 0.0, -l4 + 0.5 * ee.size[2]])
         inertia = np.diag(_box_diag(ee.mass, ee.size))
     else:
-        com = np.array([0.0, 0.0, -l4 + ee.size[0]])
+        com = np.array([0.0, 0.0, -l4])
         inertia = 0.4 * ee.mass * ee.size[0] ** 2 * np.eye(3)
     parts.append(Part("end_effector", "link4", ee.mass, com, inertia))
     return parts

@@ -54,7 +54,7 @@ end_effectors:
     label: "high-friction rubber sphere"
     mass: 0.10                # assumption
     shape: sphere
-    size: [0.03]              # radius [m]; the sphere's far end is the tool point
+    size: [0.03]              # radius [m]; the sphere is centred on the tool point
     friction: 1.5
 modes:
   upper: {end_effector: gripper, locked_deg: {}}

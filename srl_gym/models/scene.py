@@ -14,7 +14,7 @@ from srl_gym.design import SRLDesign
 from srl_gym.errors import InvalidDesignError
 from srl_gym.human import Human, HumanConfig, make_human
 from srl_gym.models._spec import GEOM, WORLD_CONAFFINITY, WORLD_CONTYPE, add_visual_geom
-from srl_gym.models.human_model import RootType, add_human
+from srl_gym.models.human_model import RootType, _limb_radius, add_human
 from srl_gym.models.srl_model import add_srl
 from srl_gym.robot import Mode, SRLStructure, srl_total_mass
 
@@ -144,7 +144,7 @@ def make_scene(
         model = spec.compile()
     except ValueError as exc:  # mujoco reports compile errors as ValueError
         raise InvalidDesignError(f"design {design} does not compile for task {task!r}: {exc}") from exc
-    init_qpos = _initial_qpos(model, hum, seated, ground_z)
+    init_qpos = _initial_qpos(model, hum, struct, design, seated, ground_z)
     spec.add_key(name="init", qpos=init_qpos)
     model = spec.compile()
     return Scene(model, design, hum, struct, task, tspec.mode, init_qpos, srl_total_mass(struct, design, tspec.mode))
@@ -155,6 +155,9 @@ def _add_world(spec: mujoco.MjSpec, task: str, human: Human) -> float:
     spec.add_texture(name="floor_tex", type=mujoco.mjtTexture.mjTEXTURE_2D,
                      builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=[0.82, 0.82, 0.80],
                      rgb2=[0.68, 0.70, 0.72], width=512, height=512)
+    spec.add_texture(name="sky_tex", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+                     builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.75, 0.82, 0.9],
+                     rgb2=[0.25, 0.3, 0.38], width=256, height=256)
     mat = spec.add_material(name="floor_mat", texrepeat=[8, 8], reflectance=0.05)
     mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "floor_tex"
     wb = spec.worldbody
@@ -189,8 +192,6 @@ def _add_world(spec: mujoco.MjSpec, task: str, human: Human) -> float:
 
 def _seat_height(human: Human) -> float:
     """Chair seat top: knee level minus the thigh's drawn radius, so thighs rest on it at 90 deg."""
-    from srl_gym.models.human_model import _limb_radius
-
     thigh = human.segments["thigh_r"]
     knee_level = human.pelvis_height - thigh.length
     return knee_level - _limb_radius(thigh.mass, thigh.length)
@@ -206,22 +207,31 @@ def _add_cameras(spec: mujoco.MjSpec, pelvis: mujoco.MjsBody, human: Human) -> N
                       xyaxes=[0.77, 0.64, 0, -0.12, 0.14, 0.98], fovy=50)
 
 
-def _initial_qpos(model: mujoco.MjModel, human: Human, seated: bool, ground_z: float) -> np.ndarray:
-    """Standing (or seated for sit-to-stand) initial posture; the SRL at its zero configuration."""
+def _initial_qpos(
+    model: mujoco.MjModel, human: Human, structure: SRLStructure, design: SRLDesign, seated: bool, ground_z: float
+) -> np.ndarray:
+    """Standing posture, SRL at its zero configuration; for sit-to-stand the human sits on the chair
+    (hips and knees at 90 deg) and the SRL's foot rests on the floor c in front of the human's feet."""
+    from srl_gym.kinematics import srl_lower_ik
+
     qpos = model.qpos0.copy()
     if not seated:
         return qpos
-    hip_z = _seat_height(human) + human.segments["thigh_r"].mass * 0 + _thigh_radius(human)
+    thigh = human.segments["thigh_r"]
+    hip_z = _seat_height(human) + _limb_radius(thigh.mass, thigh.length)
     if model.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE and model.joint(0).name == "human/root":
         qpos[2] = hip_z
+    seated = {"hip_flex": np.pi / 2, "knee_flex": np.pi / 2, "shoulder_flex": 0.35, "elbow_flex": 1.2}
     for side in ("r", "l"):
-        qpos[model.joint(f"human/hip_flex_{side}").qposadr[0]] = np.pi / 2
-        qpos[model.joint(f"human/knee_flex_{side}").qposadr[0]] = np.pi / 2
+        for joint, angle in seated.items():  # hands rest above the thighs
+            qpos[model.joint(f"human/{joint}_{side}").qposadr[0]] = angle
+    # Feet are now a thigh length in front of the hips; the SRL contact is c further forward.
+    foot_x = thigh.length
+    ee = structure.end_effectors[structure.mode("lower").end_effector]
+    mount = structure.mount_position(human)
+    target = np.array([foot_x + design.c, mount[1], -(hip_z - ground_z) + ee.contact_offset])
+    q = srl_lower_ik(design, structure, human, target)[0]
+    if np.all(np.isfinite(q)):
+        for name, v in zip(("q2", "q3"), q):
+            qpos[model.joint("srl/" + name).qposadr[0]] = v
     return qpos
-
-
-def _thigh_radius(human: Human) -> float:
-    from srl_gym.models.human_model import _limb_radius
-
-    t = human.segments["thigh_r"]
-    return _limb_radius(t.mass, t.length)

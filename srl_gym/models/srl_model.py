@@ -42,6 +42,7 @@ def add_srl(
     add_visual_geom(base, PREFIX + "harness", 0, 0, type=GEOM.mjGEOM_BOX,
                     size=0.5 * np.asarray(structure.base.size), rgba=[0.3, 0.3, 0.3, 1.0])
 
+    ee = structure.end_effectors[structure.mode(mode).end_effector]
     parent, offset = base, np.zeros(3)
     tube_r = 0.5 * structure.link_tube.outer_diameter
     for i, (jspec, length) in enumerate(zip(structure.joints, design.link_lengths)):
@@ -68,13 +69,13 @@ def add_srl(
                         fromto=np.concatenate([-half * axes[i], half * axes[i]]), size=[0.5 * motor.diameter, 0, 0],
                         rgba=MOTOR_RGBA.get(jspec.motor, [0.3, 0.3, 0.3, 1.0]))
         add_visual_geom(body, PREFIX + f"tube{i + 1}", ct, ca, type=GEOM.mjGEOM_CAPSULE,
-                        fromto=[0, 0, -min(half, 0.5 * length), 0, 0, -length], size=[tube_r, 0, 0], rgba=TUBE_RGBA)
+                        fromto=[0, 0, -min(half, 0.5 * length), 0, 0, -length + (ee.tube_inset if i == 3 else 0.0)],
+                        size=[tube_r, 0, 0], rgba=TUBE_RGBA)
         body.add_site(name=PREFIX + f"site_{name}", pos=[0, 0, 0], size=[0.012, 0, 0], rgba=[0.1, 0.8, 0.1, 0.8],
                       group=3)
         parent, offset = body, np.array([0.0, 0.0, -length])
 
-    # End effector on link4; its tip is the tool point (Sum l_i from q1).
-    ee = structure.end_effectors[structure.mode(mode).end_effector]
+    # End effector on link4: the gripper's tip / the sphere's centre is the tool point (Sum l_i from q1).
     l4 = design.link_lengths[3]
     ee_name = structure.mode(mode).end_effector
     if ee.shape == "box":
@@ -83,7 +84,7 @@ def add_srl(
                         friction=[ee.friction, 0.005, 0.0001])
     else:
         r = ee.size[0]
-        add_visual_geom(parent, PREFIX + ee_name, ct, ca, type=GEOM.mjGEOM_SPHERE, pos=[0, 0, -l4 + r],
+        add_visual_geom(parent, PREFIX + ee_name, ct, ca, type=GEOM.mjGEOM_SPHERE, pos=[0, 0, -l4],
                         size=[r, 0, 0], rgba=[0.1, 0.1, 0.1, 1.0], friction=[ee.friction, 0.02, 0.001])
     parent.add_site(name=PREFIX + "site_ee", pos=[0, 0, -l4], size=[0.015, 0, 0], rgba=[0.1, 0.3, 1.0, 0.9], group=3)
     return base
