@@ -50,7 +50,9 @@ class SRLDesign:
                 f"link_lengths must have 4 entries (l1..l4 in m), got {len(lengths)}: {list(lengths)!r}"
             )
         values = [*lengths, self.c]
-        checked = [_check_value(name, v, lo, hi) for name, v, lo, hi in zip(DESIGN_FIELDS, values, DESIGN_LB, DESIGN_UB)]
+        checked = [
+            _check_value(name, v, lo, hi) for name, v, lo, hi in zip(DESIGN_FIELDS, values, DESIGN_LB, DESIGN_UB)
+        ]
         object.__setattr__(self, "link_lengths", tuple(checked[:4]))
         object.__setattr__(self, "c", checked[4])
 

@@ -44,7 +44,9 @@ class Motor:
             if getattr(self, k) <= 0:
                 raise ConfigError(f"motor {self.label!r}: {k} must be positive, got {getattr(self, k)}")
         if self.peak_torque < self.rated_torque:
-            raise ConfigError(f"motor {self.label!r}: peak_torque {self.peak_torque} < rated_torque {self.rated_torque}")
+            raise ConfigError(
+                f"motor {self.label!r}: peak_torque {self.peak_torque} < rated_torque {self.rated_torque}"
+            )
 
     @property
     def rated_speed(self) -> float:
@@ -109,7 +111,9 @@ class EndEffector:
     def __post_init__(self) -> None:
         need = 3 if self.shape == "box" else 1
         if len(self.size) != need:
-            raise ConfigError(f"end effector {self.label!r}: a {self.shape} needs {need} size values, got {list(self.size)}")
+            raise ConfigError(
+                f"end effector {self.label!r}: a {self.shape} needs {need} size values, got {list(self.size)}"
+            )
 
     @property
     def tube_inset(self) -> float:

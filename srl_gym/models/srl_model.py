@@ -8,7 +8,14 @@ import numpy as np
 
 from srl_gym.design import SRLDesign
 from srl_gym.human import Human, Side
-from srl_gym.models._spec import GEOM, SRL_CONAFFINITY, SRL_CONTYPE, add_visual_geom, quat_axis_angle, set_inertial
+from srl_gym.models._spec import (
+    GEOM,
+    SRL_CONAFFINITY,
+    SRL_CONTYPE,
+    add_visual_geom,
+    quat_axis_angle,
+    set_inertial,
+)
 from srl_gym.robot import Mode, SRLStructure, body_mass_properties, srl_parts
 
 PREFIX = "srl/"
