@@ -129,11 +129,36 @@ def _apply_chain(chain: Chain, th: np.ndarray, p: np.ndarray, upto: int) -> np.n
 
 # ---------------------------------------------------------------------------------- kinematics
 def forward_kinematics(chain: Chain, theta: np.ndarray) -> np.ndarray:
-    """Tool-point positions g_st(theta) p_tool (Huo eqs. 5, 7), shape (D, N, 3)."""
+    """Tool-point positions g_st(theta) p_tool (Huo eqs. 5, 7), shape (D, N, 3).
+
+    When every design shares the joint axes and the samples (common random numbers, the design-study
+    case) the PoE is linear in the design-dependent points: with C_i = R_1 ... R_i,
+    g(theta) p0 = C_J p0 + sum_i (C_{i-1} - C_i) q_i, so all designs are one matrix product.
+    """
     th = _theta(chain, theta)
+    if th.shape[0] == 1 and _shared_axes(chain):
+        return _fk_shared_axes(chain, th[0])
     D = max(chain.n_designs, th.shape[0])
     p = np.broadcast_to(chain.tool[:, None, :], (D, th.shape[1], 3))
     return _apply_chain(chain, th, p, chain.n_joints)
+
+
+def _shared_axes(chain: Chain) -> bool:
+    return chain.n_designs == 1 or bool(np.all(chain.omega == chain.omega[:1]))
+
+
+def _fk_shared_axes(chain: Chain, th: np.ndarray) -> np.ndarray:
+    """FK for designs sharing axes and samples ``th`` (N, J): one (D, 3J+3) x (3J+3, 3N) product."""
+    N, J = th.shape
+    A = np.empty((N, 3, J + 1, 3))  # A[n, :, i, :] multiplies point i (the tool is i = J)
+    C = np.broadcast_to(np.eye(3), (N, 3, 3))
+    for i in range(J):
+        Ci = C @ rotation_matrix(chain.omega[0, i], th[:, i])
+        A[:, :, i, :] = C - Ci
+        C = Ci
+    A[:, :, J, :] = C
+    Q = np.concatenate([chain.point, chain.tool[:, None]], axis=1).reshape(chain.n_designs, 3 * (J + 1))
+    return (Q @ A.reshape(N * 3, 3 * (J + 1)).T).reshape(chain.n_designs, N, 3)
 
 
 def joint_positions(chain: Chain, theta: np.ndarray) -> np.ndarray:

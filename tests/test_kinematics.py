@@ -67,10 +67,12 @@ def test_batched_equals_per_design_loop(human, structure, rng):
     for i in range(7):
         single = forward_kinematics(srl_chain(X[i : i + 1], structure, human, "upper"), theta[i])
         np.testing.assert_allclose(batched[i], single[0], atol=1e-14)
-    # one set of samples broadcast to every design (common random numbers)
+    # one set of samples broadcast to every design (common random numbers): the matrix-product path
     shared = forward_kinematics(srl_chain(X, structure, human, "upper"), theta[0])
     assert shared.shape == (7, 30, 3)
-    np.testing.assert_allclose(shared[0], batched[0])
+    rodrigues = forward_kinematics(srl_chain(X, structure, human, "upper"), np.broadcast_to(theta[0], theta.shape))
+    np.testing.assert_allclose(shared, rodrigues, atol=1e-14)
+    np.testing.assert_allclose(shared[0], batched[0], atol=1e-14)
 
 
 def test_se3_matches_points_and_is_a_rotation(human, structure, rng):
