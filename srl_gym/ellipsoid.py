@@ -162,11 +162,51 @@ def mvee_batch(
     Q[..., d] = 1.0
     u = mask / mask.sum(axis=1, keepdims=True)
     eps = tol * d / n  # g <= n (1 + eps)  <=>  (p - c)^T A (p - c) <= 1 + tol
+    # Stage 1, all sets together, to a coarse tolerance (or to ``tol`` for sets that get there first).
+    u, iters, ok = _wa_ty(Q, mask, u, max(eps, _COARSE * d / n), max_iter)
+    if not ok.all():
+        raise RuntimeError(f"MVEE did not reach the coarse tolerance {_COARSE} in {max_iter} iterations")
+    out = []
+    for b in range(B):
+        Qb, ub = Q[b, mask[b]], u[b, mask[b]]
+        # Stage 2, per set: active-set Newton on the support. A very large support (e.g. points all on
+        # one ellipsoid, every point active) first gets coordinate steps, which converge fast there.
+        extra, converged = 0, bool(ok[b]) and eps >= _COARSE * d / n
+        if not converged and np.count_nonzero(ub) > _POLISH_MAX_SUPPORT:
+            ubs, it2, ok2 = _wa_ty(Qb[None], np.ones((1, len(Qb)), bool), ub[None], eps, _POLISH_WARMUP)
+            ub, extra, converged = ubs[0], int(it2[0]), bool(ok2[0])
+            if not converged and np.count_nonzero(ub) > _POLISH_MAX_SUPPORT:
+                ubs, it2, ok2 = _wa_ty(Qb[None], np.ones((1, len(Qb)), bool), ub[None], eps, max_iter)
+                if not ok2[0]:
+                    raise RuntimeError(f"MVEE did not converge to tol={tol} in {max_iter} iterations")
+                ub, extra, converged = ubs[0], extra + int(it2[0]), True
+        if not converged:
+            ub, steps = _polish_active_set(Qb, ub, eps)
+            extra += steps
+        iters[b] += extra
+        P = Qb[:, :d]
+        c = ub @ P
+        M = (P * ub[:, None]).T @ P - np.outer(c, c)
+        A = np.linalg.inv(M) / d
+        # back to the original coordinates: p = shift + scale * p'
+        out.append(Ellipsoid.from_shape(shift[b] + scale[b] * c, A / scale[b] ** 2, int(iters[b]), tol))
+    return out
+
+
+def _wa_ty(
+    Q: np.ndarray, mask: np.ndarray, u: np.ndarray, eps: float, max_iter: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Khachiyan steps toward the most violated point or away steps off the least needed one
+    (Todd-Yildirim), batched over sets, until max(eps+, eps-) <= eps for every set.
+
+    Returns the weights, the iterations each set took and which sets converged.
+    """
+    B, _, n = Q.shape
+    u = u.copy()
     rows = np.arange(B)
     Xinv, g = _exact(Q, u)
     iters = np.zeros(B, dtype=int)
     done = np.zeros(B, dtype=bool)
-    eps_batch = max(eps, _COARSE * d / n)  # the batch stage stops here; the active-set polish finishes
     for it in range(1, max_iter + 1):
         gj_all = np.where(mask, g, -np.inf)
         j = np.argmax(gj_all, axis=1)
@@ -175,9 +215,9 @@ def mvee_batch(
         k = np.argmin(gk_all, axis=1)
         gk = gk_all[rows, k]
         eps_plus, eps_minus = gj / n - 1.0, 1.0 - gk / n
-        done |= np.maximum(eps_plus, eps_minus) <= eps_batch
+        done |= np.maximum(eps_plus, eps_minus) <= eps
         if done.all():
-            break
+            return u, iters, done
         iters[~done] = it
         toward = eps_plus >= eps_minus
         lam_fw = (gj - n) / (n * (gj - 1.0))
@@ -204,31 +244,21 @@ def mvee_batch(
         Xinv = (Xinv - c[:, None, None] * Xq[:, :, None] * Xq[:, None, :]) * inv1[:, None, None]
         if it % 200 == 0:  # refresh against round-off
             Xinv, g = _exact(Q, u)
-    else:
-        raise RuntimeError(f"MVEE did not converge to tol={tol} in {max_iter} iterations")
-
-    out = []
-    for b in range(B):
-        P = Q[b, mask[b], :d]
-        ub, extra = _polish_active_set(Q[b, mask[b]], u[b, mask[b]], eps)
-        iters[b] += extra
-        c = ub @ P
-        M = (P * ub[:, None]).T @ P - np.outer(c, c)
-        A = np.linalg.inv(M) / d
-        # back to the original coordinates: p = shift + scale * p'
-        out.append(Ellipsoid.from_shape(shift[b] + scale[b] * c, A / scale[b] ** 2, int(iters[b]), tol))
-    return out
+    return u, iters, done
 
 
 #: Tolerance of the vectorised first stage; the per-set active-set Newton polish takes it to ``tol``.
 _COARSE = 1e-2
+#: Supports larger than this get up to ``_POLISH_WARMUP`` coordinate steps before the Newton polish.
+_POLISH_MAX_SUPPORT = 400
+_POLISH_WARMUP = 5000
 
 
 def _polish_active_set(Q: np.ndarray, u: np.ndarray, eps: float, max_outer: int = 200) -> tuple[np.ndarray, int]:
     """Finish the dual problem max log det(sum u_i q_i q_i^T), u in the simplex, to accuracy ``eps``.
 
-    Newton steps on the current support S (KKT system with the simplex equality, solved by least
-    squares because the Hessian (K o K) is singular when |S| > n(n+1)/2), a step length that keeps
+    Newton steps on the current support S (KKT system with the simplex equality, a tiny ridge because
+    the Hessian (K o K) is singular when |S| > n(n+1)/2), a step length that keeps
     the weights non-negative (a weight reaching zero leaves S), then the most violated point joins S
     by a Khachiyan step. Stops when g_i <= n (1 + eps) for every point and g_i >= n (1 - eps) on S.
     Returns the weights and the number of Newton steps taken.
@@ -249,7 +279,8 @@ def _polish_active_set(Q: np.ndarray, u: np.ndarray, eps: float, max_outer: int 
             kkt = np.zeros((m + 1, m + 1))
             kkt[:m, :m] = K**2
             kkt[:m, m] = kkt[m, :m] = 1.0
-            step = np.linalg.lstsq(kkt, np.append(gs, 0.0), rcond=None)[0][:m]
+            kkt[:m, :m] += 1e-12 * np.eye(m)  # (K o K) is singular when |S| > n (n + 1) / 2
+            step = np.linalg.solve(kkt, np.append(gs, 0.0))[:m]
             neg = step < 0
             t = min(1.0, float(np.min(-us[neg] / step[neg]))) if neg.any() else 1.0
             f0 = np.linalg.slogdet((Qs * us[:, None]).T @ Qs)[1]
@@ -299,7 +330,7 @@ def khachiyan_plain(points: np.ndarray, tol: float = 1e-7, max_iter: int = 200_0
     Q = np.hstack([P, np.ones((n_pts, 1))])
     u = np.full(n_pts, 1.0 / n_pts)
     eps = tol * d / n
-    for it in range(1, max_iter + 1):
+    for it in range(1, max_iter + 1):  # noqa: B007 (the count is reported)
         X = (Q * u[:, None]).T @ Q
         g = np.einsum("ij,jk,ik->i", Q, np.linalg.inv(X), Q)
         j = int(np.argmax(g))

@@ -147,18 +147,47 @@ def _shared_axes(chain: Chain) -> bool:
     return chain.n_designs == 1 or bool(np.all(chain.omega == chain.omega[:1]))
 
 
+def _cumulative_rotations(chain: Chain, th: np.ndarray) -> list[np.ndarray]:
+    """C_0 = I, C_i = R_1 ... R_i for shared axes and samples ``th`` (N, J): J + 1 arrays (N, 3, 3)."""
+    C = [np.broadcast_to(np.eye(3), (th.shape[0], 3, 3))]
+    for i in range(th.shape[1]):
+        C.append(C[-1] @ rotation_matrix(chain.omega[0, i], th[:, i]))
+    return C
+
+
+def _point_map(C: list[np.ndarray], k: int, rows: slice) -> np.ndarray:
+    """Matrix taking the stacked points (q_1, ..., q_k) to g_{1..k-1}(theta) q_k, shape (N, r, 3k).
+
+    g_{1..k-1} q_k = C_{k-1} q_k + sum_{i<k} (C_{i-1} - C_i) q_i (the PoE is affine in the axis points).
+    """
+    blocks = [C[i][:, rows] - C[i + 1][:, rows] for i in range(k - 1)] + [C[k - 1][:, rows]]
+    return np.concatenate(blocks, axis=-1)
+
+
 def _fk_shared_axes(chain: Chain, th: np.ndarray) -> np.ndarray:
     """FK for designs sharing axes and samples ``th`` (N, J): one (D, 3J+3) x (3J+3, 3N) product."""
     N, J = th.shape
-    A = np.empty((N, 3, J + 1, 3))  # A[n, :, i, :] multiplies point i (the tool is i = J)
-    C = np.broadcast_to(np.eye(3), (N, 3, 3))
-    for i in range(J):
-        Ci = C @ rotation_matrix(chain.omega[0, i], th[:, i])
-        A[:, :, i, :] = C - Ci
-        C = Ci
-    A[:, :, J, :] = C
+    A = _point_map(_cumulative_rotations(chain, th), J + 1, slice(None))  # (N, 3, 3(J+1))
     Q = np.concatenate([chain.point, chain.tool[:, None]], axis=1).reshape(chain.n_designs, 3 * (J + 1))
     return (Q @ A.reshape(N * 3, 3 * (J + 1)).T).reshape(chain.n_designs, N, 3)
+
+
+def joint_heights(chain: Chain, theta: np.ndarray) -> np.ndarray:
+    """z of every joint axis point and of the tool at ``theta``, shape (D, N, J + 1).
+
+    With shared axes and samples this is J + 1 small matrix products (no (D, N, J, 3) temporaries).
+    """
+    th = _theta(chain, theta)
+    if not (th.shape[0] == 1 and _shared_axes(chain)):
+        return joint_positions(chain, th)[..., 2]
+    N, J = th.shape[1], chain.n_joints
+    C = _cumulative_rotations(chain, th[0])
+    pts = np.concatenate([chain.point, chain.tool[:, None]], axis=1)  # (D, J + 1, 3)
+    out = np.empty((chain.n_designs, N, J + 1))
+    for k in range(1, J + 2):
+        A = _point_map(C, k, slice(2, 3))[:, 0]  # (N, 3k)
+        out[:, :, k - 1] = pts[:, :k].reshape(chain.n_designs, 3 * k) @ A.T
+    return out
 
 
 def joint_positions(chain: Chain, theta: np.ndarray) -> np.ndarray:
