@@ -25,6 +25,7 @@ test-slow: $(STAMP)
 bench: $(STAMP)
 	$(PY) bench/kinematics.py
 	$(PY) bench/static_metrics.py
+	$(PY) bench/optimizers.py
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check srl_gym agents design_loop tests bench

@@ -160,7 +160,7 @@ def mvee_batch(
         Q[b, : len(v), :d] = (v - shift[b]) / scale[b]
         mask[b, : len(v)] = True
     Q[..., d] = 1.0
-    u = mask / mask.sum(axis=1, keepdims=True)
+    u = np.stack([_extremal_init(Q[b, :, :d], mask[b]) for b in range(B)])
     eps = tol * d / n  # g <= n (1 + eps)  <=>  (p - c)^T A (p - c) <= 1 + tol
     # Stage 1, all sets together, to a coarse tolerance (or to ``tol`` for sets that get there first).
     u, iters, ok = _wa_ty(Q, mask, u, max(eps, _COARSE * d / n), max_iter)
@@ -313,6 +313,19 @@ def _polish_active_set(Q: np.ndarray, u: np.ndarray, eps: float, max_outer: int 
             u[k] -= mu
             u[u < 1e-14] = 0.0
     raise RuntimeError(f"MVEE active-set polish did not reach eps={eps} in {max_outer} rounds")
+
+
+def _extremal_init(P: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Initial weights on the 2d points extreme along the principal axes (Kumar & Yildirim 2005 start
+    from such a core set): few points carry weight, so few away steps are needed to drop the rest."""
+    idx = np.flatnonzero(valid)
+    V = P[idx]
+    _, _, Wt = np.linalg.svd(V - V.mean(axis=0), full_matrices=False)
+    proj = V @ Wt.T
+    core = np.unique(np.concatenate([np.argmax(proj, axis=0), np.argmin(proj, axis=0)]))
+    u = np.zeros(len(P))
+    u[idx[core]] = 1.0 / len(core)
+    return u
 
 
 def _exact(Q: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
