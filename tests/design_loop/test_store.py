@@ -104,3 +104,18 @@ def test_sigkill_then_resume_gives_the_uninterrupted_result(tmp_path):
     b = json.loads((out / "results.json").read_text())
     for ra, rb in zip(a, b):
         assert ra["best_cost_mean"] == rb["best_cost_mean"] and ra["best_solution"] == rb["best_solution"]
+
+
+def test_compare_cli_writes_tables(tmp_path):
+    from design_loop import compare
+
+    out = tmp_path / "liu"
+    assert compare.main(["--config", "liu2024_tables", "--seeds", "2", "--iterations", "15", "--pop", "12",
+                         "--algorithms", "scahho", "pso", "--workers", "1", "--out", str(out), "--no-progress"]) == 0
+    recs = json.loads((out / "results.json").read_text())
+    assert len(recs) == 3 * 2  # weight ratios x algorithms
+    keys = {"algorithm", "best_cost_mean", "best_cost_std", "best_solution", "conv_iter", "time_per_iter_s",
+            "S_A1", "S_A2", "S_A3", "workspace_area", "satisfies_length_constraint"}
+    assert keys <= set(recs[0])
+    assert (out / "convergence.png").stat().st_size > 10_000 and "Liu Tables" in (out / "results.md").read_text()
+    assert compare.main(["--config", "liu2024_tables", "--algorithms", "scahho", "psoo", "--out", str(out)]) == 2
