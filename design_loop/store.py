@@ -4,7 +4,7 @@ Tables:
 - ``meta``: format marker, schema version, creation time;
 - ``runs``: one row per (study, algorithm, variant, seed) with its config and package versions;
 - ``evaluations``: one row per evaluated point: run, evaluation index, iteration, ask/tell round,
-  x, objectives, cost, status, wall time;
+  x, objectives (float64 bytes), cost, status, wall time;
 - ``iterations``: one row per completed iteration: best cost, best x, evaluations so far, wall time.
 
 Every ask/tell round is written in one transaction, so a study killed at any moment (even SIGKILL)
@@ -42,14 +42,14 @@ CREATE TABLE runs (
 CREATE TABLE evaluations (
     run_id INTEGER NOT NULL REFERENCES runs(run_id), eval_index INTEGER NOT NULL,
     iteration INTEGER NOT NULL, round INTEGER NOT NULL,
-    x TEXT NOT NULL, objectives TEXT, cost REAL, status TEXT NOT NULL, wall_time REAL NOT NULL,
+    x BLOB NOT NULL, objectives BLOB, cost REAL, status TEXT NOT NULL, wall_time REAL NOT NULL,
     PRIMARY KEY (run_id, eval_index)
-);
+) WITHOUT ROWID;
 CREATE TABLE iterations (
     run_id INTEGER NOT NULL REFERENCES runs(run_id), iteration INTEGER NOT NULL,
-    best_cost REAL, best_x TEXT, n_evals INTEGER NOT NULL, wall_time REAL NOT NULL,
+    best_cost REAL, best_x BLOB, n_evals INTEGER NOT NULL, wall_time REAL NOT NULL,
     PRIMARY KEY (run_id, iteration)
-);
+) WITHOUT ROWID;
 """
 
 
@@ -79,12 +79,13 @@ class StoredEval:
     status: str
 
 
-def _dumps(a) -> str | None:
-    return None if a is None else json.dumps(np.asarray(a, dtype=float).tolist())
+def _dumps(a) -> bytes | None:
+    """Vectors are stored as little-endian float64 bytes: exact and compact."""
+    return None if a is None else np.asarray(a, dtype="<f8").tobytes()
 
 
-def _loads(s: str | None) -> np.ndarray | None:
-    return None if s is None else np.asarray(json.loads(s), dtype=float)
+def _loads(b: bytes | None) -> np.ndarray | None:
+    return None if b is None else np.frombuffer(b, dtype="<f8").astype(float)
 
 
 class StudyStore:
@@ -107,6 +108,9 @@ class StudyStore:
             else:
                 self._create()
             self.conn.execute("PRAGMA journal_mode = WAL")
+            # WAL + NORMAL: a committed round survives a killed process (SIGKILL); only an OS crash or
+            # power loss can drop the last rounds, which a resume then recomputes.
+            self.conn.execute("PRAGMA synchronous = NORMAL")
         except sqlite3.DatabaseError as exc:
             self.conn.close()
             raise StoreError(f"{self.path} is not a readable srl-gym study store: {exc}") from exc

@@ -98,7 +98,7 @@ def test_sigkill_then_resume_gives_the_uninterrupted_result(tmp_path):
     assert 150 < n < len(ev_ref), "the study must be killed part-way"
     subprocess.run(_compare_cmd(cfg, out), check=True, env=env, cwd=ROOT, capture_output=True, timeout=600)
     ev, it = _rows(store)
-    assert ev == ev_ref  # every evaluation once, identical x and cost, in order
+    assert ev == ev_ref  # every evaluation once, identical x (float64 bytes) and cost, in order
     assert it == it_ref
     a = json.loads((ref / "results.json").read_text())
     b = json.loads((out / "results.json").read_text())
