@@ -11,6 +11,10 @@ from srl_gym.errors import ConfigError, InvalidDesignError, PhysicsDivergenceErr
 
 __version__ = "0.1.0"
 
+from srl_gym.registration import register_envs  # noqa: E402
+
+register_envs()
+
 __all__ = [
     "SRLDesign",
     "SRLGymError",

@@ -239,8 +239,9 @@ def srl_parts(structure: SRLStructure, design: SRLDesign, mode: Mode, side: Side
     """Every massive part of the SRL: harness base, motor modules, carbon links, end effector.
 
     Link masses follow the link lengths (linear density of Huo Table II); motor masses per joint from
-    Table II. Bodies: ``base`` (at the q1 pivot, fixed to the pelvis) and ``link1..link4`` (origin at
-    joint i; link i runs from joint i to joint i+1 / the tool point along -z at zero configuration).
+    Table II. Bodies: ``base`` (at the q1 pivot, fixed to the pelvis), ``link1..link4`` (origin at
+    joint i; link i runs from joint i to joint i+1 / the tool point along -z at zero configuration) and
+    ``end_effector`` (fixed to link 4, origin on the tool point).
     """
     axes = structure.axes(side)
     tube = structure.link_tube
@@ -258,14 +259,14 @@ def srl_parts(structure: SRLStructure, design: SRLDesign, mode: Mode, side: Side
         parts.append(Part(f"tube{i + 1}", body, m_link, np.array([0.0, 0.0, -0.5 * length]),
                           _tube_inertia(m_link, ro, ri, length)))
     ee = structure.end_effectors[structure.mode(mode).end_effector]
-    l4 = design.link_lengths[3]
+    # The end effector is its own body with its origin on the tool point (the end of link 4).
     if ee.shape == "box":
-        com = np.array([0.0, 0.0, -l4 + 0.5 * ee.size[2]])
+        com = np.array([0.0, 0.0, 0.5 * ee.size[2]])
         inertia = np.diag(_box_diag(ee.mass, ee.size))
     else:
-        com = np.array([0.0, 0.0, -l4])
+        com = np.zeros(3)
         inertia = 0.4 * ee.mass * ee.size[0] ** 2 * np.eye(3)
-    parts.append(Part("end_effector", "link4", ee.mass, com, inertia))
+    parts.append(Part("end_effector", "end_effector", ee.mass, com, inertia))
     return parts
 
 

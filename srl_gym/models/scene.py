@@ -38,6 +38,17 @@ TASKS: MappingProxyType[str, TaskSpec] = MappingProxyType(
     }
 )
 CAMERAS = ("side", "front", "top", "track")
+#: Objects of the grasping task (Huo §IV-B/C-2 used a wide cup and an orange among ten objects):
+#: name -> (geom type, size, mass [kg], rgba). Sizes are geom half-sizes / radii [m].
+GRASP_OBJECTS = {
+    "cup": ("cylinder", (0.045, 0.05), 0.15, (0.95, 0.95, 0.98, 1.0)),
+    "orange": ("sphere", (0.04,), 0.18, (1.0, 0.55, 0.05, 1.0)),
+    "box": ("box", (0.03, 0.03, 0.03), 0.10, (0.2, 0.5, 0.9, 1.0)),
+    "bottle": ("capsule", (0.03, 0.06), 0.25, (0.1, 0.7, 0.3, 1.0)),
+}
+#: Table and shelf of the grasping task, fractions of body height H (top heights) and metres (x, y, size).
+TABLE_TOP_FRACTION = 0.45
+SHELF_TOP_FRACTION = 0.62
 TIMESTEP = 0.002
 
 
@@ -104,13 +115,15 @@ def make_scene(
     *,
     root: RootType | None = None,
     structure: SRLStructure | str = "srl_huo2025",
+    with_srl: bool = True,
 ) -> Scene:
     """Build the scene in memory with ``mujoco.MjSpec`` and compile it.
 
     ``design``: :class:`SRLDesign`, preset name or 5-vector (default ``huo2025_optimal``);
     ``human``: :class:`Human`, :class:`HumanConfig` or config name (default ``healthy_male``);
     ``task``: one of :data:`TASKS` (sets the SRL mode, the human's root joint and the props);
-    ``root``: override the human's root joint (``"free"`` or ``"fixed"``).
+    ``root``: override the human's root joint (``"free"`` or ``"fixed"``); ``with_srl=False`` builds
+    the same scene without the SRL (the unassisted reference of the EMG proxy).
     A compile failure raises :class:`InvalidDesignError` naming the link.
     """
     design = SRLDesign.coerce(design)
@@ -137,17 +150,24 @@ def make_scene(
     seated = task == "sit_to_stand"
     pelvis_pos = np.array([0.0, 0.0, ground_z + hum.pelvis_height])
     pelvis = add_human(spec, spec.worldbody, hum, pelvis_pos, root=root)
-    add_srl(spec, pelvis, design, struct, hum, tspec.mode)
+    if with_srl:
+        add_srl(spec, pelvis, design, struct, hum, tspec.mode)
     _add_cameras(spec, pelvis, hum)
 
     try:
         model = spec.compile()
     except ValueError as exc:  # mujoco reports compile errors as ValueError
         raise InvalidDesignError(f"design {design} does not compile for task {task!r}: {exc}") from exc
-    init_qpos = _initial_qpos(model, hum, struct, design, seated, ground_z)
+    init_qpos = _initial_qpos(model, hum, struct, design, seated, ground_z, with_srl)
     spec.add_key(name="init", qpos=init_qpos)
     model = spec.compile()
-    return Scene(model, design, hum, struct, task, tspec.mode, init_qpos, srl_total_mass(struct, design, tspec.mode))
+    mass = srl_total_mass(struct, design, tspec.mode) if with_srl else 0.0
+    return Scene(model, design, hum, struct, task, tspec.mode, init_qpos, mass)
+
+
+def make_human_scene(human: Human | HumanConfig | str | None, task: Task = "grasp_reach") -> mujoco.MjModel:
+    """The task's scene with the human alone (no SRL)."""
+    return make_scene(None, human, task, with_srl=False).model
 
 
 def _add_world(spec: mujoco.MjSpec, task: str, human: Human) -> float:
@@ -173,11 +193,17 @@ def _add_world(spec: mujoco.MjSpec, task: str, human: Human) -> float:
     ct, ca = WORLD_CONTYPE, WORLD_CONAFFINITY
     H = human.height
     if task == "grasp_reach":
-        top = 0.45 * H  # table top at 0.79 m for 1.75 m
+        top = TABLE_TOP_FRACTION * H  # table top at 0.79 m for 1.75 m
         add_visual_geom(wb, "table", ct, ca, type=GEOM.mjGEOM_BOX, pos=[0.55, -0.25, top - 0.02],
                         size=[0.25, 0.40, 0.02], rgba=[0.55, 0.40, 0.25, 1.0])
         add_visual_geom(wb, "table_leg", ct, ca, type=GEOM.mjGEOM_BOX, pos=[0.55, -0.25, 0.5 * (top - 0.04)],
                         size=[0.04, 0.04, 0.5 * (top - 0.04)], rgba=[0.45, 0.32, 0.2, 1.0])
+        shelf = SHELF_TOP_FRACTION * H  # a shelf to the right, beyond the table
+        add_visual_geom(wb, "shelf", ct, ca, type=GEOM.mjGEOM_BOX, pos=[0.25, -0.85, shelf - 0.015],
+                        size=[0.2, 0.15, 0.015], rgba=[0.6, 0.6, 0.62, 1.0])
+        add_visual_geom(wb, "shelf_post", ct, ca, type=GEOM.mjGEOM_BOX, pos=[0.25, -0.98, 0.5 * shelf],
+                        size=[0.02, 0.02, 0.5 * shelf], rgba=[0.5, 0.5, 0.52, 1.0])
+        _add_grasp_objects(spec)
     elif task == "gait_follow":
         add_visual_geom(wb, "treadmill_deck", ct, ca, type=GEOM.mjGEOM_BOX, pos=[0, 0, 0.5 * deck],
                         size=[0.9, 0.45, 0.5 * deck], rgba=[0.15, 0.15, 0.15, 1.0], friction=[1.0, 0.005, 0.0001])
@@ -188,6 +214,26 @@ def _add_world(spec: mujoco.MjSpec, task: str, human: Human) -> float:
         add_visual_geom(wb, "chair_base", ct, ca, type=GEOM.mjGEOM_BOX, pos=[-0.05, 0, 0.5 * (seat - 0.04)],
                         size=[0.18, 0.2, 0.5 * (seat - 0.04)], rgba=[0.3, 0.22, 0.18, 1.0])
     return deck
+
+
+def grasp_object_park(i: int) -> np.ndarray:
+    """Resting place on the floor, far from everything, of grasp object ``i`` when it is not in use."""
+    return np.array([-1.5, 1.0 + 0.3 * i, 0.1])
+
+
+def _add_grasp_objects(spec: mujoco.MjSpec) -> None:
+    """Free bodies ``object/<name>`` (contact with the world, the SRL, the human and each other)."""
+    types = {"cylinder": GEOM.mjGEOM_CYLINDER, "sphere": GEOM.mjGEOM_SPHERE, "box": GEOM.mjGEOM_BOX,
+             "capsule": GEOM.mjGEOM_CAPSULE}
+    for i, (name, (kind, size, mass, rgba)) in enumerate(GRASP_OBJECTS.items()):
+        b = spec.worldbody.add_body(name=f"object/{name}", pos=grasp_object_park(i))
+        b.add_freejoint(name=f"object/{name}_free")
+        size3 = list(size) + [0.0] * (3 - len(size))
+        g = b.add_geom(name=f"object/{name}_geom", type=types[kind], size=size3, rgba=list(rgba), mass=mass,
+                       friction=[1.0, 0.01, 0.001], condim=4)
+        g.contype = WORLD_CONTYPE
+        g.conaffinity = WORLD_CONAFFINITY
+        b.add_site(name=f"object/{name}_site", pos=[0, 0, 0], size=[0.01, 0, 0], rgba=[1, 1, 0, 0.5], group=3)
 
 
 def _seat_height(human: Human) -> float:
@@ -208,7 +254,8 @@ def _add_cameras(spec: mujoco.MjSpec, pelvis: mujoco.MjsBody, human: Human) -> N
 
 
 def _initial_qpos(
-    model: mujoco.MjModel, human: Human, structure: SRLStructure, design: SRLDesign, seated: bool, ground_z: float
+    model: mujoco.MjModel, human: Human, structure: SRLStructure, design: SRLDesign, seated: bool, ground_z: float,
+    with_srl: bool = True,
 ) -> np.ndarray:
     """Standing posture, SRL at its zero configuration; for sit-to-stand the human sits on the chair
     (hips and knees at 90 deg) and the SRL's foot rests on the floor c in front of the human's feet."""
@@ -225,6 +272,8 @@ def _initial_qpos(
     for side in ("r", "l"):
         for joint, angle in seated.items():  # hands rest above the thighs
             qpos[model.joint(f"human/{joint}_{side}").qposadr[0]] = angle
+    if not with_srl:
+        return qpos
     # Feet are now a thigh length in front of the hips; the SRL contact is c further forward.
     foot_x = thigh.length
     ee = structure.end_effectors[structure.mode("lower").end_effector]

@@ -21,6 +21,9 @@ from srl_gym.robot import Mode, SRLStructure, body_mass_properties, srl_parts
 PREFIX = "srl/"
 MOTOR_RGBA = {"mintasca_pr60_100_80": [0.15, 0.15, 0.18, 1.0], "tmotor_ak70_10": [0.55, 0.1, 0.1, 1.0]}
 TUBE_RGBA = [0.1, 0.1, 0.1, 1.0]
+#: Adhesion force of the pneumatic soft gripper at full pressure [N] (assumption: holds the paper's
+#: objects, a cup or an orange of 0.1-0.3 kg, with a wide margin; Huo gives ~150 kPa, no force).
+GRIPPER_ADHESION_N = 30.0
 
 
 def add_srl(
@@ -82,16 +85,26 @@ def add_srl(
                       group=3)
         parent, offset = body, np.array([0.0, 0.0, -length])
 
-    # End effector on link4: the gripper's tip / the sphere's centre is the tool point (Sum l_i from q1).
+    # End effector: its own body fixed on the tool point (the gripper's tip / the sphere's centre), so
+    # that an adhesion actuator can act on its contacts alone.
     l4 = design.link_lengths[3]
     ee_name = structure.mode(mode).end_effector
+    eb = parent.add_body(name=PREFIX + "end_effector", pos=[0, 0, -l4])
+    set_inertial(eb, *props["end_effector"])
     if ee.shape == "box":
-        add_visual_geom(parent, PREFIX + ee_name, ct, ca, type=GEOM.mjGEOM_BOX, pos=[0, 0, -l4 + 0.5 * ee.size[2]],
-                        size=0.5 * np.asarray(ee.size), rgba=[0.9, 0.9, 0.85, 1.0],
-                        friction=[ee.friction, 0.005, 0.0001])
+        g = add_visual_geom(eb, PREFIX + ee_name, ct, ca, type=GEOM.mjGEOM_BOX, pos=[0, 0, 0.5 * ee.size[2]],
+                            size=0.5 * np.asarray(ee.size), rgba=[0.9, 0.9, 0.85, 1.0],
+                            friction=[ee.friction, 0.02, 0.001])
+        g.condim = 4
+        g.gap = 0.0
+        g.margin = 0.0
+        act = spec.add_actuator(name=PREFIX + "gripper_pressure", target=PREFIX + "end_effector",
+                                trntype=mujoco.mjtTrn.mjTRN_BODY)
+        act.set_to_adhesion(GRIPPER_ADHESION_N)
+        act.ctrlrange = [0.0, 1.0]
+        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
     else:
-        r = ee.size[0]
-        add_visual_geom(parent, PREFIX + ee_name, ct, ca, type=GEOM.mjGEOM_SPHERE, pos=[0, 0, -l4],
-                        size=[r, 0, 0], rgba=[0.1, 0.1, 0.1, 1.0], friction=[ee.friction, 0.02, 0.001])
-    parent.add_site(name=PREFIX + "site_ee", pos=[0, 0, -l4], size=[0.015, 0, 0], rgba=[0.1, 0.3, 1.0, 0.9], group=3)
+        add_visual_geom(eb, PREFIX + ee_name, ct, ca, type=GEOM.mjGEOM_SPHERE, pos=[0, 0, 0],
+                        size=[ee.size[0], 0, 0], rgba=[0.1, 0.1, 0.1, 1.0], friction=[ee.friction, 0.02, 0.001])
+    eb.add_site(name=PREFIX + "site_ee", pos=[0, 0, 0], size=[0.015, 0, 0], rgba=[0.1, 0.3, 1.0, 0.9], group=3)
     return base

@@ -1,0 +1,131 @@
+"""EMG proxy: human joint torques -> activations (fraction of maximal voluntary contraction, 0..1) of
+named muscle groups (``configs/human/muscles.yaml``).
+
+This is a proxy for comparing conditions (with / without the SRL), not a musculoskeletal model.
+Assumptions: each group's torque capacity about a joint is a share of that joint's MVC torque (times
+the side's strength factor) in the direction the group acts, so all agonists at activation 1 give the
+MVC torque; activations solve the static optimisation
+
+    min sum_m a_m^2   subject to   M a = tau,  a >= 0        (M[j, m] = torque of group m at joint j)
+
+(the classic "min sum of squared activations" criterion, e.g. Crowninshield & Brand 1981), then are
+clipped at 1 (a torque the muscles cannot produce saturates). The solution is a = max(0, M^T lam)
+where lam maximises the concave dual lam^T tau - 1/2 ||max(0, M^T lam)||^2; a semismooth Newton
+iteration on lam, warm-started from the previous call, converges in a few steps (an active-set method;
+no generic solver per env step). The right- and left-side groups are suffixed ``_r`` / ``_l`` (a left
+``erector_spinae_l`` bends the trunk left: its sign on the midline bending and rotation joints is
+mirrored).
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from srl_gym.config import load_yaml, resolve_config_path
+from srl_gym.errors import ConfigError
+from srl_gym.human import SIDE_SUFFIX, SIDES, TRUNK_JOINTS, Human
+
+_MIRRORED_MIDLINE = ("lumbar_bend", "lumbar_rot")  # a left-side muscle acts in the opposite direction
+
+
+class EMGProxy:
+    """Muscle-group activations from the joint torques of one :class:`Human`."""
+
+    def __init__(self, human: Human, table: str | os.PathLike = "muscles"):
+        data = load_yaml(resolve_config_path(table, "human"))
+        self.joint_names = tuple(human.joints)
+        jidx = {n: i for i, n in enumerate(self.joint_names)}
+        cols, names = [], []
+
+        def column(spec: dict, side: str | None, name: str) -> np.ndarray:
+            col = np.zeros(len(self.joint_names))
+            for base, pair in spec.items():
+                if not (isinstance(pair, list) and len(pair) == 2 and pair[0] in (-1, 1) and 0 < pair[1] <= 1):
+                    raise ConfigError(f"{table}: {name}.{base} must be [sign (+1/-1), share in (0, 1]], got {pair!r}")
+                sign, share = pair
+                midline = base in TRUNK_JOINTS
+                jn = base if midline or side is None else base + SIDE_SUFFIX[side]
+                if jn not in jidx:
+                    raise ConfigError(f"{table}: muscle {name} acts on unknown joint {base!r}")
+                if midline and side == "left" and base in _MIRRORED_MIDLINE:
+                    sign = -sign
+                j = human.joints[jn]
+                mvc = j.torque_limits[1] if sign > 0 else j.torque_limits[0]
+                col[jidx[jn]] = sign * share * mvc
+            return col
+
+        for name, spec in (data.get("per_side") or {}).items():
+            for side in SIDES:
+                names.append(name + SIDE_SUFFIX[side])
+                cols.append(column(spec, side, name))
+        for name, spec in (data.get("midline") or {}).items():
+            names.append(name)
+            cols.append(column(spec, None, name))
+        self.muscle_names = tuple(names)
+        self.M = np.stack(cols, axis=1)  # (n_joints, n_muscles)  [N m per unit activation]
+        for j, jn in enumerate(self.joint_names):
+            if not (self.M[j] > 0).any() or not (self.M[j] < 0).any():
+                raise ConfigError(f"{table}: joint {jn} needs muscles acting in both directions")
+        self._lam = np.zeros(len(self.joint_names))
+        self._ridge = 1e-9 * float(np.trace(self.M @ self.M.T)) / len(self.M)
+        self._outer = np.einsum("jm,km->mjk", self.M, self.M).reshape(self.M.shape[1], -1)
+
+    def index(self, name: str) -> int:
+        return self.muscle_names.index(name)
+
+    def activations(self, tau: np.ndarray, tol: float = 1e-9, max_iter: int = 50) -> np.ndarray:
+        """Activations (..., n_muscles) in [0, 1] for joint torques tau (..., n_joints) [N m].
+
+        A single torque vector warm-starts from the previous call (env steps); a batch (offline
+        analysis over time) is solved in one vectorised iteration.
+        """
+        tau = np.asarray(tau, dtype=float)
+        if tau.shape[-1] != len(self.joint_names):
+            raise ValueError(f"expected {len(self.joint_names)} joint torques, got {tau.shape[-1]}")
+        if not np.isfinite(tau).all():
+            raise ValueError("joint torques contain NaN or inf")
+        if tau.ndim == 1:
+            self._lam = self._solve(tau[None], self._lam[None], tol, max_iter)[0]
+            return np.minimum(np.maximum(self._lam @ self.M, 0.0), 1.0)
+        T = tau.reshape(-1, tau.shape[-1])
+        lam = self._solve(T, np.zeros_like(T), tol, max_iter)
+        a = np.minimum(np.maximum(lam @ self.M, 0.0), 1.0)
+        return a.reshape(tau.shape[:-1] + (len(self.muscle_names),))
+
+    def _solve(self, T: np.ndarray, lam: np.ndarray, tol: float, max_iter: int) -> np.ndarray:
+        """Semismooth Newton ascent on the dual, batched over the rows of T that have not converged."""
+        M, MT = self.M, self.M.T
+        J = len(M)
+        eye = self._ridge * np.eye(J)
+        scale = tol * np.maximum(np.abs(T).max(axis=1), 1.0)
+        lam = lam.copy()
+        rows = np.arange(len(T))
+        for _ in range(max_iter):
+            Tr, lr = T[rows], lam[rows]
+            z = lr @ M
+            a = np.maximum(z, 0.0)
+            g = Tr - a @ MT
+            open_ = np.abs(g).max(axis=1) > scale[rows]
+            if not open_.any():
+                break
+            rows, Tr, lr, z, a, g = rows[open_], Tr[open_], lr[open_], z[open_], a[open_], g[open_]
+            # H = M diag(active) M^T per row: one product with the outer products of M's columns
+            H = ((z >= 0).astype(float) @ self._outer).reshape(len(rows), J, J) + eye  # z = 0 counts as active
+            step = np.linalg.solve(H, g[..., None])[..., 0]
+            d0 = np.einsum("nj,nj->n", lr, Tr) - 0.5 * np.einsum("nm,nm->n", a, a)
+            t = np.ones(len(rows))
+            for _ in range(30):  # backtracking on the concave dual (full steps almost always pass)
+                cand = lr + t[:, None] * step
+                ac = np.maximum(cand @ M, 0.0)
+                d1 = np.einsum("nj,nj->n", cand, Tr) - 0.5 * np.einsum("nm,nm->n", ac, ac)
+                bad = d1 < d0 - 1e-12 * np.abs(d0)
+                if not bad.any():
+                    break
+                t = np.where(bad, 0.5 * t, t)
+            lam[rows] = lr + t[:, None] * step
+        return lam
+
+    def as_dict(self, a: np.ndarray) -> dict[str, float]:
+        return {n: float(v) for n, v in zip(self.muscle_names, a)}

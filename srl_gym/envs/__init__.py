@@ -1,0 +1,1 @@
+"""Gymnasium environments of srl-gym (registered in :mod:`srl_gym.registration`)."""

@@ -1,0 +1,269 @@
+"""Base class of the srl-gym MuJoCo environments (Gymnasium v5 conventions, DESIGN.md decision 4).
+
+Subclasses choose the scene task, the SRL action channels, the observation and the reward; the base
+class builds the model in memory, scales actions in [-1, 1] to the motors, drives the human with a
+strength-limited posture controller, checks the physics after every step, computes the EMG proxy
+(with and without the SRL) and renders.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from srl_gym.design import DESIGN_LB, DESIGN_UB, SRLDesign
+from srl_gym.emg import EMGProxy
+from srl_gym.human import Human, HumanConfig, make_human
+from srl_gym.models import make_scene
+
+#: MuJoCo warnings that mean the simulation can no longer be trusted.
+DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
+                       mujoco.mjtWarning.mjWARN_BADQVEL)
+#: Reward given on the step a simulation diverges (finite, so learning code does not break).
+DIVERGENCE_REWARD = -10.0
+
+
+class SRLBaseEnv(gym.Env):
+    """Common machinery; see the subclasses for the spec sheet of each task."""
+
+    metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 50}
+    task: str = "grasp_reach"
+    env_id: str = "srl_gym/SRLBase"
+
+    def __init__(
+        self,
+        design: SRLDesign | str | np.ndarray | list | None = None,
+        human: Human | HumanConfig | str | None = None,
+        frame_skip: int = 10,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 480,
+        camera_name: str = "track",
+        randomize_design: bool = False,
+        design_in_obs: bool = False,
+        human_bandwidth_hz: float = 2.0,
+        human_damping_ratio: float = 1.0,
+    ):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"{self.env_id}: render_mode {render_mode!r} is not one of {self.metadata['render_modes']}")
+        if int(frame_skip) < 1:
+            raise ValueError(f"{self.env_id}: frame_skip must be >= 1, got {frame_skip}")
+        self.frame_skip = int(frame_skip)
+        self.render_mode = render_mode
+        self.width, self.height, self.camera_name = int(width), int(height), camera_name
+        self.randomize_design = bool(randomize_design)
+        self.design_in_obs = bool(design_in_obs)
+        self.human_bandwidth = 2.0 * np.pi * float(human_bandwidth_hz)
+        self.human_zeta = float(human_damping_ratio)
+        self.human: Human = make_human(human)
+        self._base_design = SRLDesign.coerce(design)
+        self._renderer = None
+        self._viewer = None
+        self._build(self._base_design)
+        self.emg_proxy = EMGProxy(self.human)
+        self._build_reference_model()
+        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
+
+    # ---------------------------------------------------------------------------------- model
+    def _build(self, design: SRLDesign) -> None:
+        self.scene = make_scene(design, self.human, self.task)
+        self.design = design
+        self.model = self.scene.model
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        names = [m.joint(i).name for i in range(m.njnt)]
+        self._human_joints = [n for n in names if n.startswith("human/") and n != "human/root"]
+        self._human_qadr = np.array([m.joint(n).qposadr[0] for n in self._human_joints])
+        self._human_vadr = np.array([m.joint(n).dofadr[0] for n in self._human_joints])
+        self._human_act = np.array([m.actuator(n + "_motor").id for n in self._human_joints])
+        self._human_lim = m.actuator_ctrlrange[self._human_act].copy()
+        self._srl_joints = [n for n in names if n.startswith("srl/")]
+        self._srl_qadr = np.array([m.joint(n).qposadr[0] for n in self._srl_joints])
+        self._srl_vadr = np.array([m.joint(n).dofadr[0] for n in self._srl_joints])
+        self._srl_act = np.array([m.actuator(n + "_motor").id for n in self._srl_joints])
+        self._srl_peak = m.actuator_ctrlrange[self._srl_act, 1].copy()
+        self._human_ref = m.key_qpos[0][self._human_qadr].copy()
+        self._setup_task()
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def _build_reference_model(self) -> None:
+        """The same human without the SRL, for the unassisted EMG reference (inverse dynamics)."""
+        from srl_gym.models.scene import make_human_scene
+
+        self._ref_model = make_human_scene(self.human, self.task)
+        self._ref_data = mujoco.MjData(self._ref_model)
+        rm = self._ref_model
+        self._ref_qadr = np.array([rm.joint(n).qposadr[0] for n in self._human_joints])
+        self._ref_vadr = np.array([rm.joint(n).dofadr[0] for n in self._human_joints])
+        root = [i for i in range(rm.njnt) if rm.joint(i).name == "human/root"]
+        self._ref_root = (rm.joint(root[0]).qposadr[0], rm.joint(root[0]).dofadr[0]) if root else None
+        m = self.model
+        self._root = (m.joint("human/root").qposadr[0], m.joint("human/root").dofadr[0]) if "human/root" in [
+            m.joint(i).name for i in range(m.njnt)] else None
+
+    @property
+    def dt(self) -> float:
+        return self.model.opt.timestep * self.frame_skip
+
+    # ---------------------------------------------------------------------------------- to implement
+    def _setup_task(self) -> None:
+        """Task-specific indices after a (re)build."""
+
+    def _reset_task(self) -> None:
+        """Task-specific initial state (uses ``self.np_random``)."""
+
+    def _apply_action(self, action: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def _get_obs(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def _get_rew(self, action: np.ndarray) -> tuple[float, dict[str, float]]:
+        raise NotImplementedError
+
+    def _terminated(self) -> bool:
+        return False
+
+    def _task_info(self) -> dict[str, Any]:
+        return {}
+
+    # ---------------------------------------------------------------------------------- helpers
+    def _design_obs(self) -> np.ndarray:
+        return ((self.design.to_vector() - DESIGN_LB) / (DESIGN_UB - DESIGN_LB)).astype(np.float64)
+
+    def _observation_space(self, n: int) -> spaces.Box:
+        n = n + (5 if self.design_in_obs else 0)
+        return spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float64)
+
+    def _srl_torques(self, a: np.ndarray) -> np.ndarray:
+        """Normalised actions in [-1, 1] -> joint torques within the motors' peak torques."""
+        return np.clip(a, -1.0, 1.0) * self._srl_peak
+
+    def _human_gains(self) -> None:
+        """Per-joint PD gains of the posture controller from the joint-space inertia at the start posture:
+        kp = w^2 I, kd = 2 zeta w I (a critically damped second-order response of bandwidth w)."""
+        mujoco.mj_forward(self.model, self.data)
+        full = np.zeros((self.model.nv, self.model.nv))
+        mujoco.mj_fullM(self.model, self.data, full)  # (mujoco >= 3.3 keeps M sparse; no data.qM)
+        inertia = np.diag(full)[self._human_vadr]
+        w = self.human_bandwidth
+        self._kp = w**2 * inertia
+        self._kd = 2.0 * self.human_zeta * w * inertia
+
+    def _human_control(self) -> np.ndarray:
+        """Posture-holding human: PD to the reference plus gravity/bias compensation, within strength
+        (MVC torque x strength factor per direction)."""
+        d = self.data
+        q = d.qpos[self._human_qadr]
+        qd = d.qvel[self._human_vadr]
+        tau = self._kp * (self._human_ref - q) - self._kd * qd + d.qfrc_bias[self._human_vadr]
+        return np.clip(tau, self._human_lim[:, 0], self._human_lim[:, 1])
+
+    def _emg(self) -> tuple[np.ndarray, np.ndarray]:
+        """EMG proxy from the human's actual actuator torques, and from the torques the same motion
+        needs without the SRL (inverse dynamics of the human-only model)."""
+        d = self.data
+        tau = d.actuator_force[self._human_act]
+        a = self.emg_proxy.activations(tau)
+        rd = self._ref_data
+        rd.qpos[self._ref_qadr] = d.qpos[self._human_qadr]
+        rd.qvel[self._ref_vadr] = d.qvel[self._human_vadr]
+        rd.qacc[self._ref_vadr] = d.qacc[self._human_vadr]
+        if self._root is not None and self._ref_root is not None:
+            qa, va = self._root
+            rqa, rva = self._ref_root
+            rd.qpos[rqa : rqa + 7] = d.qpos[qa : qa + 7]
+            rd.qvel[rva : rva + 6] = d.qvel[va : va + 6]
+            rd.qacc[rva : rva + 6] = d.qacc[va : va + 6]
+        mujoco.mj_inverse(self._ref_model, rd)
+        passive = rd.qfrc_passive[self._ref_vadr]
+        tau_ref = np.clip(rd.qfrc_inverse[self._ref_vadr] - passive, self._human_lim[:, 0], self._human_lim[:, 1])
+        a_ref = self.emg_proxy.activations(tau_ref)
+        return a, a_ref
+
+    def _diverged(self) -> bool:
+        d = self.data
+        bad = any(d.warning[w].number > 0 for w in DIVERGENCE_WARNINGS)
+        return bad or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all())
+
+    # ---------------------------------------------------------------------------------- gym API
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        if self.randomize_design:
+            x = self.np_random.uniform(DESIGN_LB, DESIGN_UB)
+            self._build(SRLDesign.from_vector(x))
+        mujoco.mj_resetDataKeyframe(self.model, self.data, 0)
+        self._reset_task()
+        self._human_gains()
+        mujoco.mj_forward(self.model, self.data)
+        self.emg_proxy._lam[:] = 0.0
+        obs = self._get_obs()
+        if self.render_mode == "human":
+            self.render()
+        return obs, {"design": self.design.to_vector(), **self._task_info()}
+
+    def step(self, action):
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"{self.env_id}: action must have shape {self.action_space.shape}, got {a.shape}")
+        if not np.isfinite(a).all():
+            raise ValueError(f"{self.env_id}: action contains NaN or inf: {a.tolist()}")
+        d = self.data
+        d.ctrl[self._human_act] = self._human_control()
+        self._apply_action(a)
+        mujoco.mj_step(self.model, d, nstep=self.frame_skip)
+        if self._diverged():
+            for w in DIVERGENCE_WARNINGS:
+                d.warning[w].number = 0
+            obs = np.nan_to_num(self._get_obs(), nan=0.0, posinf=0.0, neginf=0.0)
+            info = {"physics_diverged": True, "reward_diverged": DIVERGENCE_REWARD}
+            return obs, float(DIVERGENCE_REWARD), True, False, info
+        mujoco.mj_rnePostConstraint(self.model, d)
+        reward, terms = self._get_rew(a)
+        emg, emg_ref = self._emg()
+        info = {
+            **terms,
+            "physics_diverged": False,
+            "emg": self.emg_proxy.as_dict(emg),
+            "emg_unassisted": self.emg_proxy.as_dict(emg_ref),
+            **self._task_info(),
+        }
+        if self.render_mode == "human":
+            self.render()
+        return self._get_obs(), float(reward), bool(self._terminated()), False, info
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn(f"{self.env_id}: render() called without a render_mode")
+            return None
+        if self.render_mode == "human":
+            if self._viewer is None:
+                if not os.environ.get("DISPLAY") and os.environ.get("MUJOCO_GL", "") in ("egl", "osmesa"):
+                    raise RuntimeError(f"{self.env_id}: render_mode='human' needs a display; use 'rgb_array'")
+                import mujoco.viewer
+
+                self._viewer = mujoco.viewer.launch_passive(self.model, self.data)
+            self._viewer.sync()
+            return None
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.model, height=self.height, width=self.width)
+        if self.render_mode == "depth_array":
+            self._renderer.enable_depth_rendering()
+        self._renderer.update_scene(self.data, camera=self.camera_name)
+        img = self._renderer.render()
+        return img.copy()
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None

@@ -1,0 +1,20 @@
+"""Gymnasium registration of every srl-gym env id (string entry points; episode limits live here).
+
+Registration runs when ``srl_gym`` is imported; ``gym.make("srl_gym:srl_gym/GraspReach-v0")`` imports
+the package for the caller (Gymnasium 1.x has no entry-point plugins).
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+
+#: id -> (entry point, max_episode_steps)
+ENVS = {
+    "srl_gym/GraspReach-v0": ("srl_gym.envs.grasp_reach:GraspReachEnv", 200),
+}
+
+
+def register_envs() -> None:
+    for env_id, (entry, steps) in ENVS.items():
+        if env_id not in gym.registry:
+            gym.register(id=env_id, entry_point=entry, max_episode_steps=steps)
