@@ -10,7 +10,7 @@ import gymnasium as gym
 
 #: id -> (entry point, max_episode_steps)
 ENVS = {
-    "srl_gym/GraspReach-v0": ("srl_gym.envs.grasp_reach:GraspReachEnv", 200),
+    "srl_gym/GraspReach-v0": ("srl_gym.envs.grasp_reach:GraspReachEnv", 300),
 }
 
 

@@ -35,4 +35,4 @@ phi:                        # eqs. (1)-(4): d_i = (f_i - ideal_i) / scale_i, Phi
   ideal: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0]
   # scale_i = median |f_i - PF_i| over 256 uniform random designs (seed 0), from
   # `python -m design_loop.metrics --calibrate`; rerun it after changing the human, robot or workspaces.
-  scale: [0.7275, 0.2676, 4.221, 0.1765, 0.4554, 0.0167, 1.879, 0.1084, 76.06, 0.1038, 1.205]
+  scale: [0.6079, 0.1083, 4.333, 0.1556, 0.4554, 0.0167, 1.879, 0.1084, 76.06, 0.1038, 1.205]

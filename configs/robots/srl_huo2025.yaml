@@ -11,7 +11,7 @@ mount:                        # position of the q1 pivot relative to the human's
   lateral_clearance: 0.08     # assumption: beyond half the bitrochanteric width (motor module clears the hip)
   height_above_hip: 0.07      # assumption: above the pelvis; 1.75 m human -> pivot ~1.00 m above floor
 joints:                       # proximal to distal; axis at zero configuration in the mount frame
-  - {name: q1, axis: [-1, 0, 0], range_deg: [-30, 120], motor: mintasca_pr60_100_80}  # abduct the whole limb outward
+  - {name: q1, axis: [-1, 0, 0], range_deg: [-30, 150], motor: mintasca_pr60_100_80}  # abduct the whole limb outward
   - {name: q2, axis: [0, -1, 0], range_deg: [-60, 150], motor: mintasca_pr60_100_80}  # lower mode: hip, + = forward
   - {name: q3, axis: [0, -1, 0], range_deg: [-135, 135], motor: tmotor_ak70_10}       # lower mode: knee
   - {name: q4, axis: [-1, 0, 0], range_deg: [-120, 120], motor: tmotor_ak70_10}       # distal deviation

@@ -10,15 +10,17 @@ from srl_gym.envs.base import SRLBaseEnv
 from srl_gym.models.scene import GRASP_OBJECTS, SHELF_TOP_FRACTION, TABLE_TOP_FRACTION, grasp_object_park
 
 #: Placement regions (x, y ranges in the world [m]; the human stands at the origin facing +x, the SRL
-#: is on the right, -y). The table's far half and the shelf are beyond the standing human's reach.
+#: is on the right, -y). The table's far half and the low shelf (0.53 m high, to the front right) are
+#: beyond the reach of the standing human's hand.
 REGIONS = {
-    "table": ((0.35, 0.75), (-0.60, 0.00)),
-    "shelf": ((0.12, 0.38), (-0.95, -0.76)),
+    "table": ((0.35, 0.72), (-0.60, -0.15)),
+    "shelf": ((0.38, 0.62), (-0.95, -0.79)),
 }
 
 
-#: SRL joint angles at the start of an episode [rad]: q1 abducts the straight limb to horizontal.
-READY_POSTURE = np.array([np.pi / 2, 0.0, 0.0, 0.0])
+#: SRL joint angles at the start of an episode [rad]: q1 lifts the straight limb to horizontal, q2 turns
+#: it forward: the limb points straight ahead at waist height, above the table and its objects.
+READY_POSTURE = np.array([np.pi / 2, np.pi / 2, 0.0, 0.0])
 
 
 def object_half_height(name: str) -> float:
@@ -77,7 +79,7 @@ class GraspReachEnv(SRLBaseEnv):
         self,
         objects: tuple[str, ...] = ("cup", "orange", "box", "bottle"),
         placement: str = "table",
-        lift_height: float = 0.08,
+        lift_height: float = 0.05,
         hold_time: float = 0.5,
         reach_weight: float = 1.0,
         grasp_weight: float = 1.0,
@@ -134,8 +136,8 @@ class GraspReachEnv(SRLBaseEnv):
         self.data.qpos[a : a + 3] = pos
         yaw = rng.uniform(-np.pi, np.pi)
         self.data.qpos[a + 3 : a + 7] = [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
-        # ready posture: the limb raised straight out to the side at waist height (clear of the table and
-        # the shelf for every design), plus small joint noise as Gymnasium's MuJoCo envs do
+        # ready posture (limb straight ahead at waist height, above the table and its objects) plus small
+        # joint noise, as Gymnasium's MuJoCo envs do
         self.data.qpos[self._srl_qadr] = READY_POSTURE + rng.uniform(-0.02, 0.02, len(self._srl_qadr))
         self.start_height = pos[2]
         self.region = region

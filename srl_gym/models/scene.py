@@ -44,11 +44,11 @@ GRASP_OBJECTS = {
     "cup": ("cylinder", (0.045, 0.05), 0.15, (0.95, 0.95, 0.98, 1.0)),
     "orange": ("sphere", (0.04,), 0.18, (1.0, 0.55, 0.05, 1.0)),
     "box": ("box", (0.03, 0.03, 0.03), 0.10, (0.2, 0.5, 0.9, 1.0)),
-    "bottle": ("capsule", (0.03, 0.06), 0.25, (0.1, 0.7, 0.3, 1.0)),
+    "bottle": ("cylinder", (0.035, 0.06), 0.30, (0.1, 0.7, 0.3, 1.0)),
 }
-#: Table and shelf of the grasping task, fractions of body height H (top heights) and metres (x, y, size).
+#: Table and low shelf (cabinet) of the grasping task: top heights as fractions of body height H.
 TABLE_TOP_FRACTION = 0.45
-SHELF_TOP_FRACTION = 0.62
+SHELF_TOP_FRACTION = 0.30
 TIMESTEP = 0.002
 
 
@@ -198,11 +198,9 @@ def _add_world(spec: mujoco.MjSpec, task: str, human: Human) -> float:
                         size=[0.25, 0.40, 0.02], rgba=[0.55, 0.40, 0.25, 1.0])
         add_visual_geom(wb, "table_leg", ct, ca, type=GEOM.mjGEOM_BOX, pos=[0.55, -0.25, 0.5 * (top - 0.04)],
                         size=[0.04, 0.04, 0.5 * (top - 0.04)], rgba=[0.45, 0.32, 0.2, 1.0])
-        shelf = SHELF_TOP_FRACTION * H  # a shelf to the right, beyond the table
-        add_visual_geom(wb, "shelf", ct, ca, type=GEOM.mjGEOM_BOX, pos=[0.25, -0.85, shelf - 0.015],
-                        size=[0.2, 0.15, 0.015], rgba=[0.6, 0.6, 0.62, 1.0])
-        add_visual_geom(wb, "shelf_post", ct, ca, type=GEOM.mjGEOM_BOX, pos=[0.25, -0.98, 0.5 * shelf],
-                        size=[0.02, 0.02, 0.5 * shelf], rgba=[0.5, 0.5, 0.52, 1.0])
+        shelf = SHELF_TOP_FRACTION * H  # a low cabinet to the front right, below the standing hand's reach
+        add_visual_geom(wb, "shelf", ct, ca, type=GEOM.mjGEOM_BOX, pos=[0.5, -0.87, 0.5 * shelf],
+                        size=[0.17, 0.13, 0.5 * shelf], rgba=[0.6, 0.6, 0.62, 1.0])
         _add_grasp_objects(spec)
     elif task == "gait_follow":
         add_visual_geom(wb, "treadmill_deck", ct, ca, type=GEOM.mjGEOM_BOX, pos=[0, 0, 0.5 * deck],

@@ -24,6 +24,8 @@ TUBE_RGBA = [0.1, 0.1, 0.1, 1.0]
 #: Adhesion force of the pneumatic soft gripper at full pressure [N] (assumption: holds the paper's
 #: objects, a cup or an orange of 0.1-0.3 kg, with a wide margin; Huo gives ~150 kPa, no force).
 GRIPPER_ADHESION_N = 30.0
+#: Distance from which the soft gripper's adhesion takes hold [m] (assumption).
+GRIPPER_REACH_M = 0.01
 
 
 def add_srl(
@@ -96,8 +98,10 @@ def add_srl(
                             size=0.5 * np.asarray(ee.size), rgba=[0.9, 0.9, 0.85, 1.0],
                             friction=[ee.friction, 0.02, 0.001])
         g.condim = 4
-        g.gap = 0.0
-        g.margin = 0.0
+        # the soft fingers conform to the object: adhesion acts from 1 cm away (MuJoCo: contacts inside
+        # margin - gap exert no collision force, adhesion acts on every contact in the margin)
+        g.margin = GRIPPER_REACH_M
+        g.gap = GRIPPER_REACH_M
         act = spec.add_actuator(name=PREFIX + "gripper_pressure", target=PREFIX + "end_effector",
                                 trntype=mujoco.mjtTrn.mjTRN_BODY)
         act.set_to_adhesion(GRIPPER_ADHESION_N)

@@ -1,0 +1,212 @@
+"""Scripted controllers with SB3's ``predict()`` signature (``PolicyPredictor``), so
+``stable_baselines3.common.evaluation.evaluate_policy`` treats them like learned policies.
+
+They are *privileged*: built around one env, they read its model and state (the analytic kinematics
+of the current design, the object pose), as classical model-based controllers would.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from srl_gym.kinematics import current_axes, joint_positions, srl_chain
+
+
+class ScriptedPolicy:
+    """Base: ``predict(obs) -> (action, state)`` for a single env (batched obs of one row accepted)."""
+
+    def __init__(self, env):
+        self.env = env.unwrapped if hasattr(env, "unwrapped") else env
+
+    def reset(self) -> None:
+        """Called at episode start (``episode_start`` of predict)."""
+
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
+        obs = np.asarray(observation)
+        batched = obs.ndim == 2
+        if batched and obs.shape[0] != 1:
+            raise ValueError(f"{type(self).__name__} drives one env; got a batch of {obs.shape[0]} observations")
+        if episode_start is not None and np.any(episode_start):
+            self.reset()
+        action = self._act(obs[0] if batched else obs)
+        return (action[None] if batched else action), state
+
+    def _act(self, obs: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+
+def joint_inertia(model, data, dofs: np.ndarray) -> np.ndarray:
+    """Diagonal of the joint-space inertia matrix at ``dofs`` (for inertia-scaled PD gains)."""
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    return np.diag(full)[dofs]
+
+
+class IKGraspAgent(ScriptedPolicy):
+    """Reach-and-grasp for GraspReach: damped-least-squares IK on the SRL's analytic kinematics, PID
+    torques with gravity compensation, gripper pressure on contact, then lift.
+
+    Phases: well above the object (``high``) -> just above it (``approach``) -> onto its top
+    (``descend``) -> pressure on, hold (``grip``) -> up by the env's lift height plus a margin (``lift``). The lifted posture is planned
+    globally (nearest Monte-Carlo samples of the workspace, refined), the approach and grasp postures
+    by local IK from it; the controller moves between them with a rate-limited set point.
+    """
+
+    def __init__(self, env, bandwidth_hz: float = 2.0, clearance: float = 0.06, grip_time: float = 0.2,
+                 orientation_weight: float = 0.3, max_speed: float = 1.2, line_speed: float = 0.2):
+        super().__init__(env)
+        self.max_speed, self.line_speed = max_speed, line_speed
+        self.w = 2 * np.pi * bandwidth_hz
+        self.clearance, self.grip_time, self.orientation_weight = clearance, grip_time, orientation_weight
+        self._design = None
+        self.reset()
+
+    def reset(self) -> None:
+        self.phase = "high"
+        self.t_phase = 0.0
+        self.q_des = None
+        self.q_cmd = None
+        self.q_plan = None
+        self._line = None
+        self.integral = np.zeros(4)
+        self.lift_target = None
+
+    def _chain(self):
+        e = self.env
+        if self._design is not e.design:
+            self._design = e.design
+            self.chain = srl_chain(e.design, e.scene.structure, e.human, "upper")
+            self._world = np.array([0.0, 0.0, e.human.pelvis_height])
+        return self.chain
+
+    def ik(self, target: np.ndarray, q0: np.ndarray, iters: int = 8, damping: float = 0.05) -> np.ndarray:
+        """Joint angles putting the tip on ``target`` (world), last link pointing down as a soft goal.
+
+        Damped least squares on the analytic point Jacobian; the last link's direction v (Jacobian rows
+        omega'_k x v: every joint turns it) is pulled down in the null space of the position task.
+        Warm-started from the previous solution, so a few iterations per step suffice.
+        """
+        ch = self._chain()
+        q = q0.copy()
+        down = np.array([0.0, 0.0, -1.0])
+        for _ in range(iters):
+            jp = joint_positions(ch, q[None])[0, 0]
+            v = jp[-1] - jp[-2]
+            v = v / np.linalg.norm(v)
+            w = current_axes(ch, q[None])[0, 0]  # (4, 3)
+            J = np.cross(w, jp[-1] - jp[:-1]).T  # (3, 4) point Jacobian
+            Jd = np.cross(w, v).T  # (3, 4) direction Jacobian
+            err = target - (jp[-1] + self._world)
+            J_pinv = J.T @ np.linalg.inv(J @ J.T + damping**2 * np.eye(3))
+            dq = J_pinv @ err  # position first
+            null = np.eye(len(q)) - J_pinv @ J  # the orientation goal acts in the null space only
+            mid = 0.5 * (ch.lower + ch.upper)
+            span = ch.upper - ch.lower
+            away = -(q - mid) / span**2  # gradient of the distance from the middle of the ranges
+            dq = dq + null @ (self.orientation_weight * (Jd.T @ (down - v)) + 0.05 * away)
+            q = np.clip(q + np.clip(dq, -0.3, 0.3), ch.lower, ch.upper)
+            if np.linalg.norm(err) < 1e-4:
+                break
+        return q
+
+    def plan(self, target: np.ndarray, q_now: np.ndarray, k: int = 12) -> np.ndarray:
+        """Global IK: refine the ``k`` Monte-Carlo samples whose tips are nearest ``target`` and keep the
+        accurate solution whose last link points most downward (approach from above); deterministic."""
+        ch = self._chain()
+        if getattr(self, "_samples_for", None) is not ch:
+            rng = np.random.default_rng(0)
+            q_s = ch.sample(40_000, rng)
+            jp = joint_positions(ch, q_s)[0] + self._world
+            # keep postures that reach from above: every joint above the target's surface + clearance
+            self._q_samples, self._jp = q_s, jp
+            self._samples_for = ch
+        high = np.all(self._jp[:, :-1, 2] >= target[2] - 0.02, axis=1)
+        pool = np.flatnonzero(high) if high.sum() >= k else np.arange(len(self._q_samples))
+        near = pool[np.argsort(np.linalg.norm(self._jp[pool, -1] - target, axis=1))[:k]]
+        best, best_score = q_now, np.inf
+        for i in near:
+            q = self.ik(target, self._q_samples[i], iters=40)
+            jp = joint_positions(ch, q[None])[0, 0]
+            err = np.linalg.norm(jp[-1] + self._world - target)
+            v = (jp[-1] - jp[-2]) / np.linalg.norm(jp[-1] - jp[-2])
+            margin = np.min(np.minimum(q - ch.lower, ch.upper - q) / (ch.upper - ch.lower))
+            # accurate first; then gripper pointing down and away from joint limits
+            score = err + (0.02 * (1.0 + v[2]) + 0.05 * max(0.0, 0.1 - margin) if err < 0.005 else 1.0)
+            if score < best_score:
+                best, best_score = q, score
+        return best
+
+    def _reach(self, target: np.ndarray, q0: np.ndarray) -> np.ndarray:
+        """Local IK from ``q0`` (its residual is kept in ``reach_error``)."""
+        q = self.ik(target, q0, iters=100)
+        self.reach_error = np.linalg.norm(joint_positions(self._chain(), q[None])[0, 0, -1] + self._world - target)
+        return q
+
+    def _act(self, obs: np.ndarray) -> np.ndarray:
+        from srl_gym.envs.grasp_reach import object_half_height
+
+        e = self.env
+        d = e.data
+        q = d.qpos[e._srl_qadr].copy()
+        qd = d.qvel[e._srl_vadr].copy()
+        obj = d.xpos[e._obj_body[e.target]].copy()
+        top = obj + np.array([0.0, 0.0, object_half_height(e.target)])
+        touching = obs[19] > 0.5
+        tip = d.site_xpos[e._ee_site]
+        self.t_phase += e.dt
+        pressure = -1.0
+        phase0 = self.phase
+        if self.phase == "high":  # well above the object first, so the limb clears table and object
+            target = top + np.array([0.0, 0.0, self.clearance + 0.15])
+            if np.linalg.norm(tip - target) < 0.04 or self.t_phase > 2.5:
+                self.phase, self.t_phase = "approach", 0.0
+        if self.phase == "approach":
+            target = top + np.array([0.0, 0.0, self.clearance])
+            settled = np.linalg.norm(tip - target) < 0.015 and np.abs(qd).max() < 0.2
+            if settled or self.t_phase > 1.5:
+                self.phase, self.t_phase = "descend", 0.0
+        if self.phase == "descend":
+            target = top + np.array([0.0, 0.0, 0.003])
+            if touching or self.t_phase > 1.0:
+                self.phase, self.t_phase = "grip", 0.0
+        if self.phase == "grip":
+            target = top + np.array([0.0, 0.0, 0.003])
+            pressure = 1.0
+            if self.t_phase > self.grip_time:
+                self.phase, self.t_phase = "lift", 0.0
+                self.lift_target = top + np.array([0.0, 0.0, e.lift_height + 0.07])
+        if self.phase == "lift":
+            target = self.lift_target
+            pressure = 1.0
+        if self.q_plan is None:
+            # plan the lifted posture globally, then the approach and grasp postures from it by local
+            # IK: all three lie on one branch of the IK, and the lift is a short joint-space move
+            up = np.array([0.0, 0.0, 1.0])
+            q_lift = self.plan(top + (e.lift_height + 0.07) * up, q)
+            q_high = self._reach(top + (self.clearance + 0.15) * up, q_lift)
+            q_above = self._reach(top + self.clearance * up, q_lift)
+            q_grasp = self._reach(top + 0.003 * up, q_above)
+            self.q_plan = {"high": q_high, "approach": q_above, "descend": q_grasp, "grip": q_grasp,
+                           "lift": q_lift}
+        if self.phase in ("high", "approach"):
+            self.q_des = self.q_plan[self.phase]  # joint-space moves between planned postures
+        else:
+            # straight Cartesian line from where the phase started, tracked by warm-started IK
+            if self.phase != phase0 or self._line is None:
+                self._line = (tip.copy(), target.copy(), self.q_des.copy())
+            start, goal, _ = self._line
+            frac = min(1.0, self.t_phase * self.line_speed / max(np.linalg.norm(goal - start), 1e-6))
+            self.q_des = self.ik(start + frac * (goal - start), self.q_des, iters=10)
+        # rate-limited set point toward the IK solution, so the limb moves smoothly (max_speed rad/s)
+        if self.q_cmd is None:
+            self.q_cmd = q.copy()
+        self.q_cmd = self.q_cmd + np.clip(self.q_des - self.q_cmd, -self.max_speed * e.dt, self.max_speed * e.dt)
+        inertia = joint_inertia(e.model, d, e._srl_vadr)
+        err = self.q_cmd - q
+        # integral action removes the steady error of loads the bias term does not see (a held object)
+        self.integral = np.clip(self.integral + err * e.dt, -0.2, 0.2)
+        tau = (self.w**2 * inertia * err - 2.0 * self.w * inertia * qd + 0.5 * self.w**3 * inertia * self.integral
+               + d.qfrc_bias[e._srl_vadr])
+        a = np.clip(tau / e._srl_peak, -1.0, 1.0)
+        return np.concatenate([a, [pressure]]).astype(np.float32)
