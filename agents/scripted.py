@@ -48,7 +48,8 @@ class IKGraspAgent(ScriptedPolicy):
     torques with gravity compensation, gripper pressure on contact, then lift.
 
     Phases: well above the object (``high``) -> just above it (``approach``) -> onto its top
-    (``descend``) -> pressure on, hold (``grip``) -> up by the env's lift height plus a margin (``lift``). The lifted posture is planned
+    (``descend``) -> pressure on, hold (``grip``) -> up by the env's lift height plus a margin
+    (``lift``). The lifted posture is planned
     globally (nearest Monte-Carlo samples of the workspace, refined), the approach and grasp postures
     by local IK from it; the controller moves between them with a rate-limited set point.
     """

@@ -50,7 +50,8 @@ class SRLBaseEnv(gym.Env):
         human_damping_ratio: float = 1.0,
     ):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"{self.env_id}: render_mode {render_mode!r} is not one of {self.metadata['render_modes']}")
+            modes = self.metadata["render_modes"]
+            raise ValueError(f"{self.env_id}: render_mode {render_mode!r} is not one of {modes}")
         if int(frame_skip) < 1:
             raise ValueError(f"{self.env_id}: frame_skip must be >= 1, got {frame_skip}")
         self.frame_skip = int(frame_skip)
@@ -247,9 +248,9 @@ class SRLBaseEnv(gym.Env):
             if self._viewer is None:
                 if not os.environ.get("DISPLAY") and os.environ.get("MUJOCO_GL", "") in ("egl", "osmesa"):
                     raise RuntimeError(f"{self.env_id}: render_mode='human' needs a display; use 'rgb_array'")
-                import mujoco.viewer
+                from mujoco import viewer as mj_viewer
 
-                self._viewer = mujoco.viewer.launch_passive(self.model, self.data)
+                self._viewer = mj_viewer.launch_passive(self.model, self.data)
             self._viewer.sync()
             return None
         if self._renderer is None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 from gymnasium import spaces
 
@@ -90,7 +89,9 @@ class GraspReachEnv(SRLBaseEnv):
     ):
         unknown = [o for o in objects if o not in GRASP_OBJECTS]
         if unknown or not objects:
-            raise ValueError(f"{self.env_id}: objects must be a non-empty subset of {list(GRASP_OBJECTS)}, got {objects!r}")
+            raise ValueError(
+                f"{self.env_id}: objects must be a non-empty subset of {list(GRASP_OBJECTS)}, got {objects!r}"
+            )
         if placement not in (*REGIONS, "any"):
             raise ValueError(f"{self.env_id}: placement must be one of {[*REGIONS, 'any']}, got {placement!r}")
         if lift_height <= 0 or hold_time < 0:
