@@ -71,3 +71,75 @@ def test_unreachable_contact_gives_zero():
 def test_motion_validation():
     with pytest.raises(ValueError, match="increase from 0 to 1"):
         STSMotion((0.0, 0.6, 0.5, 1.0), (0,) * 4, (0,) * 4, (0,) * 4, 0.3)
+
+
+# ------------------------------------------------------------------------------ Parietti 2014
+from srl_gym.statics import (  # noqa: E402
+    ParietiModel,
+    floor_contacts,
+    load_bearing_efficiency,
+    optimal_srl_torques,
+    parietti_table1,
+    planar_end,
+    planar_jacobian,
+)
+
+
+def test_parietti_table1_columns():
+    t = parietti_table1()
+    for key in ("human_only", "exoskeleton"):
+        assert t[key]["tau_h_sq_norm"] == pytest.approx(t[key]["paper_tau_h_sq_norm"], rel=0.01)
+        np.testing.assert_allclose(t[key]["tau_h"], t[key]["paper_tau_h"], atol=1.0)
+    assert t["srl"]["tau_h_sq_norm"] <= 2097.0
+    assert all(abs(a) <= m + 1e-6 for a, m in zip(t["srl"]["tau_r"], (30.0, 40.0, 70.0)))
+    assert t["srl"]["contact"][1] == 0.0  # on the floor
+
+
+def test_planar_jacobian_matches_finite_differences():
+    l = (0.5, 0.4)
+    a1, a2 = 0.7, -1.1
+    J = planar_jacobian(l, a1, a2)
+    h = 1e-6
+    np.testing.assert_allclose(J[:2, 0], (planar_end(l, a1 + h, a2) - planar_end(l, a1 - h, a2)) / (2 * h), atol=1e-8)
+    np.testing.assert_allclose(J[:2, 1], (planar_end(l, a1, a2 + h) - planar_end(l, a1, a2 - h)) / (2 * h), atol=1e-8)
+
+
+def test_unconstrained_optimum_and_limits():
+    m = ParietiModel.load()
+    post = m.posture()
+    J_H = m.J_H(post)
+    J_R = planar_jacobian(m.srl_links, 1.2, 1.3)
+    F = np.array([0.0, 50.0, 2.0])
+    tau_r, tau_h = optimal_srl_torques(J_H, J_R, F, np.full(3, 1e6))
+    np.testing.assert_allclose(tau_r, J_R.T @ F)  # Appendix B: tau_R = J_R^T F_ext
+    np.testing.assert_allclose(tau_h, 0.0, atol=1e-9)
+    tau_r, tau_h = optimal_srl_torques(J_H, J_R, F, np.array([1.0, 1.0, 1.0]))
+    assert np.all(np.abs(tau_r) <= 1.0 + 1e-9) and tau_h @ tau_h > 0
+
+
+def test_load_bearing_efficiency_rayleigh_bounds():
+    m = ParietiModel.load()
+    J_H = m.J_H(m.posture())
+    assert load_bearing_efficiency(J_H, J_H) == pytest.approx(1.0)  # exoskeleton = human leg
+    near_singular = planar_jacobian(m.srl_links, np.pi / 2, 1e-4)
+    assert load_bearing_efficiency(near_singular, J_H) < 1e-3  # Parietti eq. 9: a singular SRL bears for free
+
+
+def test_floor_contacts_within_reach():
+    m = ParietiModel.load()
+    post = m.posture()
+    pts = floor_contacts(m, post)
+    assert len(pts) > 10 and np.all(np.linalg.norm(pts - m.hip(post), axis=1) <= 0.8 + 1e-12)
+
+
+def test_statics_cli_json(capsys):
+    import json
+
+    from srl_gym import statics
+
+    assert statics.main(["parietti2014", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out) >= {"human_only", "exoskeleton", "srl"}
+    for k in ("human_only", "exoskeleton", "srl"):
+        assert len(out[k]["tau_h"]) == 3 and "tau_h_sq_norm" in out[k] and "paper_tau_h_sq_norm" in out[k]
+    assert len(out["srl"]["tau_r"]) == 3 and len(out["srl"]["contact"]) == 2
