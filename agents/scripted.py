@@ -211,3 +211,24 @@ class IKGraspAgent(ScriptedPolicy):
                + d.qfrc_bias[e._srl_vadr])
         a = np.clip(tau / e._srl_peak, -1.0, 1.0)
         return np.concatenate([a, [pressure]]).astype(np.float32)
+
+
+class AnalyticBracingAgent(ScriptedPolicy):
+    """Parietti's optimal bracing for Bracing-v0: on the first step the candidate contact minimising
+    ||tau_H||^2 (ties: least ||tau_R||^2), then the torque-limited optimal SRL torques (Parietti §IV-C)."""
+
+    def _act(self, obs: np.ndarray) -> np.ndarray:
+        e = self.env
+        if e.contact is None:
+            best, best_key = 0, None
+            for k, c in enumerate(e.candidates):
+                if not np.isfinite(c[0]):
+                    continue
+                for sol in e.pm.brace_at(e.posture, c):
+                    key = (round(sol["tau_h_sq"], 6), sol["tau_r_sq"])
+                    if best_key is None or key < best_key:
+                        best, best_key = k, key
+            a0 = 2.0 * best / (e.K - 1) - 1.0
+            return np.array([a0, 0.0, 0.0, 0.0], dtype=np.float32)
+        tau_r, _ = e._solve(e.J_R)
+        return np.concatenate([[0.0], tau_r / e.tau_max]).astype(np.float32)

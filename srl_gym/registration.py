@@ -11,6 +11,7 @@ import gymnasium as gym
 #: id -> (entry point, max_episode_steps)
 ENVS = {
     "srl_gym/GraspReach-v0": ("srl_gym.envs.grasp_reach:GraspReachEnv", 300),
+    "srl_gym/Bracing-v0": ("srl_gym.envs.bracing:BracingEnv", 100),
 }
 
 

@@ -1,0 +1,111 @@
+"""MjSpec builder of Parietti & Asada's (2014) planar bracing setting (sagittal x-z plane).
+
+Half of the human-machine system (Parietti §III-A): the foot fixed to the floor, a shank and a thigh
+(hinges at the ankle and the knee), the torso with the SRL base (hinge at the hip, CoM d_w from it),
+and one SRL arm hanging from the hip: shoulder, elbow and wrist hinges, a hand that can be welded to a
+contact point of the environment profile. All hinges turn about -y, so positive angles are
+counter-clockwise in the (x, z) plane as in Parietti Fig. 3, and every body's zero pose points along +x.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from srl_gym.models._spec import GEOM, WORLD_CONAFFINITY, WORLD_CONTYPE, add_visual_geom, set_inertial
+from srl_gym.statics import ParietiModel
+
+AXIS = [0.0, -1.0, 0.0]
+LIGHT_LINK_KG = 0.05  # the paper's links are massless; a small mass keeps the dynamics regular
+
+
+@dataclass(frozen=True)
+class Segment2D:
+    """A straight piece of the environment profile (floor, wall, beam) in the x-z plane [m]."""
+
+    name: str
+    p0: tuple[float, float]
+    p1: tuple[float, float]
+
+
+def profile_segments(kind: str, wall_x: float = 0.7, beam_z: float = 1.05) -> list[Segment2D]:
+    """The environment profiles of the bracing task: ``floor``, or ``aircraft`` (floor, a hull wall in
+    front, an overhead beam behind, after Parietti Fig. 5)."""
+    floor = Segment2D("floor", (-1.5, 0.0), (1.5, 0.0))
+    if kind == "floor":
+        return [floor]
+    if kind == "aircraft":
+        return [floor, Segment2D("wall", (wall_x, 0.0), (wall_x, 1.4)),
+                Segment2D("beam", (-0.9, beam_z), (-0.2, beam_z))]
+    raise ValueError(f"profile must be 'floor' or 'aircraft', got {kind!r}")
+
+
+def build_bracing_scene(pm: ParietiModel, segments: list[Segment2D]) -> mujoco.MjModel:
+    """Compiled planar model; joint names ``human/ankle|knee|hip``, ``srl/shoulder|elbow|wrist``,
+    equality ``srl/brace`` (hand welded to the world, inactive until a contact is chosen)."""
+    spec = mujoco.MjSpec()
+    spec.modelname = "srl_gym_bracing"
+    spec.option.timestep = 0.002
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.compiler.degree = False
+    wb = spec.worldbody
+    wb.add_light(name="key", pos=[0.5, -3, 3], dir=[-0.1, 1, -1], diffuse=[0.8, 0.8, 0.8])
+    for s in segments:
+        (x0, z0), (x1, z1) = s.p0, s.p1
+        c = [(x0 + x1) / 2, 0.0, (z0 + z1) / 2]
+        length = float(np.hypot(x1 - x0, z1 - z0))
+        ang = np.arctan2(z1 - z0, x1 - x0)
+        quat = [np.cos(-ang / 2), 0.0, np.sin(-ang / 2), 0.0]  # about +y by -ang: +x -> the segment direction
+        add_visual_geom(wb, f"profile/{s.name}", WORLD_CONTYPE, WORLD_CONAFFINITY, type=GEOM.mjGEOM_BOX, pos=c,
+                        quat=quat, size=[length / 2, 0.3, 0.01], rgba=[0.6, 0.6, 0.65, 1.0])
+    l1h, l2h = pm.human_links
+    l1r, l2r = pm.srl_links
+    shank = wb.add_body(name="human/shank", pos=[0, 0, 0])
+    shank.add_joint(name="human/ankle", type=mujoco.mjtJoint.mjJNT_HINGE, axis=AXIS, damping=1.0)
+    set_inertial(shank, LIGHT_LINK_KG, [l1h / 2, 0, 0], [1e-4, 1e-3, 1e-3])
+    add_visual_geom(shank, "human/shank_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=[0, 0, 0, l1h, 0, 0],
+                    size=[0.04, 0, 0], rgba=[0.25, 0.35, 0.55, 1])
+    thigh = shank.add_body(name="human/thigh", pos=[l1h, 0, 0])
+    thigh.add_joint(name="human/knee", type=mujoco.mjtJoint.mjJNT_HINGE, axis=AXIS, damping=1.0)
+    set_inertial(thigh, LIGHT_LINK_KG, [l2h / 2, 0, 0], [1e-4, 1e-3, 1e-3])
+    add_visual_geom(thigh, "human/thigh_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=[0, 0, 0, l2h, 0, 0],
+                    size=[0.05, 0, 0], rgba=[0.25, 0.35, 0.55, 1])
+    torso = thigh.add_body(name="human/torso", pos=[l2h, 0, 0])
+    torso.add_joint(name="human/hip", type=mujoco.mjtJoint.mjJNT_HINGE, axis=AXIS, damping=1.0)
+    m_torso = pm.mass_total - 2 * LIGHT_LINK_KG - 3 * LIGHT_LINK_KG
+    set_inertial(torso, m_torso, [pm.d_w, 0, 0], [0.5, 0.5, 0.1])
+    add_visual_geom(torso, "human/torso_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=[0, 0, 0, 0.55, 0, 0],
+                    size=[0.09, 0, 0], rgba=[0.25, 0.35, 0.55, 1])
+    torso.add_site(name="human/site_hip", pos=[0, 0, 0], size=[0.02, 0, 0])
+    torso.add_site(name="human/site_com", pos=[pm.d_w, 0, 0], size=[0.02, 0, 0], rgba=[1, 0, 0, 1])
+    upper = torso.add_body(name="srl/upper", pos=[0, -0.12, 0])
+    upper.add_joint(name="srl/shoulder", type=mujoco.mjtJoint.mjJNT_HINGE, axis=AXIS, damping=0.5)
+    set_inertial(upper, LIGHT_LINK_KG, [l2r / 2, 0, 0], [1e-4, 1e-3, 1e-3])
+    add_visual_geom(upper, "srl/upper_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=[0, 0, 0, l2r, 0, 0],
+                    size=[0.02, 0, 0], rgba=[0.1, 0.1, 0.1, 1])
+    lower = upper.add_body(name="srl/lower", pos=[l2r, 0, 0])
+    lower.add_joint(name="srl/elbow", type=mujoco.mjtJoint.mjJNT_HINGE, axis=AXIS, damping=0.5)
+    set_inertial(lower, LIGHT_LINK_KG, [l1r / 2, 0, 0], [1e-4, 1e-3, 1e-3])
+    add_visual_geom(lower, "srl/lower_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=[0, 0, 0, l1r, 0, 0],
+                    size=[0.02, 0, 0], rgba=[0.1, 0.1, 0.1, 1])
+    hand = lower.add_body(name="srl/hand", pos=[l1r, 0, 0])
+    hand.add_joint(name="srl/wrist", type=mujoco.mjtJoint.mjJNT_HINGE, axis=AXIS, damping=0.5)
+    set_inertial(hand, LIGHT_LINK_KG, [0, 0, 0], [1e-4, 1e-4, 1e-4])
+    add_visual_geom(hand, "srl/hand_geom", 0, 0, type=GEOM.mjGEOM_SPHERE, size=[0.03, 0, 0],
+                    rgba=[0.8, 0.1, 0.1, 1])
+    hand.add_site(name="srl/site_hand", pos=[0, 0, 0], size=[0.02, 0, 0])
+    eq = spec.add_equality(name="srl/brace", type=mujoco.mjtEq.mjEQ_WELD, name1="srl/hand",
+                           objtype=mujoco.mjtObj.mjOBJ_BODY)
+    eq.active = False
+    eq.solref = [0.005, 1.0]  # a stiff grip (the no-slip electromagnet of Parietti §III-A)
+    for name, lim in (("human/ankle", 500.0), ("human/knee", 500.0), ("human/hip", 500.0),
+                      ("srl/wrist", pm.srl_tau_max[0]), ("srl/elbow", pm.srl_tau_max[1]),
+                      ("srl/shoulder", pm.srl_tau_max[2])):
+        a = spec.add_actuator(name=name + "_motor", target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        a.set_to_motor()
+        a.ctrlrange = [-lim, lim]
+        a.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+    wb.add_camera(name="side", pos=[0.0, -3.0, 0.7], xyaxes=[1, 0, 0, 0, 0, 1], fovy=45)
+    return spec.compile()

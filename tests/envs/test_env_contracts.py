@@ -1,0 +1,127 @@
+"""Contracts every srl-gym env id must keep (Gymnasium and SB3 conventions, DESIGN.md decision 4)."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import srl_gym  # noqa: F401
+from srl_gym.registration import ENVS
+
+ROOT = Path(__file__).resolve().parents[2]
+IDS = list(ENVS)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_gymnasium_and_sb3_check_env(env_id):
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    check_env(gym.make(env_id).unwrapped, skip_render_check=True)
+    sb3_check_env(gym.make(env_id), warn=True)
+    assert gym.make("srl_gym:" + env_id).spec.max_episode_steps == ENVS[env_id][1]
+
+
+def _rollout(env_id, seed, n=200):
+    env = gym.make(env_id)
+    obs, _ = env.reset(seed=seed)
+    env.action_space.seed(seed)
+    out = [obs]
+    for _ in range(n):
+        obs, r, term, trunc, _ = env.step(env.action_space.sample())
+        out.append(np.append(obs, r))
+        if term or trunc:
+            obs, _ = env.reset()
+    return out
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_determinism_within_and_across_processes(env_id):
+    a, b, c = _rollout(env_id, 3), _rollout(env_id, 3), _rollout(env_id, 4)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert not all(np.array_equal(x, y) for x, y in zip(a, c))
+    code = (f"import json, numpy as np, gymnasium as gym, srl_gym\n"
+            f"env = gym.make('{env_id}'); obs, _ = env.reset(seed=11); env.action_space.seed(11)\n"
+            f"for _ in range(200):\n"
+            f"    obs, r, t, tr, i = env.step(env.action_space.sample())\n"
+            f"    last = [float(x) for x in obs] + [float(r)]\n"
+            f"    if t or tr: obs, _ = env.reset()\n"
+            f"print(json.dumps(last))\n")
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    outs = [json.loads(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                                      env=env, timeout=300).stdout) for _ in range(2)]
+    assert outs[0] == outs[1]
+    np.testing.assert_array_equal(np.array(outs[0]), _rollout(env_id, 11)[-1])
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_reward_is_the_sum_of_its_terms_and_observations_stay_in_space(env_id):
+    kwargs = {"randomize_design": True, "design_in_obs": True} if "Grasp" in env_id else {"randomize_profile": True}
+    env = gym.make(env_id, **kwargs)
+    obs, _ = env.reset(seed=0)
+    env.action_space.seed(0)
+    for _ in range(1000):
+        obs, r, term, trunc, info = env.step(env.action_space.sample())
+        assert isinstance(r, float) and type(term) is bool and type(trunc) is bool
+        total = 0.0
+        for k, v in info.items():
+            if k.startswith("reward_"):
+                total += v
+        assert r == total
+        assert np.isfinite(obs).all() and env.observation_space.contains(obs)
+        assert "emg" in info and set(info["emg"]) == set(info["emg_unassisted"])
+        if term or trunc:
+            obs, _ = env.reset()
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_truncation_exactly_at_the_limit(env_id):
+    env = gym.make(env_id)
+    env.reset(seed=5)
+    limit = ENVS[env_id][1]
+    zero = np.zeros(env.action_space.shape, dtype=np.float32)
+    for k in range(1, limit + 1):
+        _, _, term, trunc, _ = env.step(zero)
+        assert not term
+        assert trunc == (k == limit)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_nan_action_raises_and_nan_state_ends_the_episode(env_id):
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    bad = np.zeros(env.action_space.shape, dtype=np.float32)
+    bad[1] = np.nan
+    with pytest.raises(ValueError, match=rf"{env_id}: action contains NaN"):
+        env.step(bad)
+    env.unwrapped.data.qvel[0] = np.nan
+    obs, r, term, trunc, info = env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+    assert term and info["physics_diverged"] and np.isfinite(r) and np.isfinite(obs).all()
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_rgb_array_frames(env_id):
+    env = gym.make(env_id, render_mode="rgb_array", width=64, height=48)
+    env.reset(seed=0)
+    img = env.render()
+    assert img.dtype == np.uint8 and img.shape == (48, 64, 3) and img.std() > 1
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_subproc_vec_env_spawn(env_id):
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    venv = make_vec_env("srl_gym:" + env_id, n_envs=2, seed=0, vec_env_cls=SubprocVecEnv,
+                        vec_env_kwargs={"start_method": "spawn"})
+    obs = venv.reset()
+    assert obs.shape[0] == 2
+    _, rew, _, info = venv.step(np.zeros((2, *venv.action_space.shape), dtype=np.float32))
+    assert rew.shape == (2,) and "emg" in info[0]
+    venv.close()
