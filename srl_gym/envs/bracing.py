@@ -165,6 +165,16 @@ class BracingEnv(gym.Env):
         d.eq_active[self._eq] = 1
         return True
 
+    @staticmethod
+    def _to_anatomical(tau: np.ndarray) -> np.ndarray:
+        """Parietti's (tau_1H, tau_2H, tau_3H) -> our (ankle dorsiflexion, knee flexion, hip flexion) torques.
+
+        Parietti's worker faces -x (knee ahead of the ankle at alpha_1H = 150 deg) and his torques turn the
+        distal segment counter-clockwise; mirrored to a worker facing +x: ankle +tau_1H, knee -tau_2H,
+        hip +tau_3H (the crouch then needs plantarflexion, knee and hip extension, as it should).
+        """
+        return np.array([tau[0], -tau[1], tau[2]])
+
     def _solve(self, J_R, tau_r=None):
         """(tau_R, tau_H): tau_H = J_H^T (F_ext - J_R^-T tau_R); tau_R optimal if not given."""
         from srl_gym.statics import optimal_srl_torques
@@ -244,14 +254,12 @@ class BracingEnv(gym.Env):
             return (np.nan_to_num(self._obs()), float(DIVERGENCE_REWARD), True, False,
                     {"physics_diverged": True, "reward_diverged": DIVERGENCE_REWARD})
         full = np.zeros(len(self.emg.joint_names))
-        # Parietti's joints turn counter-clockwise in the sagittal plane; ours: dorsiflexion, knee and hip
-        # flexion positive -> ankle -tau_1H, knee +tau_2H ... mapped by the direction each rotates the child
-        full[self._legs] = [-self.tau_h[0], -self.tau_h[1], -self.tau_h[2]]
+        full[self._legs] = self._to_anatomical(self.tau_h)
         act = self.emg.activations(full)
         unassisted = self.pm.J_H(self.posture).T @ external_load(self.pm.mass_total, self.pm.d_w, self.posture[2],
                                                                  self.pm.g)
         full_u = np.zeros_like(full)
-        full_u[self._legs] = [-unassisted[0], -unassisted[1], -unassisted[2]]
+        full_u[self._legs] = self._to_anatomical(unassisted)
         act_u = self.emg.activations(full_u)
         terms = {
             "reward_human": -self.w["human"] * float(self.tau_h @ self.tau_h) / 1e4,
