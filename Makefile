@@ -26,6 +26,7 @@ bench: $(STAMP)
 	$(PY) bench/kinematics.py
 	$(PY) bench/static_metrics.py
 	$(PY) bench/optimizers.py
+	$(PY) bench/env_throughput.py
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check srl_gym agents design_loop tests bench

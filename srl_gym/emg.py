@@ -69,13 +69,17 @@ class EMGProxy:
             if not (self.M[j] > 0).any() or not (self.M[j] < 0).any():
                 raise ConfigError(f"{table}: joint {jn} needs muscles acting in both directions")
         self._lam = np.zeros(len(self.joint_names))
-        self._ridge = 1e-9 * float(np.trace(self.M @ self.M.T)) / len(self.M)
+        # a small ridge on the dual Hessian (the soft-equality form of the problem: the torque residual
+        # stays below 1e-6 of the torque) keeps Newton steps well conditioned when few groups are active
+        self._ridge = 1e-7 * float(np.trace(self.M @ self.M.T)) / len(self.M)
         self._outer = np.einsum("jm,km->mjk", self.M, self.M).reshape(self.M.shape[1], -1)
+        self._ridge_eye = self._ridge * np.eye(len(self.M))
+        self._mean_diag = float(np.einsum("jm,jm->", self.M, self.M)) / len(self.M)
 
     def index(self, name: str) -> int:
         return self.muscle_names.index(name)
 
-    def activations(self, tau: np.ndarray, tol: float = 1e-9, max_iter: int = 50) -> np.ndarray:
+    def activations(self, tau: np.ndarray, tol: float = 1e-8, max_iter: int = 50) -> np.ndarray:
         """Activations (..., n_muscles) in [0, 1] for joint torques tau (..., n_joints) [N m].
 
         A single torque vector warm-starts from the previous call (env steps); a batch (offline
@@ -87,15 +91,44 @@ class EMGProxy:
         if not np.isfinite(tau).all():
             raise ValueError("joint torques contain NaN or inf")
         if tau.ndim == 1:
-            self._lam = self._solve(tau[None], self._lam[None], tol, max_iter)[0]
+            self._lam = self._solve_one(tau, self._lam, tol, max_iter)
             return np.minimum(np.maximum(self._lam @ self.M, 0.0), 1.0)
         T = tau.reshape(-1, tau.shape[-1])
         lam = self._solve(T, np.zeros_like(T), tol, max_iter)
         a = np.minimum(np.maximum(lam @ self.M, 0.0), 1.0)
         return a.reshape(tau.shape[:-1] + (len(self.muscle_names),))
 
+    def _solve_one(self, tau: np.ndarray, lam: np.ndarray, tol: float, max_iter: int) -> np.ndarray:
+        """The same iteration as :meth:`_solve` for one torque vector, with as few array operations as
+        possible (it runs every env step)."""
+        M, MT, outer, J = self.M, self.M.T, self._outer, len(self.M)
+        ridge = self._ridge_eye
+        limit = tol * max(float(np.abs(tau).max()), 1.0)
+        lam = lam.copy()
+        for _ in range(max_iter):
+            z = lam @ M
+            a = np.maximum(z, 0.0)
+            g = tau - MT.T @ a
+            if np.abs(g).max() <= limit:
+                break
+            H = ((z >= 0) @ outer).reshape(J, J) + ridge
+            step = np.linalg.solve(H, g)
+            d0 = lam @ tau - 0.5 * (a @ a)
+            t = 1.0
+            while t > 1e-9:
+                cand = lam + t * step
+                ac = np.maximum(cand @ M, 0.0)
+                if cand @ tau - 0.5 * (ac @ ac) >= d0 - 1e-12 * abs(d0):
+                    break
+                t *= 0.5
+            if t <= 1e-9:
+                break
+            lam = cand
+        return lam
+
     def _solve(self, T: np.ndarray, lam: np.ndarray, tol: float, max_iter: int) -> np.ndarray:
-        """Semismooth Newton ascent on the dual, batched over the rows of T that have not converged."""
+        """Semismooth Newton ascent on the dual with backtracking, batched over the rows of T that have
+        not converged."""
         M, MT = self.M, self.M.T
         J = len(M)
         eye = self._ridge * np.eye(J)
@@ -116,7 +149,7 @@ class EMGProxy:
             step = np.linalg.solve(H, g[..., None])[..., 0]
             d0 = np.einsum("nj,nj->n", lr, Tr) - 0.5 * np.einsum("nm,nm->n", a, a)
             t = np.ones(len(rows))
-            for _ in range(30):  # backtracking on the concave dual (full steps almost always pass)
+            for _ in range(40):  # backtracking on the concave dual (full steps almost always pass)
                 cand = lr + t[:, None] * step
                 ac = np.maximum(cand @ M, 0.0)
                 d1 = np.einsum("nj,nj->n", cand, Tr) - 0.5 * np.einsum("nm,nm->n", ac, ac)
@@ -124,7 +157,9 @@ class EMGProxy:
                 if not bad.any():
                     break
                 t = np.where(bad, 0.5 * t, t)
-            lam[rows] = lr + t[:, None] * step
+            stalled = t < 1e-9  # no ascent left at round-off level: the row is at its optimum
+            lam[rows] = np.where(stalled[:, None], lr, lr + t[:, None] * step)
+            scale[rows[stalled]] = np.inf
         return lam
 
     def as_dict(self, a: np.ndarray) -> dict[str, float]:

@@ -226,7 +226,6 @@ class SRLBaseEnv(gym.Env):
             obs = np.nan_to_num(self._get_obs(), nan=0.0, posinf=0.0, neginf=0.0)
             info = {"physics_diverged": True, "reward_diverged": DIVERGENCE_REWARD}
             return obs, float(DIVERGENCE_REWARD), True, False, info
-        mujoco.mj_rnePostConstraint(self.model, d)
         reward, terms = self._get_rew(a)
         emg, emg_ref = self._emg()
         info = {

@@ -85,6 +85,7 @@ class BracingEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(15 + 3 * self.K,), dtype=np.float64)
         self.emg = EMGProxy(make_human())
+        self._emg_ref = EMGProxy(make_human())  # its own warm start
         self._legs = [self.emg.joint_names.index(n) for n in ("ankle_flex_r", "knee_flex_r", "hip_flex_r")]
         legs = ("soleus", "medial_gastrocnemius", "tibialis_anterior", "vastus_lateralis", "rectus_femoris",
                 "hamstrings", "gluteus_maximus", "iliopsoas")
@@ -199,6 +200,8 @@ class BracingEnv(gym.Env):
         self.candidates = profile_candidates(self.segments, self.hip(), sum(self.pm.srl_links), self.K)
         self.contact = None
         self.J_R = None
+        self._eta = None
+        self._emg_unassisted = None
         self.tau_r = np.zeros(3)
         J_H = self.pm.J_H(self.posture)
         self.tau_h = J_H.T @ external_load(self.pm.mass_total, self.pm.d_w, self.posture[2], self.pm.g)
@@ -256,11 +259,12 @@ class BracingEnv(gym.Env):
         full = np.zeros(len(self.emg.joint_names))
         full[self._legs] = self._to_anatomical(self.tau_h)
         act = self.emg.activations(full)
-        unassisted = self.pm.J_H(self.posture).T @ external_load(self.pm.mass_total, self.pm.d_w, self.posture[2],
-                                                                 self.pm.g)
-        full_u = np.zeros_like(full)
-        full_u[self._legs] = self._to_anatomical(unassisted)
-        act_u = self.emg.activations(full_u)
+        if self._emg_unassisted is None:  # the unbraced load is the same all episode
+            unassisted = self.pm.J_H(self.posture).T @ external_load(self.pm.mass_total, self.pm.d_w,
+                                                                     self.posture[2], self.pm.g)
+            full_u = np.zeros_like(full)
+            full_u[self._legs] = self._to_anatomical(unassisted)
+            self._emg_unassisted = self.emg.as_dict(EMGProxy.activations(self._emg_ref, full_u))
         terms = {
             "reward_human": -self.w["human"] * float(self.tau_h @ self.tau_h) / 1e4,
             "reward_robot": -self.w["robot"] * float(self.tau_r @ self.tau_r) / 1e4,
@@ -269,12 +273,12 @@ class BracingEnv(gym.Env):
         reward = 0.0
         for v in terms.values():
             reward += v
-        J_R = self.J_R if self.contact is not None else None
+        if self.contact is not None and self._eta is None:
+            self._eta = load_bearing_efficiency(self.J_R, self.pm.J_H(self.posture))
         info = {**terms, "physics_diverged": False, "tau_h": self.tau_h.copy(), "tau_r": self.tau_r.copy(),
                 "tau_h_sq": float(self.tau_h @ self.tau_h),
                 "contact": None if self.contact is None else self.contact.copy(),
-                "eta": None if J_R is None else load_bearing_efficiency(J_R, self.pm.J_H(self.posture)),
-                "emg": self.emg.as_dict(act), "emg_unassisted": self.emg.as_dict(act_u)}
+                "eta": self._eta, "emg": self.emg.as_dict(act), "emg_unassisted": dict(self._emg_unassisted)}
         return self._obs(), float(reward), False, False, info
 
     def render(self):

@@ -158,12 +158,13 @@ class GraspReachEnv(SRLBaseEnv):
                 2 * np.pi * self._t / 4.0)
 
     def _touching(self) -> bool:
-        d, g, o = self.data, self._grip_geom, self._obj_geom[self.target]
-        for i in range(d.ncon):
-            c = d.contact[i]
-            if (c.geom1 == g and c.geom2 == o) or (c.geom1 == o and c.geom2 == g):
-                return True
-        return False
+        """True if a contact (within the gripper's 1 cm reach) pairs the gripper with the object."""
+        d = self.data
+        if d.ncon == 0:
+            return False
+        pairs = d.contact.geom[: d.ncon]
+        g, o = self._grip_geom, self._obj_geom[self.target]
+        return bool(np.any(((pairs[:, 0] == g) & (pairs[:, 1] == o)) | ((pairs[:, 0] == o) & (pairs[:, 1] == g))))
 
     def tip_to_object(self) -> np.ndarray:
         """Object centre minus gripper tip [m] (world axes)."""
