@@ -49,9 +49,10 @@ class IKGraspAgent(ScriptedPolicy):
 
     Phases: well above the object (``high``) -> just above it (``approach``) -> onto its top
     (``descend``) -> pressure on, hold (``grip``) -> up by the env's lift height plus a margin
-    (``lift``). The lifted posture is planned
-    globally (nearest Monte-Carlo samples of the workspace, refined), the approach and grasp postures
-    by local IK from it; the controller moves between them with a rate-limited set point.
+    (``lift``). The lifted posture is planned globally (nearest Monte-Carlo samples of the workspace
+    whose straight joint-space path from the current posture clears the table and the shelf, refined),
+    the approach and grasp postures by local IK from it; the controller moves between them with a
+    rate-limited set point.
     """
 
     def __init__(self, env, bandwidth_hz: float = 2.0, clearance: float = 0.06, grip_time: float = 0.2,
@@ -124,7 +125,8 @@ class IKGraspAgent(ScriptedPolicy):
             self._samples_for = ch
         high = np.all(self._jp[:, :-1, 2] >= target[2] - 0.02, axis=1)
         pool = np.flatnonzero(high) if high.sum() >= k else np.arange(len(self._q_samples))
-        near = pool[np.argsort(np.linalg.norm(self._jp[pool, -1] - target, axis=1))[:k]]
+        near = pool[np.argsort(np.linalg.norm(self._jp[pool, -1] - target, axis=1))[: 4 * k]]
+        near = [i for i in near if self._path_clear(q_now, self._q_samples[i])][:k] or list(near[:k])
         best, best_score = q_now, np.inf
         for i in near:
             q = self.ik(target, self._q_samples[i], iters=40)
@@ -137,6 +139,31 @@ class IKGraspAgent(ScriptedPolicy):
             if score < best_score:
                 best, best_score = q, score
         return best
+
+    def _obstacles(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Axis-aligned boxes (lo, hi) of the table and the shelf, grown by the link radius + 2 cm."""
+        e = self.env
+        boxes = []
+        for name in ("table", "shelf"):
+            try:
+                g = e.model.geom(name)
+            except KeyError:
+                continue
+            c, h = e.data.geom_xpos[g.id], e.model.geom_size[g.id]
+            boxes.append((c - h - 0.035, c + h + 0.035))
+        return boxes
+
+    def _path_clear(self, q0: np.ndarray, q1: np.ndarray, n: int = 8) -> bool:
+        """True if the straight joint-space move q0 -> q1 keeps the limb's joints and link midpoints out
+        of the table and shelf boxes."""
+        ch = self._chain()
+        qs = q0 + np.linspace(0.0, 1.0, n)[:, None] * (q1 - q0)
+        jp = joint_positions(ch, qs)[0] + self._world  # (n, 5, 3)
+        pts = np.concatenate([jp, 0.5 * (jp[:, 1:] + jp[:, :-1])], axis=1).reshape(-1, 3)
+        for lo, hi in self._obstacles():
+            if np.any(np.all((pts > lo) & (pts < hi), axis=1)):
+                return False
+        return True
 
     def _reach(self, target: np.ndarray, q0: np.ndarray) -> np.ndarray:
         """Local IK from ``q0`` (its residual is kept in ``reach_error``)."""

@@ -52,8 +52,8 @@ def test_scripted_agent_grasps_quick():
 
 @pytest.mark.slow
 def test_scripted_agent_success_rate_100_episodes():
-    """Issue #5 asks for >= 90 %; the agent reaches about 85 % on the optimal design (see the note)."""
-    assert _success_rate(100) >= 0.8
+    """Issue #5: the scripted IK agent grasps with >= 90 % success on the optimal design (100 seeds)."""
+    assert _success_rate(100) >= 0.9
 
 
 def test_depth_frames():
