@@ -10,9 +10,11 @@ MVC torque; activations solve the static optimisation
 
 (the classic "min sum of squared activations" criterion, e.g. Crowninshield & Brand 1981), then are
 clipped at 1 (a torque the muscles cannot produce saturates). The solution is a = max(0, M^T lam)
-where lam maximises the concave dual lam^T tau - 1/2 ||max(0, M^T lam)||^2; a semismooth Newton
-iteration on lam, warm-started from the previous call, converges in a few steps (an active-set method;
-no generic solver per env step). The right- and left-side groups are suffixed ``_r`` / ``_l`` (a left
+where lam maximises the concave dual lam^T tau - 1/2 ||max(0, M^T lam)||^2 - rho/2 ||lam||^2 (a tiny
+ridge rho: the torque equality then holds to rho ||lam||, below 1e-3 N m, and Newton steps stay
+well conditioned when few groups are active); a semismooth Newton iteration on lam with backtracking,
+warm-started from the previous call, converges in a few steps (an active-set method; no generic solver
+per env step). The right- and left-side groups are suffixed ``_r`` / ``_l`` (a left
 ``erector_spinae_l`` bends the trunk left: its sign on the midline bending and rotation joints is
 mirrored).
 """
@@ -105,20 +107,21 @@ class EMGProxy:
         ridge = self._ridge_eye
         limit = tol * max(float(np.abs(tau).max()), 1.0)
         lam = lam.copy()
+        r = self._ridge
         for _ in range(max_iter):
             z = lam @ M
             a = np.maximum(z, 0.0)
-            g = tau - MT.T @ a
+            g = tau - MT.T @ a - r * lam
             if np.abs(g).max() <= limit:
                 break
             H = ((z >= 0) @ outer).reshape(J, J) + ridge
             step = np.linalg.solve(H, g)
-            d0 = lam @ tau - 0.5 * (a @ a)
+            d0 = lam @ tau - 0.5 * (a @ a) - 0.5 * r * (lam @ lam)
             t = 1.0
             while t > 1e-9:
                 cand = lam + t * step
                 ac = np.maximum(cand @ M, 0.0)
-                if cand @ tau - 0.5 * (ac @ ac) >= d0 - 1e-12 * abs(d0):
+                if cand @ tau - 0.5 * (ac @ ac) - 0.5 * r * (cand @ cand) >= d0 - 1e-12 * abs(d0):
                     break
                 t *= 0.5
             if t <= 1e-9:
@@ -139,7 +142,7 @@ class EMGProxy:
             Tr, lr = T[rows], lam[rows]
             z = lr @ M
             a = np.maximum(z, 0.0)
-            g = Tr - a @ MT
+            g = Tr - a @ MT - self._ridge * lr
             open_ = np.abs(g).max(axis=1) > scale[rows]
             if not open_.any():
                 break
@@ -147,12 +150,15 @@ class EMGProxy:
             # H = M diag(active) M^T per row: one product with the outer products of M's columns
             H = ((z >= 0).astype(float) @ self._outer).reshape(len(rows), J, J) + eye  # z = 0 counts as active
             step = np.linalg.solve(H, g[..., None])[..., 0]
-            d0 = np.einsum("nj,nj->n", lr, Tr) - 0.5 * np.einsum("nm,nm->n", a, a)
+            r = self._ridge
+            d0 = np.einsum("nj,nj->n", lr, Tr) - 0.5 * np.einsum("nm,nm->n", a, a) - 0.5 * r * np.einsum(
+                "nj,nj->n", lr, lr)
             t = np.ones(len(rows))
             for _ in range(40):  # backtracking on the concave dual (full steps almost always pass)
                 cand = lr + t[:, None] * step
                 ac = np.maximum(cand @ M, 0.0)
-                d1 = np.einsum("nj,nj->n", cand, Tr) - 0.5 * np.einsum("nm,nm->n", ac, ac)
+                d1 = (np.einsum("nj,nj->n", cand, Tr) - 0.5 * np.einsum("nm,nm->n", ac, ac)
+                      - 0.5 * r * np.einsum("nj,nj->n", cand, cand))
                 bad = d1 < d0 - 1e-12 * np.abs(d0)
                 if not bad.any():
                     break

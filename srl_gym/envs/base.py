@@ -67,6 +67,7 @@ class SRLBaseEnv(gym.Env):
         self._viewer = None
         self._build(self._base_design)
         self.emg_proxy = EMGProxy(self.human)
+        self._emg_ref_proxy = EMGProxy(self.human)  # its own warm start for the unassisted torques
         self._build_reference_model()
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
 
@@ -186,7 +187,7 @@ class SRLBaseEnv(gym.Env):
         mujoco.mj_inverse(self._ref_model, rd)
         passive = rd.qfrc_passive[self._ref_vadr]
         tau_ref = np.clip(rd.qfrc_inverse[self._ref_vadr] - passive, self._human_lim[:, 0], self._human_lim[:, 1])
-        a_ref = self.emg_proxy.activations(tau_ref)
+        a_ref = self._emg_ref_proxy.activations(tau_ref)
         return a, a_ref
 
     def _diverged(self) -> bool:
@@ -205,6 +206,7 @@ class SRLBaseEnv(gym.Env):
         self._human_gains()
         mujoco.mj_forward(self.model, self.data)
         self.emg_proxy._lam[:] = 0.0
+        self._emg_ref_proxy._lam[:] = 0.0
         obs = self._get_obs()
         if self.render_mode == "human":
             self.render()
