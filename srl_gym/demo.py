@@ -1,6 +1,10 @@
-"""``python -m srl_gym.demo``: build the default SRL + human scene, print its summary, render a PNG.
+"""``python -m srl_gym.demo``: the README's main job (``make demo``).
 
-This is ``make demo`` until the training CLI lands.
+1. builds the default SRL + human scene, prints its summary and renders it (``scene_<task>.png``);
+2. trains PPO on GraspReach-v0 with the shipped config for a short budget (``--train-steps``);
+3. evaluates the trained policy and the scripted IK controller, prints a results table;
+4. writes a video and an EMG plot of the scripted controller (``grasp_scripted.mp4`` / ``.png``).
+Everything lands in ``--out`` (default ``runs/demo``). ``--train-steps 0`` skips the training.
 """
 
 from __future__ import annotations
@@ -55,6 +59,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--human", default="healthy_male", help="human config name or YAML path")
     parser.add_argument("--out", default="runs/demo", help="output folder for the PNG and summary JSON")
     parser.add_argument("--width", type=int, default=480, help="width of each camera view [px]")
+    parser.add_argument("--train-steps", type=int, default=100_000, help="PPO training steps (0: skip training)")
+    parser.add_argument("--episodes", type=int, default=10, help="evaluation episodes per controller")
     args = parser.parse_args(argv)
 
     try:
@@ -77,7 +83,44 @@ def main(argv: list[str] | None = None) -> int:
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     print(f"rendered {', '.join(cams)} views -> {png}")
     print(f"summary -> {out / 'summary.json'}")
+    if args.task == "grasp_reach":
+        _train_and_evaluate(args, design, out)
     return 0
+
+
+def _train_and_evaluate(args, design: SRLDesign, out: Path) -> None:
+    """Steps 2-4: a short PPO run, its evaluation next to the scripted controller, video and plot."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from srl_gym.evaluate import evaluate_controller, evaluate_run
+    from srl_gym.train import build_config, build_parser, train
+
+    env_id = "srl_gym/GraspReach-v0"
+    vec = ",".join(f"{v:g}" for v in design.to_vector())
+    rows = []
+    if args.train_steps > 0:
+        targs = build_parser().parse_args(["--env", env_id, "--algo", "ppo", "--total-timesteps", str(args.train_steps),
+                                           "--design", vec, "--seed", "0"])
+        cfg = build_config(targs)
+        print(f"training PPO on {env_id} for {args.train_steps} steps (shipped config configs/train/ppo.yaml) ...")
+        m = train(cfg, out / "ppo", progress=True)
+        rep = evaluate_run(out / "ppo", episodes=args.episodes, design=vec)
+        rows.append((f"PPO, {args.train_steps} steps ({m['train_wall_time_s']:.0f} s)", rep))
+    print(f"evaluating the scripted IK controller on {args.episodes} episodes ...")
+    rep = evaluate_controller(env_id, args.episodes, vec, video=out / "grasp_scripted.mp4",
+                              plot=out / "grasp_scripted_emg.png")
+    rows.append(("scripted IK controller", rep))
+    table = Table(title=f"{env_id}, design {vec}, {args.episodes} evaluation episodes (seeds from 1,000,000)")
+    for col in ("controller", "success rate", "return", "mean tip-object distance [m]"):
+        table.add_column(col)
+    for name, r in rows:
+        table.add_row(name, f"{r['success_rate']:.2f}", f"{r['return_mean']:.1f} ± {r['return_std']:.1f}",
+                      f"{r.get('distance_mean', float('nan')):.3f}")
+    Console().print(table)
+    (out / "results.json").write_text(json.dumps([{"controller": n, **r} for n, r in rows], indent=2))
+    print(f"video -> {out / 'grasp_scripted.mp4'}, EMG plot -> {out / 'grasp_scripted_emg.png'}, "
+          f"results -> {out / 'results.json'}")
 
 
 def _print_summary(summary: dict) -> None:

@@ -149,23 +149,23 @@ class SRLBaseEnv(gym.Env):
         return np.clip(a, -1.0, 1.0) * self._srl_peak
 
     def _human_gains(self) -> None:
-        """Per-joint PD gains of the posture controller from the joint-space inertia at the start posture:
-        kp = w^2 I, kd = 2 zeta w I (a critically damped second-order response of bandwidth w)."""
-        mujoco.mj_forward(self.model, self.data)
-        full = np.zeros((self.model.nv, self.model.nv))
-        mujoco.mj_fullM(self.model, self.data, full)  # (mujoco >= 3.3 keeps M sparse; no data.qM)
-        inertia = np.diag(full)[self._human_vadr]
-        w = self.human_bandwidth
-        self._kp = w**2 * inertia
-        self._kd = 2.0 * self.human_zeta * w * inertia
+        """Gains of the posture controller: a critically damped second-order response of bandwidth w."""
+        self._kp = self.human_bandwidth**2
+        self._kd = 2.0 * self.human_zeta * self.human_bandwidth
+        self._fullM = np.zeros((self.model.nv, self.model.nv))
+        self._hh = np.ix_(self._human_vadr, self._human_vadr)
 
     def _human_control(self) -> np.ndarray:
-        """Posture-holding human: PD to the reference plus gravity/bias compensation, within strength
-        (MVC torque x strength factor per direction)."""
+        """Posture-holding human: computed-torque PD to the reference, tau = M_hh (kp e - kd de) + bias,
+        with the human block of the joint-space inertia M (the joints are coupled; a per-joint gain
+        holding for frame_skip steps made the light wrist and shoulder chain oscillate), then clipped to
+        the strength limits (MVC torque x strength factor per direction)."""
         d = self.data
         q = d.qpos[self._human_qadr]
         qd = d.qvel[self._human_vadr]
-        tau = self._kp * (self._human_ref - q) - self._kd * qd + d.qfrc_bias[self._human_vadr]
+        mujoco.mj_fullM(self.model, d, self._fullM)
+        acc = self._kp * (self._human_ref - q) - self._kd * qd
+        tau = self._fullM[self._hh] @ acc + d.qfrc_bias[self._human_vadr]
         return np.clip(tau, self._human_lim[:, 0], self._human_lim[:, 1])
 
     def _emg(self) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,46 @@
+# PPO hyperparameters per env id (rl-baselines3-zoo style). `default` applies to ids without an entry.
+# Numbers with an exponent need a dot (3.0e-4, not 3e-4: YAML 1.1 reads 3e-4 as a string).
+default:
+  n_envs: 2
+  n_timesteps: 200000
+  policy: MlpPolicy
+  normalize: true
+  policy_kwargs: {net_arch: [256, 256]}
+  hyperparameters:
+    n_steps: 1024
+    batch_size: 256
+    n_epochs: 10
+    learning_rate: 3.0e-4
+    gamma: 0.99
+    gae_lambda: 0.95
+    clip_range: 0.2
+    ent_coef: 0.0
+srl_gym/GraspReach-v0:
+  n_envs: 2
+  n_timesteps: 500000
+  policy: MlpPolicy
+  normalize: true
+  policy_kwargs: {net_arch: [256, 256], log_std_init: -0.5}
+  hyperparameters:
+    n_steps: 1024
+    batch_size: 256
+    n_epochs: 10
+    learning_rate: 3.0e-4
+    gamma: 0.98
+    gae_lambda: 0.95
+    clip_range: 0.2
+    ent_coef: 0.0
+srl_gym/Bracing-v0:
+  n_envs: 2
+  n_timesteps: 50000
+  policy: MlpPolicy
+  normalize: true
+  policy_kwargs: {net_arch: [64, 64]}
+  hyperparameters:
+    n_steps: 512
+    batch_size: 128
+    n_epochs: 10
+    learning_rate: 3.0e-4
+    gamma: 0.95
+    gae_lambda: 0.95
+    ent_coef: 0.0

@@ -1,0 +1,267 @@
+"""``python -m srl_gym.evaluate``: evaluate a trained run or a scripted controller, deterministically.
+
+    python -m srl_gym.evaluate runs/grasp_ppo --episodes 20 --design huo2025_baseline --json
+    python -m srl_gym.evaluate runs/grasp_ppo --video runs/grasp.mp4 --plot runs/grasp_emg.png
+    python -m srl_gym.evaluate --controller scripted --env srl_gym/Bracing-v0 --episodes 5
+
+Prints the success rate, returns, the EMG proxy's % change per muscle group versus the unassisted
+reference (negative = less activity) and the env's task metrics. Videos are rendered offscreen: set
+``MUJOCO_GL=egl`` (Mesa) or ``osmesa`` on a machine without a display.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from srl_gym.rendering import ensure_headless_gl
+
+ensure_headless_gl()
+
+import gymnasium as gym  # noqa: E402
+
+import srl_gym  # noqa: E402,F401
+from srl_gym.errors import ConfigError, SRLGymError  # noqa: E402
+
+
+def scripted_controller(env):
+    """The scripted controller of an env id (``agents.scripted``)."""
+    from agents.scripted import AnalyticBracingAgent, IKGraspAgent
+
+    spec_id = env.spec.id if env.spec is not None else ""
+    table = {"srl_gym/GraspReach-v0": IKGraspAgent, "srl_gym/Bracing-v0": AnalyticBracingAgent}
+    if spec_id not in table:
+        raise ConfigError(f"no scripted controller for {spec_id!r} (available: {', '.join(table)})")
+    return table[spec_id](env)
+
+
+class _Recorder:
+    """Per-step series of one episode (EMG, human and SRL torques) for --plot."""
+
+    def __init__(self):
+        self.emg, self.emg_ref, self.tau_h, self.t = [], [], [], []
+
+    def add(self, info: dict, t: float) -> None:
+        if "emg" in info:
+            self.emg.append(info["emg"])
+            self.emg_ref.append(info["emg_unassisted"])
+        if "tau_h" in info:
+            self.tau_h.append(np.asarray(info["tau_h"]))
+        self.t.append(t)
+
+
+def run_episodes(env, policy, episodes: int, seed: int, frames: list | None = None, recorder: _Recorder | None = None,
+                 vec=None) -> dict:
+    """Roll out ``episodes`` with ``policy(obs) -> action`` (``vec``: a 1-env VecEnv for trained runs)."""
+    returns, successes, emg_sum, ref_sum, steps, extra = [], [], {}, {}, 0, {"tau_h_sq": [], "distance": []}
+    for ep in range(episodes):
+        if vec is not None:
+            vec.seed(seed + ep)
+            obs = vec.reset()
+        else:
+            obs, _ = env.reset(seed=seed + ep)
+            if hasattr(policy, "reset"):
+                policy.reset()
+        total, info, t = 0.0, {}, 0.0
+        while True:
+            action = policy(obs)
+            if vec is not None:
+                obs, r, done, infos = vec.step(action)
+                info, total, end = infos[0], total + float(r[0]), bool(done[0])
+            else:
+                obs, r, term, trunc, info = env.step(action)
+                total, end = total + r, term or trunc
+            t += env.unwrapped.dt
+            steps += 1
+            for k, v in info.get("emg", {}).items():
+                emg_sum[k] = emg_sum.get(k, 0.0) + v
+                ref_sum[k] = ref_sum.get(k, 0.0) + info["emg_unassisted"][k]
+            for k in extra:
+                if info.get(k) is not None:
+                    extra[k].append(float(info[k]))
+            if frames is not None and ep == 0:
+                frames.append(env.unwrapped.render())
+            if recorder is not None and ep == 0:
+                recorder.add(info, t)
+            if end:
+                break
+        returns.append(total)
+        successes.append(bool(info.get("is_success", False)))
+    change = {k: (100.0 * (emg_sum[k] - ref_sum[k]) / ref_sum[k] if ref_sum[k] > 1e-9 * steps else 0.0)
+              for k in emg_sum}
+    out = {"episodes": episodes, "success_rate": float(np.mean(successes)), "return_mean": float(np.mean(returns)),
+           "return_std": float(np.std(returns)), "returns": [float(r) for r in returns]}
+    if emg_sum:
+        out["emg_change_pct"] = change
+        out["emg_mean"] = {k: v / steps for k, v in emg_sum.items()}
+    for k, v in extra.items():
+        if v:
+            out[f"{k}_mean"] = float(np.mean(v))
+    return out
+
+
+def _design_kwargs(design: str | None) -> dict:
+    if design is None:
+        return {}
+    from srl_gym.design import SRLDesign
+
+    parts = design.replace(",", " ").split()
+    d = SRLDesign.preset(design) if len(parts) == 1 else SRLDesign.from_vector([float(p) for p in parts])
+    return {"design": d.to_vector().tolist()}
+
+
+def evaluate_run(run_dir: str | Path, episodes: int = 10, design: str | None = None, seed: int = 1_000_000,
+                 video: str | Path | None = None, plot: str | Path | None = None) -> dict:
+    """Evaluate a run folder of ``srl_gym.train`` deterministically."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from srl_gym.train import algo_class
+
+    run = Path(run_dir)
+    cfg_path = run / "config.yaml"
+    if not cfg_path.exists() or not (run / "model.zip").exists():
+        raise ConfigError(f"{run} is not a run folder of srl_gym.train (needs config.yaml and model.zip)")
+    cfg = yaml.safe_load(cfg_path.read_text())
+    env_kwargs = {**cfg.get("env_kwargs", {}), **_design_kwargs(design)}
+    render = {"render_mode": "rgb_array"} if video else {}
+    env = gym.make(cfg["env"], **env_kwargs, **render)
+    vec = DummyVecEnv([lambda: env])
+    if (run / "vecnormalize.pkl").exists():
+        vec = VecNormalize.load(str(run / "vecnormalize.pkl"), vec)
+        vec.training = False
+        vec.norm_reward = False
+    model = algo_class(cfg["algo"]).load(run / "model.zip", device="cpu")
+
+    def policy(obs):
+        return model.predict(obs, deterministic=True)[0]
+
+    frames = [] if video else None
+    rec = _Recorder() if plot else None
+    out = run_episodes(env, policy, episodes, seed, frames, rec, vec=vec)
+    out = {"env": cfg["env"], "algo": cfg["algo"], "design": _env_design(env), **out}
+    _write_media(env, frames, rec, video, plot)
+    return out
+
+
+def _env_design(env) -> list | None:
+    d = getattr(env.unwrapped, "design", None)
+    return None if d is None else d.to_vector().tolist()
+
+
+def evaluate_controller(env_id: str, episodes: int = 10, design: str | None = None, env_kwargs: dict | None = None,
+                        seed: int = 1_000_000, video=None, plot=None) -> dict:
+    """Evaluate the env's scripted controller through the same loop as trained policies."""
+    from srl_gym.train import check_env_id
+
+    check_env_id(env_id)
+    render = {"render_mode": "rgb_array"} if video else {}
+    env = gym.make(env_id, **(env_kwargs or {}), **_design_kwargs(design), **render)
+    ctrl = scripted_controller(env)
+
+    class _P:
+        def __call__(self, obs):
+            return ctrl.predict(obs)[0]
+
+        def reset(self):
+            ctrl.reset()
+
+    frames = [] if video else None
+    rec = _Recorder() if plot else None
+    out = {"env": env_id, "algo": "scripted", "design": _env_design(env),
+           **run_episodes(env, _P(), episodes, seed, frames, rec)}
+    _write_media(env, frames, rec, video, plot)
+    return out
+
+
+def _write_media(env, frames, rec, video, plot) -> None:
+    if video and frames:
+        import imageio
+
+        Path(video).parent.mkdir(parents=True, exist_ok=True)
+        imageio.mimsave(str(video), frames, fps=int(round(1.0 / env.unwrapped.dt)), macro_block_size=1)
+    if plot and rec is not None and rec.t:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        n = 2 if rec.tau_h else 1
+        fig, axes = plt.subplots(n, 1, figsize=(10, 3.6 * n), squeeze=False)
+        ax = axes[0, 0]
+        if rec.emg:
+            names = sorted(rec.emg[0], key=lambda k: -np.mean([e[k] for e in rec.emg]))[:6]
+            for i, k in enumerate(names):
+                ax.plot(rec.t[: len(rec.emg)], [e[k] for e in rec.emg], c=f"C{i}", label=k)
+                ax.plot(rec.t[: len(rec.emg)], [e[k] for e in rec.emg_ref], c=f"C{i}", ls=":")
+            ax.set_ylabel("activation (fraction of MVC)")
+            ax.set_title("EMG proxy: solid = with the SRL, dotted = unassisted reference")
+            ax.legend(fontsize=8, ncol=3)
+        if rec.tau_h:
+            T = np.array(rec.tau_h)
+            for j in range(T.shape[1]):
+                axes[1, 0].plot(rec.t[: len(T)], T[:, j], label=f"tau_{j + 1}H")
+            axes[1, 0].set_ylabel("human joint torque [N m]")
+            axes[1, 0].legend()
+        axes[-1, 0].set_xlabel("time [s]")
+        fig.tight_layout()
+        Path(plot).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(plot, dpi=100)
+        plt.close(fig)
+
+
+def _print(rep: dict) -> None:
+    print(f"{rep['env']} ({rep['algo']}), design {rep.get('design')}: {rep['episodes']} episodes")
+    print(f"  success rate {rep['success_rate']:.2f}, return {rep['return_mean']:.2f} ± {rep['return_std']:.2f}")
+    for k in ("tau_h_sq_mean", "distance_mean"):
+        if k in rep:
+            print(f"  {k} = {rep[k]:.4g}")
+    if "emg_change_pct" in rep:
+        active = sorted(rep["emg_mean"], key=lambda k: -rep["emg_mean"][k])[:8]
+        print("  EMG proxy, % change vs unassisted (most active groups): "
+              + ", ".join(f"{k} {rep['emg_change_pct'][k]:+.1f}%" for k in active))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m srl_gym.evaluate", description=__doc__.splitlines()[0])
+    ap.add_argument("run", nargs="?", help="run folder of srl_gym.train")
+    ap.add_argument("--model", default=None, help="same as RUN (a run folder)")
+    ap.add_argument("--controller", choices=["scripted"], default=None, help="evaluate a scripted controller")
+    ap.add_argument("--env", default=None, help="env id for --controller")
+    ap.add_argument("--design", default=None, help="SRL design: preset or 'l1,l2,l3,l4,c'")
+    ap.add_argument("--episodes", type=int, default=10)
+    ap.add_argument("--seed", type=int, default=1_000_000, help="first evaluation seed")
+    ap.add_argument("--video", default=None, help="MP4 path for one episode")
+    ap.add_argument("--plot", default=None, help="PNG path for the EMG / torque time series")
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
+    args = ap.parse_args(argv)
+    try:
+        if args.episodes < 1:
+            raise ConfigError(f"--episodes must be >= 1, got {args.episodes}")
+        if args.controller:
+            if not args.env:
+                raise ConfigError("--controller scripted needs --env ID")
+            rep = evaluate_controller(args.env, args.episodes, args.design, seed=args.seed, video=args.video,
+                                      plot=args.plot)
+        else:
+            run = args.run or args.model
+            if not run:
+                raise ConfigError("give a run folder (or --controller scripted --env ID)")
+            rep = evaluate_run(run, args.episodes, args.design, args.seed, args.video, args.plot)
+    except SRLGymError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    rep.pop("returns", None) if not args.json else None
+    if args.json:
+        print(json.dumps(rep))
+    else:
+        _print(rep)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

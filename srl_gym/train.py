@@ -1,0 +1,287 @@
+"""``python -m srl_gym.train``: train an SB3 policy on any srl-gym env with rl-zoo style configs.
+
+    python -m srl_gym.train --env srl_gym/GraspReach-v0 --algo ppo --seed 0 --out runs/grasp_ppo
+    python -m srl_gym.train --env srl_gym/Bracing-v0 --algo sac --total-timesteps 20000 --env-kwargs profile=aircraft
+
+Every option is checked before anything is created or trained. The run folder holds ``model.zip``,
+``vecnormalize.pkl`` (observation/reward statistics), ``config.yaml`` (the resolved configuration),
+``versions.json``, ``metrics.json`` (final deterministic evaluation), ``tb/`` (TensorBoard) and
+``checkpoints/``. On CPU, the same seed gives the same result.
+"""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+import inspect
+import json
+import os
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from srl_gym.rendering import ensure_headless_gl
+
+ensure_headless_gl()
+
+import gymnasium as gym  # noqa: E402
+
+import srl_gym  # noqa: E402,F401  (registers the ids)
+from srl_gym.config import config_dir  # noqa: E402
+from srl_gym.errors import ConfigError, SRLGymError  # noqa: E402
+
+ALGOS = ("ppo", "sac", "td3")
+DEFAULT_ENV = "srl_gym/GraspReach-v0"
+
+
+@dataclass
+class TrainConfig:
+    """One entry of ``configs/train/<algo>.yaml`` after merging with ``default`` and the command line."""
+
+    env: str
+    algo: str
+    n_envs: int
+    n_timesteps: int
+    policy: str = "MlpPolicy"
+    normalize: bool = True
+    policy_kwargs: dict = field(default_factory=dict)
+    hyperparameters: dict = field(default_factory=dict)
+    env_kwargs: dict = field(default_factory=dict)
+    seed: int = 0
+    vec_env: str = "dummy"
+    device: str = "cpu"
+    eval_freq: int = 10_000
+    eval_episodes: int = 10
+    checkpoint_freq: int = 50_000
+
+
+_ENTRY_KEYS = {"n_envs", "n_timesteps", "policy", "normalize", "policy_kwargs", "hyperparameters", "env_kwargs",
+               "eval_freq", "eval_episodes", "checkpoint_freq"}
+
+
+def algo_class(algo: str):
+    import stable_baselines3 as sb3
+
+    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[algo]
+
+
+def _check_value(where: str, key: str, value: Any) -> None:
+    if isinstance(value, str):
+        try:
+            float(value)
+        except ValueError:
+            return
+        raise ConfigError(f"{where}: {key} = {value!r} is a string; YAML reads exponents without a dot as text: "
+                          f"write e.g. 3.0e-4")
+
+
+def load_train_config(algo: str, env_id: str, path: str | os.PathLike | None = None) -> dict:
+    """The merged entry (``default`` updated by the env's own entry) of an algorithm's config file."""
+    from srl_gym.config import load_yaml
+
+    path = Path(path) if path else config_dir() / "train" / f"{algo}.yaml"
+    data = load_yaml(path)
+    merged: dict = {}
+    for name in ("default", env_id):
+        entry = data.get(name) or {}
+        if not isinstance(entry, dict):
+            raise ConfigError(f"{path}: entry {name!r} must be a mapping")
+        for k, v in entry.items():
+            if k not in _ENTRY_KEYS:
+                hint = difflib.get_close_matches(k, sorted(_ENTRY_KEYS), n=1)
+                extra = f"; did you mean {hint[0]!r}?" if hint else ""
+                raise ConfigError(f"{path}: {name}.{k}: unknown key{extra} (allowed: {', '.join(sorted(_ENTRY_KEYS))})")
+            merged[k] = {**merged.get(k, {}), **v} if isinstance(v, dict) and k != "policy_kwargs" else v
+    for k in ("n_envs", "n_timesteps"):
+        if k not in merged:
+            raise ConfigError(f"{path}: no {k} for {env_id} (and no default)")
+    cls = algo_class(algo)
+    allowed = set(inspect.signature(cls.__init__).parameters) - {"self", "policy", "env", "seed", "device",
+                                                                    "policy_kwargs", "tensorboard_log", "verbose"}
+    for k, v in (merged.get("hyperparameters") or {}).items():
+        if k not in allowed:
+            hint = difflib.get_close_matches(k, sorted(allowed), n=1)
+            extra = f"; did you mean {hint[0]!r}?" if hint else ""
+            raise ConfigError(f"{path}: hyperparameter {k!r} is not an argument of {cls.__name__}{extra}")
+        _check_value(str(path), f"hyperparameters.{k}", v)
+    for k, v in (merged.get("policy_kwargs") or {}).items():
+        _check_value(str(path), f"policy_kwargs.{k}", v)
+    return merged
+
+
+def parse_env_kwargs(items: list[str]) -> dict:
+    """``key=value`` pairs; values are parsed as YAML (numbers, booleans, lists), strings otherwise."""
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ConfigError(f"--env-kwargs expects key=value, got {item!r}")
+        k, v = item.split("=", 1)
+        try:
+            val = yaml.safe_load(v)
+        except yaml.YAMLError:
+            val = v
+        out[k.strip()] = val
+    return out
+
+
+def check_env_id(env_id: str) -> None:
+    if env_id not in gym.registry:
+        ours = sorted(k for k in gym.registry if k.startswith("srl_gym/"))
+        hint = difflib.get_close_matches(env_id, ours, n=1)
+        extra = f"; did you mean {hint[0]!r}?" if hint else ""
+        raise ConfigError(f"unknown env id {env_id!r}{extra} (srl-gym ids: {', '.join(ours)})")
+
+
+def make_env_fn(cfg: TrainConfig):
+    def check():
+        try:
+            env = gym.make(cfg.env, **cfg.env_kwargs)
+        except SRLGymError:
+            raise
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"--env-kwargs {cfg.env_kwargs} for {cfg.env}: {exc}") from exc
+        env.close()
+
+    return check
+
+
+def build_config(args: argparse.Namespace) -> TrainConfig:
+    if args.algo not in ALGOS:
+        hint = difflib.get_close_matches(args.algo, ALGOS, n=1)
+        extra = f"; did you mean {hint[0]!r}?" if hint else ""
+        raise ConfigError(f"unknown --algo {args.algo!r}{extra} (available: {', '.join(ALGOS)})")
+    check_env_id(args.env)
+    entry = load_train_config(args.algo, args.env, args.config)
+    env_kwargs = {**(entry.get("env_kwargs") or {}), **parse_env_kwargs(args.env_kwargs)}
+    if args.design is not None:
+        from srl_gym.design import SRLDesign
+
+        parts = args.design.replace(",", " ").split()
+        design = SRLDesign.preset(args.design) if len(parts) == 1 else SRLDesign.from_vector([float(p) for p in parts])
+        env_kwargs["design"] = design.to_vector().tolist()
+    cfg = TrainConfig(
+        env=args.env, algo=args.algo, n_envs=int(args.n_envs or entry["n_envs"]),
+        n_timesteps=int(args.total_timesteps or entry["n_timesteps"]), policy=entry.get("policy", "MlpPolicy"),
+        normalize=bool(entry.get("normalize", True)), policy_kwargs=dict(entry.get("policy_kwargs") or {}),
+        hyperparameters=dict(entry.get("hyperparameters") or {}), env_kwargs=env_kwargs, seed=int(args.seed),
+        vec_env=args.vec_env, device=args.device, eval_freq=int(entry.get("eval_freq", 10_000)),
+        eval_episodes=int(args.eval_episodes or entry.get("eval_episodes", 10)),
+        checkpoint_freq=int(entry.get("checkpoint_freq", 50_000)),
+    )
+    if cfg.n_envs < 1 or cfg.n_timesteps < 1:
+        raise ConfigError(f"n_envs and total timesteps must be >= 1, got {cfg.n_envs}, {cfg.n_timesteps}")
+    if cfg.device != "cpu" and not cfg.device.startswith("cuda"):
+        raise ConfigError(f"--device must be cpu or cuda[:i], got {cfg.device!r}")
+    make_env_fn(cfg)()  # unknown env kwargs fail here, before any folder exists
+    return cfg
+
+
+def package_versions() -> dict:
+    from design_loop.store import package_versions as pv
+
+    out = pv()
+    import importlib.metadata as md
+
+    for pkg in ("stable-baselines3", "torch"):
+        try:
+            out[pkg] = md.version(pkg)
+        except md.PackageNotFoundError:
+            pass
+    return out
+
+
+def make_vec(cfg: TrainConfig, n: int, seed: int):
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    cls = SubprocVecEnv if cfg.vec_env == "subproc" else DummyVecEnv
+    kwargs = {"start_method": "spawn"} if cfg.vec_env == "subproc" else None
+    env_id = "srl_gym:" + cfg.env if cfg.env.startswith("srl_gym/") else cfg.env
+    return make_vec_env(env_id, n_envs=n, seed=seed, vec_env_cls=cls, vec_env_kwargs=kwargs, env_kwargs=cfg.env_kwargs)
+
+
+def train(cfg: TrainConfig, out: Path, progress: bool = True) -> dict:
+    """Train, save and evaluate one run into ``out``; returns the final metrics."""
+    import torch
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.utils import set_random_seed
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    torch.set_num_threads(1)  # reproducible on CPU
+    set_random_seed(cfg.seed)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.yaml").write_text(yaml.safe_dump(asdict(cfg), sort_keys=False))
+    (out / "versions.json").write_text(json.dumps(package_versions(), indent=2))
+    venv = make_vec(cfg, cfg.n_envs, cfg.seed)
+    eval_env = make_vec(cfg, 1, cfg.seed + 10_000)
+    if cfg.normalize:
+        venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=cfg.hyperparameters.get("gamma", 0.99))
+        eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
+    model = algo_class(cfg.algo)(cfg.policy, venv, seed=cfg.seed, device=cfg.device, verbose=0,
+                                 tensorboard_log=str(out / "tb"), policy_kwargs=cfg.policy_kwargs,
+                                 **cfg.hyperparameters)
+    callbacks = CallbackList([
+        EvalCallback(eval_env, n_eval_episodes=cfg.eval_episodes, eval_freq=max(cfg.eval_freq // cfg.n_envs, 1),
+                     best_model_save_path=str(out / "best"), log_path=str(out / "eval"), deterministic=True,
+                     verbose=0),
+        CheckpointCallback(save_freq=max(cfg.checkpoint_freq // cfg.n_envs, 1), save_path=str(out / "checkpoints"),
+                           name_prefix="model", save_vecnormalize=cfg.normalize),
+    ])
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=cfg.n_timesteps, callback=callbacks, progress_bar=progress, tb_log_name="run")
+    wall = time.perf_counter() - t0
+    model.save(out / "model.zip")
+    if cfg.normalize:
+        venv.save(str(out / "vecnormalize.pkl"))
+    venv.close()
+    eval_env.close()
+    from srl_gym.evaluate import evaluate_run
+
+    metrics = evaluate_run(out, episodes=cfg.eval_episodes)
+    metrics.update({"train_wall_time_s": wall, "train_steps": cfg.n_timesteps,
+                    "train_steps_per_s": cfg.n_timesteps / wall})
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    return metrics
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m srl_gym.train", description=__doc__.splitlines()[0],
+                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    ap.add_argument("--env", default=DEFAULT_ENV, help="registered env id")
+    ap.add_argument("--algo", default="ppo", help=f"one of {', '.join(ALGOS)}")
+    ap.add_argument("--config", default=None, help="hyperparameter YAML (default configs/train/<algo>.yaml)")
+    ap.add_argument("--n-envs", type=int, default=None, help="parallel envs (default from the config)")
+    ap.add_argument("--vec-env", choices=["dummy", "subproc"], default="dummy", help="vectorised env class")
+    ap.add_argument("--total-timesteps", type=int, default=None, help="training steps (default from the config)")
+    ap.add_argument("--seed", type=int, default=0, help="random seed (CPU runs are reproducible)")
+    ap.add_argument("--design", default=None, help="SRL design: preset name or 'l1,l2,l3,l4,c' in metres")
+    ap.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="env keyword arguments")
+    ap.add_argument("--eval-episodes", type=int, default=None, help="episodes per evaluation")
+    ap.add_argument("--out", default=None, help="run folder (default runs/<env>_<algo>_s<seed>)")
+    ap.add_argument("--device", default="cpu", help="torch device")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        cfg = build_config(args)
+    except SRLGymError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.out or f"runs/{cfg.env.split('/')[-1]}_{cfg.algo}_s{cfg.seed}")
+    metrics = train(cfg, out, progress=not args.no_progress)
+    print(f"{cfg.env} {cfg.algo} seed {cfg.seed}: {cfg.n_timesteps} steps in {metrics['train_wall_time_s']:.0f} s "
+          f"({metrics['train_steps_per_s']:.0f} steps/s); evaluation over {metrics['episodes']} episodes: success "
+          f"{metrics['success_rate']:.2f}, return {metrics['return_mean']:.2f} ± {metrics['return_std']:.2f}")
+    print(f"run saved in {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,114 @@
+"""python -m srl_gym.train / srl_gym.evaluate as a user runs them."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from srl_gym import evaluate, train
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def ppo_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs") / "ppo"
+    assert train.main(["--env", "srl_gym/GraspReach-v0", "--algo", "ppo", "--total-timesteps", "2048", "--seed", "0",
+                       "--out", str(out), "--no-progress", "--eval-episodes", "2"]) == 0
+    return out
+
+
+def test_train_writes_the_run_folder(ppo_run):
+    for name in ("model.zip", "vecnormalize.pkl", "config.yaml", "versions.json", "metrics.json"):
+        assert (ppo_run / name).stat().st_size > 0, name
+    assert list((ppo_run / "tb").rglob("events.out.tfevents*")), "TensorBoard events"
+    m = json.loads((ppo_run / "metrics.json").read_text())
+    assert {"success_rate", "return_mean", "return_std", "emg_change_pct", "train_wall_time_s"} <= set(m)
+
+
+def test_evaluate_run_json_and_other_design(ppo_run, capsys):
+    assert evaluate.main([str(ppo_run), "--episodes", "2", "--design", "huo2025_baseline", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert {"env", "design", "episodes", "success_rate", "return_mean", "return_std", "emg_change_pct"} <= set(rep)
+    assert rep["design"] == [0.25, 0.25, 0.25, 0.25, 0.0] and rep["episodes"] == 2
+
+
+def test_same_seed_same_evaluation(ppo_run, tmp_path):
+    again = tmp_path / "again"
+    assert train.main(["--env", "srl_gym/GraspReach-v0", "--algo", "ppo", "--total-timesteps", "2048", "--seed", "0",
+                       "--out", str(again), "--no-progress", "--eval-episodes", "2"]) == 0
+    a = json.loads((ppo_run / "metrics.json").read_text())
+    b = json.loads((again / "metrics.json").read_text())
+    assert a["returns"] == b["returns"]
+
+
+def test_sac_tiny_budget(tmp_path):
+    out = tmp_path / "sac"
+    assert train.main(["--env", "srl_gym/Bracing-v0", "--algo", "sac", "--total-timesteps", "300", "--seed", "1",
+                       "--out", str(out), "--no-progress", "--eval-episodes", "1"]) == 0
+    assert evaluate.main([str(out), "--episodes", "1"]) == 0
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--env", "srl_gym/GraspRech-v0"], ["unknown env id", "did you mean 'srl_gym/GraspReach-v0'"]),
+    (["--algo", "ppo2"], ["unknown --algo", "ppo2"]),
+    (["--env-kwargs", "lift_hieght=0.1"], ["--env-kwargs", "lift_hieght"]),
+    (["--env-kwargs", "lift_height=-1"], ["lift_height"]),
+])
+def test_bad_options_fail_before_anything_is_created(tmp_path, capsys, args, words):
+    out = tmp_path / "never"
+    assert train.main([*args, "--out", str(out), "--no-progress"]) != 0
+    err = capsys.readouterr().err
+    for w in words:
+        assert w in err
+    assert not out.exists()
+
+
+def test_bad_config_key_and_string_number(tmp_path, capsys):
+    cfg = tmp_path / "ppo.yaml"
+    cfg.write_text("default:\n  n_envs: 1\n  n_timesteps: 10\n  hyperparameters: {learning_rat: 0.001}\n")
+    assert train.main(["--config", str(cfg), "--out", str(tmp_path / "x")]) == 2
+    assert "did you mean 'learning_rate'" in capsys.readouterr().err
+    cfg.write_text("default:\n  n_envs: 1\n  n_timesteps: 10\n  hyperparameters: {learning_rate: 3e-4}\n")
+    assert train.main(["--config", str(cfg), "--out", str(tmp_path / "x")]) == 2
+    assert "3.0e-4" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+
+
+def test_non_numeric_option_is_rejected(tmp_path):
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    r = subprocess.run([sys.executable, "-m", "srl_gym.train", "--total-timesteps", "lots", "--out", str(tmp_path / "y")],
+                       capture_output=True, text=True, env=env, cwd=ROOT, timeout=120)
+    assert r.returncode != 0 and "--total-timesteps" in r.stderr and "lots" in r.stderr
+    assert not (tmp_path / "y").exists()
+
+
+def test_scripted_controller_and_video(tmp_path, capsys):
+    video = tmp_path / "bracing.mp4"
+    plot = tmp_path / "bracing.png"
+    assert evaluate.main(["--controller", "scripted", "--env", "srl_gym/Bracing-v0", "--episodes", "1", "--video",
+                          str(video), "--plot", str(plot), "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["algo"] == "scripted" and rep["tau_h_sq_mean"] < 2097.0
+    assert video.stat().st_size > 1000 and plot.stat().st_size > 10_000
+    assert evaluate.main(["--controller", "scripted", "--env", "srl_gym/Nope-v0"]) == 2
+
+
+def test_external_code_paths():
+    """How other RL code uses the envs: gym.make after import, module-prefixed ids, SB3 make_vec_env."""
+    import gymnasium as gym
+    from stable_baselines3.common.env_util import make_vec_env
+
+    import srl_gym  # noqa: F401
+
+    env = gym.make("srl_gym/GraspReach-v0")
+    env.reset(seed=0)
+    venv = make_vec_env("srl_gym/Bracing-v0", n_envs=2, seed=0)
+    assert venv.reset().shape[0] == 2
+    code = "import gymnasium as gym; e = gym.make('srl_gym:srl_gym/Bracing-v0'); print(e.reset(seed=0)[0].shape)"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                       env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert r.returncode == 0 and "(63,)" in r.stdout
