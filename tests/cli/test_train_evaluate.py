@@ -80,8 +80,8 @@ def test_bad_config_key_and_string_number(tmp_path, capsys):
 
 def test_non_numeric_option_is_rejected(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    r = subprocess.run([sys.executable, "-m", "srl_gym.train", "--total-timesteps", "lots", "--out", str(tmp_path / "y")],
-                       capture_output=True, text=True, env=env, cwd=ROOT, timeout=120)
+    cmd = [sys.executable, "-m", "srl_gym.train", "--total-timesteps", "lots", "--out", str(tmp_path / "y")]
+    r = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=120)
     assert r.returncode != 0 and "--total-timesteps" in r.stderr and "lots" in r.stderr
     assert not (tmp_path / "y").exists()
 
