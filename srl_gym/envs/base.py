@@ -28,6 +28,26 @@ DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWAR
 DIVERGENCE_REWARD = -10.0
 
 
+def checked_action(env_id: str, space: spaces.Box, action) -> np.ndarray:
+    """The action as float64, or ValueError naming the env and the action (wrong shape, NaN, inf)."""
+    a = np.asarray(action, dtype=np.float64)
+    if a.shape != space.shape:
+        raise ValueError(f"{env_id}: action must have shape {space.shape}, got {a.shape}")
+    if not np.isfinite(a).all():
+        raise ValueError(f"{env_id}: action contains NaN or inf: {a.tolist()}")
+    return a
+
+
+def physics_diverged(data: mujoco.MjData, reset_warnings: bool = True) -> bool:
+    """MuJoCo's divergence warnings fired or the state is not finite (DESIGN.md decision 5)."""
+    bad = any(data.warning[w].number > 0 for w in DIVERGENCE_WARNINGS)
+    bad = bad or not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all())
+    if bad and reset_warnings:
+        for w in DIVERGENCE_WARNINGS:
+            data.warning[w].number = 0
+    return bad
+
+
 class SRLBaseEnv(gym.Env):
     """Common machinery; see the subclasses for the spec sheet of each task."""
 
@@ -190,11 +210,6 @@ class SRLBaseEnv(gym.Env):
         a_ref = self._emg_ref_proxy.activations(tau_ref)
         return a, a_ref
 
-    def _diverged(self) -> bool:
-        d = self.data
-        bad = any(d.warning[w].number > 0 for w in DIVERGENCE_WARNINGS)
-        return bad or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all())
-
     # ---------------------------------------------------------------------------------- gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -213,18 +228,12 @@ class SRLBaseEnv(gym.Env):
         return obs, {"design": self.design.to_vector(), **self._task_info()}
 
     def step(self, action):
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != self.action_space.shape:
-            raise ValueError(f"{self.env_id}: action must have shape {self.action_space.shape}, got {a.shape}")
-        if not np.isfinite(a).all():
-            raise ValueError(f"{self.env_id}: action contains NaN or inf: {a.tolist()}")
+        a = checked_action(self.env_id, self.action_space, action)
         d = self.data
         d.ctrl[self._human_act] = self._human_control()
         self._apply_action(a)
         mujoco.mj_step(self.model, d, nstep=self.frame_skip)
-        if self._diverged():
-            for w in DIVERGENCE_WARNINGS:
-                d.warning[w].number = 0
+        if physics_diverged(d):
             obs = np.nan_to_num(self._get_obs(), nan=0.0, posinf=0.0, neginf=0.0)
             info = {"physics_diverged": True, "reward_diverged": DIVERGENCE_REWARD}
             return obs, float(DIVERGENCE_REWARD), True, False, info

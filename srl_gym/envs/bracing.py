@@ -8,7 +8,7 @@ import numpy as np
 from gymnasium import spaces
 
 from srl_gym.emg import EMGProxy
-from srl_gym.envs.base import DIVERGENCE_REWARD, DIVERGENCE_WARNINGS
+from srl_gym.envs.base import DIVERGENCE_REWARD, checked_action, physics_diverged
 from srl_gym.human import make_human
 from srl_gym.models.bracing import build_bracing_scene, profile_segments
 from srl_gym.statics import ParietiModel, external_load, load_bearing_efficiency, planar_jacobian, srl_ik_to_point
@@ -219,11 +219,7 @@ class BracingEnv(gym.Env):
                                np.column_stack([cand, valid]).ravel()]).astype(np.float64)
 
     def step(self, action):
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != self.action_space.shape:
-            raise ValueError(f"{self.env_id}: action must have shape {self.action_space.shape}, got {a.shape}")
-        if not np.isfinite(a).all():
-            raise ValueError(f"{self.env_id}: action contains NaN or inf: {a.tolist()}")
+        a = checked_action(self.env_id, self.action_space, action)
         d = self.data
         if self.contact is None:
             valid = np.flatnonzero(np.isfinite(self.candidates[:, 0]))
@@ -250,10 +246,7 @@ class BracingEnv(gym.Env):
         for n, t in zip(("srl/wrist", "srl/elbow", "srl/shoulder"), self.tau_r):
             d.ctrl[self._act[n]] = t
         mujoco.mj_step(self.model, d, nstep=self.frame_skip)
-        if any(d.warning[w].number > 0 for w in DIVERGENCE_WARNINGS) or not np.isfinite(d.qpos).all() \
-                or not np.isfinite(d.qvel).all():
-            for w in DIVERGENCE_WARNINGS:
-                d.warning[w].number = 0
+        if physics_diverged(d):
             return (np.nan_to_num(self._obs()), float(DIVERGENCE_REWARD), True, False,
                     {"physics_diverged": True, "reward_diverged": DIVERGENCE_REWARD})
         full = np.zeros(len(self.emg.joint_names))

@@ -62,37 +62,28 @@ def build_bracing_scene(pm: ParietiModel, segments: list[Segment2D]) -> mujoco.M
                         quat=quat, size=[length / 2, 0.3, 0.01], rgba=[0.6, 0.6, 0.65, 1.0])
     l1h, l2h = pm.human_links
     l1r, l2r = pm.srl_links
-    shank = wb.add_body(name="human/shank", pos=[0, 0, 0])
-    shank.add_joint(name="human/ankle", type=mujoco.mjtJoint.mjJNT_HINGE, axis=AXIS, damping=1.0)
-    set_inertial(shank, LIGHT_LINK_KG, [l1h / 2, 0, 0], [1e-4, 1e-3, 1e-3])
-    add_visual_geom(shank, "human/shank_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=[0, 0, 0, l1h, 0, 0],
-                    size=[0.04, 0, 0], rgba=[0.25, 0.35, 0.55, 1])
-    thigh = shank.add_body(name="human/thigh", pos=[l1h, 0, 0])
-    thigh.add_joint(name="human/knee", type=mujoco.mjtJoint.mjJNT_HINGE, axis=AXIS, damping=1.0)
-    set_inertial(thigh, LIGHT_LINK_KG, [l2h / 2, 0, 0], [1e-4, 1e-3, 1e-3])
-    add_visual_geom(thigh, "human/thigh_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=[0, 0, 0, l2h, 0, 0],
-                    size=[0.05, 0, 0], rgba=[0.25, 0.35, 0.55, 1])
-    torso = thigh.add_body(name="human/torso", pos=[l2h, 0, 0])
-    torso.add_joint(name="human/hip", type=mujoco.mjtJoint.mjJNT_HINGE, axis=AXIS, damping=1.0)
-    m_torso = pm.mass_total - 2 * LIGHT_LINK_KG - 3 * LIGHT_LINK_KG
-    set_inertial(torso, m_torso, [pm.d_w, 0, 0], [0.5, 0.5, 0.1])
-    add_visual_geom(torso, "human/torso_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=[0, 0, 0, 0.55, 0, 0],
-                    size=[0.09, 0, 0], rgba=[0.25, 0.35, 0.55, 1])
+    human_rgba, srl_rgba = [0.25, 0.35, 0.55, 1], [0.1, 0.1, 0.1, 1]
+
+    def link(parent, name, joint, pos, length, radius, rgba, damping, mass=LIGHT_LINK_KG, com=None):
+        b = parent.add_body(name=name, pos=pos)
+        b.add_joint(name=joint, type=mujoco.mjtJoint.mjJNT_HINGE, axis=AXIS, damping=damping)
+        set_inertial(b, mass, [length / 2, 0, 0] if com is None else com,
+                     [1e-4, 1e-3, 1e-3] if mass == LIGHT_LINK_KG else [0.5, 0.5, 0.1])
+        if length > 0:
+            add_visual_geom(b, name + "_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=[0, 0, 0, length, 0, 0],
+                            size=[radius, 0, 0], rgba=rgba)
+        return b
+
+    shank = link(wb, "human/shank", "human/ankle", [0, 0, 0], l1h, 0.04, human_rgba, 1.0)
+    thigh = link(shank, "human/thigh", "human/knee", [l1h, 0, 0], l2h, 0.05, human_rgba, 1.0)
+    m_torso = pm.mass_total - 5 * LIGHT_LINK_KG  # shank, thigh and the three SRL bodies are light
+    torso = link(thigh, "human/torso", "human/hip", [l2h, 0, 0], 0.55, 0.09, human_rgba, 1.0, m_torso,
+                 [pm.d_w, 0, 0])
     torso.add_site(name="human/site_hip", pos=[0, 0, 0], size=[0.02, 0, 0])
     torso.add_site(name="human/site_com", pos=[pm.d_w, 0, 0], size=[0.02, 0, 0], rgba=[1, 0, 0, 1])
-    upper = torso.add_body(name="srl/upper", pos=[0, -0.12, 0])
-    upper.add_joint(name="srl/shoulder", type=mujoco.mjtJoint.mjJNT_HINGE, axis=AXIS, damping=0.5)
-    set_inertial(upper, LIGHT_LINK_KG, [l2r / 2, 0, 0], [1e-4, 1e-3, 1e-3])
-    add_visual_geom(upper, "srl/upper_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=[0, 0, 0, l2r, 0, 0],
-                    size=[0.02, 0, 0], rgba=[0.1, 0.1, 0.1, 1])
-    lower = upper.add_body(name="srl/lower", pos=[l2r, 0, 0])
-    lower.add_joint(name="srl/elbow", type=mujoco.mjtJoint.mjJNT_HINGE, axis=AXIS, damping=0.5)
-    set_inertial(lower, LIGHT_LINK_KG, [l1r / 2, 0, 0], [1e-4, 1e-3, 1e-3])
-    add_visual_geom(lower, "srl/lower_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=[0, 0, 0, l1r, 0, 0],
-                    size=[0.02, 0, 0], rgba=[0.1, 0.1, 0.1, 1])
-    hand = lower.add_body(name="srl/hand", pos=[l1r, 0, 0])
-    hand.add_joint(name="srl/wrist", type=mujoco.mjtJoint.mjJNT_HINGE, axis=AXIS, damping=0.5)
-    set_inertial(hand, LIGHT_LINK_KG, [0, 0, 0], [1e-4, 1e-4, 1e-4])
+    upper = link(torso, "srl/upper", "srl/shoulder", [0, -0.12, 0], l2r, 0.02, srl_rgba, 0.5)
+    lower = link(upper, "srl/lower", "srl/elbow", [l2r, 0, 0], l1r, 0.02, srl_rgba, 0.5)
+    hand = link(lower, "srl/hand", "srl/wrist", [l1r, 0, 0], 0.0, 0.0, srl_rgba, 0.5, com=[0, 0, 0])
     add_visual_geom(hand, "srl/hand_geom", 0, 0, type=GEOM.mjGEOM_SPHERE, size=[0.03, 0, 0],
                     rgba=[0.8, 0.1, 0.1, 1])
     hand.add_site(name="srl/site_hand", pos=[0, 0, 0], size=[0.02, 0, 0])
