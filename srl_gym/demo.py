@@ -93,7 +93,7 @@ def _train_and_evaluate(args, design: SRLDesign, out: Path) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    from srl_gym.evaluate import evaluate_controller, evaluate_run
+    from srl_gym.evaluate import evaluate_controller, evaluate_run, format_rate
     from srl_gym.train import build_config, build_parser, train
 
     env_id = "srl_gym/GraspReach-v0"
@@ -115,7 +115,7 @@ def _train_and_evaluate(args, design: SRLDesign, out: Path) -> None:
     for col in ("controller", "success rate", "return", "mean tip-object distance [m]"):
         table.add_column(col)
     for name, r in rows:
-        table.add_row(name, f"{r['success_rate']:.2f}", f"{r['return_mean']:.1f} ± {r['return_std']:.1f}",
+        table.add_row(name, format_rate(r['success_rate']), f"{r['return_mean']:.1f} ± {r['return_std']:.1f}",
                       f"{r.get('distance_mean', float('nan')):.3f}")
     Console().print(table)
     (out / "results.json").write_text(json.dumps([{"controller": n, **r} for n, r in rows], indent=2))

@@ -91,10 +91,11 @@ def run_episodes(env, policy, episodes: int, seed: int, frames: list | None = No
             if end:
                 break
         returns.append(total)
-        successes.append(bool(info.get("is_success", False)))
+        if "is_success" in info:  # envs without a success criterion (Bracing-v0) report None, not 0
+            successes.append(bool(info["is_success"]))
     change = {k: (100.0 * (emg_sum[k] - ref_sum[k]) / ref_sum[k] if ref_sum[k] > 1e-9 * steps else 0.0)
               for k in emg_sum}
-    out = {"episodes": episodes, "success_rate": float(np.mean(successes)), "return_mean": float(np.mean(returns)),
+    out = {"episodes": episodes, "success_rate": float(np.mean(successes)) if successes else None, "return_mean": float(np.mean(returns)),
            "return_std": float(np.std(returns)), "returns": [float(r) for r in returns]}
     if emg_sum:
         out["emg_change_pct"] = change
@@ -214,9 +215,14 @@ def _write_media(env, frames, rec, video, plot) -> None:
         plt.close(fig)
 
 
+def format_rate(rate: float | None) -> str:
+    """A success rate for printing; ``n/a`` for envs that define no success criterion."""
+    return "n/a" if rate is None else f"{rate:.2f}"
+
+
 def _print(rep: dict) -> None:
     print(f"{rep['env']} ({rep['algo']}), design {rep.get('design')}: {rep['episodes']} episodes")
-    print(f"  success rate {rep['success_rate']:.2f}, return {rep['return_mean']:.2f} ± {rep['return_std']:.2f}")
+    print(f"  success rate {format_rate(rep['success_rate'])}, return {rep['return_mean']:.2f} ± {rep['return_std']:.2f}")
     for k in ("tau_h_sq_mean", "distance_mean"):
         if k in rep:
             print(f"  {k} = {rep[k]:.4g}")

@@ -149,6 +149,11 @@ def make_env_fn(cfg: TrainConfig):
     return check
 
 
+def _given(value, default):
+    """The command-line value when one was given (0 included, so it fails validation), else the default."""
+    return default if value is None else value
+
+
 def build_config(args: argparse.Namespace) -> TrainConfig:
     if args.algo not in ALGOS:
         hint = difflib.get_close_matches(args.algo, ALGOS, n=1)
@@ -164,16 +169,18 @@ def build_config(args: argparse.Namespace) -> TrainConfig:
         design = SRLDesign.preset(args.design) if len(parts) == 1 else SRLDesign.from_vector([float(p) for p in parts])
         env_kwargs["design"] = design.to_vector().tolist()
     cfg = TrainConfig(
-        env=args.env, algo=args.algo, n_envs=int(args.n_envs or entry["n_envs"]),
-        n_timesteps=int(args.total_timesteps or entry["n_timesteps"]), policy=entry.get("policy", "MlpPolicy"),
+        env=args.env, algo=args.algo, n_envs=int(_given(args.n_envs, entry["n_envs"])),
+        n_timesteps=int(_given(args.total_timesteps, entry["n_timesteps"])), policy=entry.get("policy", "MlpPolicy"),
         normalize=bool(entry.get("normalize", True)), policy_kwargs=dict(entry.get("policy_kwargs") or {}),
         hyperparameters=dict(entry.get("hyperparameters") or {}), env_kwargs=env_kwargs, seed=int(args.seed),
-        vec_env=args.vec_env, device=args.device, eval_freq=int(entry.get("eval_freq", 10_000)),
-        eval_episodes=int(args.eval_episodes or entry.get("eval_episodes", 10)),
+        vec_env=args.vec_env, device=args.device, eval_freq=int(_given(args.eval_freq, entry.get("eval_freq", 10_000))),
+        eval_episodes=int(_given(args.eval_episodes, entry.get("eval_episodes", 10))),
         checkpoint_freq=int(entry.get("checkpoint_freq", 50_000)),
     )
-    if cfg.n_envs < 1 or cfg.n_timesteps < 1:
-        raise ConfigError(f"n_envs and total timesteps must be >= 1, got {cfg.n_envs}, {cfg.n_timesteps}")
+    for name, value in (("--n-envs", cfg.n_envs), ("--total-timesteps", cfg.n_timesteps),
+                        ("--eval-freq", cfg.eval_freq), ("--eval-episodes", cfg.eval_episodes)):
+        if value < 1:
+            raise ConfigError(f"{name} must be >= 1, got {value}")
     if cfg.device != "cpu" and not cfg.device.startswith("cuda"):
         raise ConfigError(f"--device must be cpu or cuda[:i], got {cfg.device!r}")
     make_env_fn(cfg)()  # unknown env kwargs fail here, before any folder exists
@@ -204,10 +211,49 @@ def make_vec(cfg: TrainConfig, n: int, seed: int):
     return make_vec_env(env_id, n_envs=n, seed=seed, vec_env_cls=cls, vec_env_kwargs=kwargs, env_kwargs=cfg.env_kwargs)
 
 
+def emg_eval_callback(**kwargs):
+    """SB3 ``EvalCallback`` that also logs ``eval/emg_change_pct``: the summed EMG-proxy activity of all muscle
+    groups over the evaluation episodes, % change versus the unassisted human (negative = less effort), for envs
+    whose ``info`` carries ``emg`` and ``emg_unassisted``. The curve is saved to ``eval/emg.npz``."""
+    import numpy as np
+    from stable_baselines3.common.callbacks import EvalCallback
+
+    class EMGEvalCallback(EvalCallback):
+        def __init__(self, **kw):
+            super().__init__(**kw)
+            self._emg = self._ref = 0.0
+            self.emg_timesteps: list[int] = []
+            self.emg_change_pct: list[float] = []
+
+        def _log_success_callback(self, locals_: dict, globals_: dict) -> None:
+            super()._log_success_callback(locals_, globals_)
+            info = locals_["info"]
+            if "emg" in info and "emg_unassisted" in info:
+                self._emg += float(sum(info["emg"].values()))
+                self._ref += float(sum(info["emg_unassisted"].values()))
+
+        def _on_step(self) -> bool:
+            evaluating = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0
+            self._emg = self._ref = 0.0
+            keep_going = super()._on_step()
+            if evaluating and self._ref > 0.0:
+                change = 100.0 * (self._emg - self._ref) / self._ref
+                self.emg_timesteps.append(self.num_timesteps)
+                self.emg_change_pct.append(change)
+                self.logger.record("eval/emg_change_pct", change)
+                self.logger.dump(self.num_timesteps)
+                if self.log_path is not None:
+                    np.savez(Path(self.log_path).parent / "emg.npz", timesteps=self.emg_timesteps,
+                             emg_change_pct=self.emg_change_pct)
+            return keep_going
+
+    return EMGEvalCallback(**kwargs)
+
+
 def train(cfg: TrainConfig, out: Path, progress: bool = True) -> dict:
     """Train, save and evaluate one run into ``out``; returns the final metrics."""
     import torch
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -225,9 +271,9 @@ def train(cfg: TrainConfig, out: Path, progress: bool = True) -> dict:
                                  tensorboard_log=str(out / "tb"), policy_kwargs=cfg.policy_kwargs,
                                  **cfg.hyperparameters)
     callbacks = CallbackList([
-        EvalCallback(eval_env, n_eval_episodes=cfg.eval_episodes, eval_freq=max(cfg.eval_freq // cfg.n_envs, 1),
-                     best_model_save_path=str(out / "best"), log_path=str(out / "eval"), deterministic=True,
-                     verbose=0),
+        emg_eval_callback(eval_env=eval_env, n_eval_episodes=cfg.eval_episodes,
+                          eval_freq=max(cfg.eval_freq // cfg.n_envs, 1), best_model_save_path=str(out / "best"),
+                          log_path=str(out / "eval"), deterministic=True, verbose=0),
         CheckpointCallback(save_freq=max(cfg.checkpoint_freq // cfg.n_envs, 1), save_path=str(out / "checkpoints"),
                            name_prefix="model", save_vecnormalize=cfg.normalize),
     ])
@@ -260,7 +306,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--seed", type=int, default=0, help="random seed (CPU runs are reproducible)")
     ap.add_argument("--design", default=None, help="SRL design: preset name or 'l1,l2,l3,l4,c' in metres")
     ap.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="env keyword arguments")
-    ap.add_argument("--eval-episodes", type=int, default=None, help="episodes per evaluation")
+    ap.add_argument("--eval-episodes", type=int, default=None, help="episodes per evaluation (default from the config, else 10)")
+    ap.add_argument("--eval-freq", type=int, default=None,
+                    help="training steps between evaluations (default from the config, else 10000)")
     ap.add_argument("--out", default=None, help="run folder (default runs/<env>_<algo>_s<seed>)")
     ap.add_argument("--device", default="cpu", help="torch device")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -276,9 +324,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     out = Path(args.out or f"runs/{cfg.env.split('/')[-1]}_{cfg.algo}_s{cfg.seed}")
     metrics = train(cfg, out, progress=not args.no_progress)
+    from srl_gym.evaluate import format_rate
     print(f"{cfg.env} {cfg.algo} seed {cfg.seed}: {cfg.n_timesteps} steps in {metrics['train_wall_time_s']:.0f} s "
           f"({metrics['train_steps_per_s']:.0f} steps/s); evaluation over {metrics['episodes']} episodes: success "
-          f"{metrics['success_rate']:.2f}, return {metrics['return_mean']:.2f} ± {metrics['return_std']:.2f}")
+          f"{format_rate(metrics['success_rate'])}, return {metrics['return_mean']:.2f} ± {metrics['return_std']:.2f}")
     print(f"run saved in {out}")
     return 0
 

@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from srl_gym import evaluate, train
@@ -17,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[2]
 def ppo_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("runs") / "ppo"
     assert train.main(["--env", "srl_gym/GraspReach-v0", "--algo", "ppo", "--total-timesteps", "2048", "--seed", "0",
-                       "--out", str(out), "--no-progress", "--eval-episodes", "2"]) == 0
+                       "--out", str(out), "--no-progress", "--eval-episodes", "2", "--eval-freq", "1024"]) == 0
     return out
 
 
@@ -27,6 +28,11 @@ def test_train_writes_the_run_folder(ppo_run):
     assert list((ppo_run / "tb").rglob("events.out.tfevents*")), "TensorBoard events"
     m = json.loads((ppo_run / "metrics.json").read_text())
     assert {"success_rate", "return_mean", "return_std", "emg_change_pct", "train_wall_time_s"} <= set(m)
+    curve = np.load(ppo_run / "eval" / "evaluations.npz")
+    assert list(curve["timesteps"]) == [1024, 2048] and curve["successes"].shape == (2, 2)
+    emg = np.load(ppo_run / "eval" / "emg.npz")  # EMG reduction logged by the EvalCallback
+    assert list(emg["timesteps"]) == [1024, 2048] and np.all(np.isfinite(emg["emg_change_pct"]))
+    assert np.all(emg["emg_change_pct"] > -100.0)
 
 
 def test_evaluate_run_json_and_other_design(ppo_run, capsys):
@@ -45,11 +51,15 @@ def test_same_seed_same_evaluation(ppo_run, tmp_path):
     assert a["returns"] == b["returns"]
 
 
-def test_sac_tiny_budget(tmp_path):
+def test_sac_tiny_budget(tmp_path, capsys):
     out = tmp_path / "sac"
     assert train.main(["--env", "srl_gym/Bracing-v0", "--algo", "sac", "--total-timesteps", "300", "--seed", "1",
                        "--out", str(out), "--no-progress", "--eval-episodes", "1"]) == 0
-    assert evaluate.main([str(out), "--episodes", "1"]) == 0
+    capsys.readouterr()
+    assert evaluate.main([str(out), "--episodes", "1", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["success_rate"] is None  # Bracing-v0 defines no success criterion: reported as null, not 0
+    assert rep["tau_h_sq_mean"] > 0
 
 
 @pytest.mark.parametrize("args, words", [
@@ -57,6 +67,8 @@ def test_sac_tiny_budget(tmp_path):
     (["--algo", "ppo2"], ["unknown --algo", "ppo2"]),
     (["--env-kwargs", "lift_hieght=0.1"], ["--env-kwargs", "lift_hieght"]),
     (["--env-kwargs", "lift_height=-1"], ["lift_height"]),
+    (["--eval-freq", "0"], ["--eval-freq", ">= 1"]),
+    (["--total-timesteps", "0"], ["--total-timesteps", ">= 1"]),
 ])
 def test_bad_options_fail_before_anything_is_created(tmp_path, capsys, args, words):
     out = tmp_path / "never"
