@@ -259,3 +259,26 @@ class AnalyticBracingAgent(ScriptedPolicy):
             return np.array([a0, 0.0, 0.0, 0.0], dtype=np.float32)
         tau_r, _ = e._solve(e.J_R)
         return np.concatenate([[0.0], tau_r / e.tau_max]).astype(np.float32)
+
+
+class WELiBotPDAgent(ScriptedPolicy):
+    """The paper's controller (Jiang et al. 2025, Fig. 12): inverse kinematics of the desired cuff trajectory
+    (eqs. 24-28) and a PD on the three active joints, tau = Kp (theta_d - theta) + Kd (dtheta_d - dtheta), with
+    dtheta_d = J^-1 dx_d from the mechanism's Jacobian. Gains in N m/rad and N m s/rad (slider 1, A_1, slider 2)."""
+
+    def __init__(self, env, kp=(2000.0, 2000.0, 2000.0), kd=(15.0, 15.0, 15.0)):
+        super().__init__(env)
+        self.bot = self.env.bot
+        self.kp, self.kd = np.asarray(kp, float), np.asarray(kd, float)
+        self.tau_max = np.asarray(self.bot.p.torque_limits, float)
+
+    def _act(self, obs: np.ndarray) -> np.ndarray:
+        th, thd = obs[0:3], obs[3:6]
+        p_ref, v_ref = obs[12:15], obs[15:18]
+        th_d = self.bot.inverse(p_ref)
+        if not np.isfinite(th_d).all():
+            return np.zeros(3, dtype=np.float32)
+        J = self.bot.jacobian(th_d)[:3]
+        thd_d = np.linalg.solve(J, v_ref)
+        tau = self.kp * np.angle(np.exp(1j * (th_d - th))) + self.kd * (thd_d - thd)
+        return np.clip(tau / self.tau_max, -1.0, 1.0).astype(np.float32)

@@ -1,0 +1,1 @@
+"""Other wearable devices from the papers (WELiBot)."""
