@@ -60,6 +60,7 @@ def run_episodes(env, policy, episodes: int, seed: int, frames: list | None = No
                  vec=None) -> dict:
     """Roll out ``episodes`` with ``policy(obs) -> action`` (``vec``: a 1-env VecEnv for trained runs)."""
     returns, successes, emg_sum, ref_sum, steps, extra = [], [], {}, {}, 0, {"tau_h_sq": [], "distance": []}
+    final: dict[str, list] = {}
     for ep in range(episodes):
         if vec is not None:
             vec.seed(seed + ep)
@@ -92,6 +93,9 @@ def run_episodes(env, policy, episodes: int, seed: int, frames: list | None = No
             if end:
                 break
         returns.append(total)
+        for k in ("displacement", "emg_mav", "emg_mav_unassisted", "tracking_rms"):  # end-of-episode metrics
+            if k in info:
+                final.setdefault(k, []).append(info[k])
         if "is_success" in info:  # envs without a success criterion (Bracing-v0) report None, not 0
             successes.append(bool(info["is_success"]))
     change = {k: (100.0 * (emg_sum[k] - ref_sum[k]) / ref_sum[k] if ref_sum[k] > 1e-9 * steps else 0.0)
@@ -104,6 +108,27 @@ def run_episodes(env, policy, episodes: int, seed: int, frames: list | None = No
     for k, v in extra.items():
         if v:
             out[f"{k}_mean"] = float(np.mean(v))
+    out.update(_final_metrics(final))
+    return out
+
+
+def _final_metrics(final: dict) -> dict:
+    """Metrics of the episodes' last ``info``: repeatability R (Jiang eq. 46) of the end-point displacements,
+    the % change of the EMG MAV over the motion (eq. 45 windows) and the tracking RMS."""
+    out = {}
+    if len(final.get("displacement", [])) >= 2:
+        from srl_gym.envs.welibot import repeatability
+
+        D = np.asarray(final["displacement"])
+        out["displacement_mean_mm"] = (1000 * D.mean(axis=0)).tolist()
+        out["repeatability_mm"] = 1000 * repeatability(D)
+    if final.get("emg_mav"):
+        mav = {k: float(np.mean([e[k] for e in final["emg_mav"]])) for k in final["emg_mav"][0]}
+        ref = {k: float(np.mean([e[k] for e in final["emg_mav_unassisted"]])) for k in mav}
+        out["emg_mav"], out["emg_mav_unassisted"] = mav, ref
+        out["emg_mav_change_pct"] = {k: 100.0 * (mav[k] - ref[k]) / ref[k] if ref[k] > 0 else 0.0 for k in mav}
+    if final.get("tracking_rms"):
+        out["tracking_rms_mm"] = 1000 * float(np.mean(final["tracking_rms"]))
     return out
 
 
@@ -177,6 +202,24 @@ def evaluate_controller(env_id: str, episodes: int = 10, design: str | None = No
     out = {"env": env_id, "algo": "scripted", "design": _env_design(env),
            **run_episodes(env, _P(), episodes, seed, frames, rec)}
     _write_media(env, frames, rec, video, plot)
+    variants = getattr(env.unwrapped, "EVAL_VARIANTS", {})
+    for key, values in variants.items():  # e.g. WELiBot: one report per motion type
+        if key in (env_kwargs or {}):
+            continue
+        out["variants"] = {}
+        for v in values:
+            venv = gym.make(env_id, **{**(env_kwargs or {}), key: v}, **_design_kwargs(design))
+            vctrl = scripted_controller(venv)
+
+            class _V:
+                def __call__(self, obs, c=vctrl):
+                    return c.predict(obs)[0]
+
+                def reset(self, c=vctrl):
+                    c.reset()
+
+            out["variants"][f"{key}={v}"] = run_episodes(venv, _V(), episodes, seed)
+            venv.close()
     return out
 
 
@@ -231,6 +274,21 @@ def _print(rep: dict) -> None:
         active = sorted(rep["emg_mean"], key=lambda k: -rep["emg_mean"][k])[:8]
         print("  EMG proxy, % change vs unassisted (most active groups): "
               + ", ".join(f"{k} {rep['emg_change_pct'][k]:+.1f}%" for k in active))
+    _print_final(rep, "  ")
+    for name, sub in rep.get("variants", {}).items():
+        print(f"  {name}: success {format_rate(sub['success_rate'])}, return {sub['return_mean']:.1f}")
+        _print_final(sub, "    ")
+
+
+def _print_final(rep: dict, pad: str) -> None:
+    if "tracking_rms_mm" in rep:
+        print(f"{pad}tracking RMS {rep['tracking_rms_mm']:.2f} mm")
+    if "emg_mav_change_pct" in rep:
+        print(f"{pad}EMG MAV (eq. 45, 300 ms RMS), % change vs unassisted: "
+              + ", ".join(f"{k} {v:+.1f}%" for k, v in rep["emg_mav_change_pct"].items()))
+    if "repeatability_mm" in rep:
+        dx = ", ".join(f"{v:+.2f}" for v in rep["displacement_mean_mm"])
+        print(f"{pad}mean displacement ({dx}) mm, repeatability R = {rep['repeatability_mm']:.3f} mm (eq. 46)")
 
 
 def main(argv: list[str] | None = None) -> int:

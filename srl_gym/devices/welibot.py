@@ -182,7 +182,10 @@ class WELiBot:
             d = np.hypot(uAR, Z)
             th21 = np.arctan2(Z, uAR) - np.arccos((uAR**2 + Z**2 + p.l21**2 - p.l31**2) / (2 * p.l21 * d))  # eq. 27
         th = np.stack([th11, th21, th12], axis=-1)
-        ok = self._limb2_reaches(P, th11, th12) & np.isfinite(th).all(axis=-1)
+        gap = np.angle(np.exp(1j * (th12 - th11)))  # sliders ordered theta11 < theta12 (§3.3), within eq. 31's range
+        with np.errstate(invalid="ignore"):
+            ordered = (gap >= p.min_slider_gap - 1e-12) & (gap <= np.pi / 2 - p.alpha + 1e-12)
+        ok = self._limb2_reaches(P, th11, th12) & np.isfinite(th).all(axis=-1) & ordered
         return np.where(ok[..., None], th, np.nan)
 
     def on_branch(self, theta) -> np.ndarray:

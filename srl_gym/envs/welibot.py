@@ -134,7 +134,7 @@ class WELiBotAssistEnv(gym.Env):
     def __init__(self, motion: str = "assist", human: Human | str | None = None, side: str = "right",
                  robot: WELiBotParams | str | None = None, human_effort: float = 0.5,
                  human_bandwidth_hz: float = 2.0, tracking_weight: float = 1.0, emg_weight: float = 1.0,
-                 ctrl_weight: float = 0.05, hold_time: float = 0.5, start_noise: float = 0.001,
+                 ctrl_weight: float = 0.05, hold_time: float = 0.5, start_noise: float = 0.00025,
                  torque_noise: float = 0.02, frame_skip: int = 5, render_mode: str | None = None,
                  width: int = 480, height: int = 480, camera_name: str = "side"):
         if motion not in (*MOTIONS, "random"):

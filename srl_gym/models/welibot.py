@@ -223,6 +223,7 @@ def _new_spec(name: str, timestep: float) -> mujoco.MjSpec:
     spec.compiler.degree = False
     spec.option.timestep = timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.jacobian = mujoco.mjtJacobian.mjJAC_DENSE  # small model; close_loop reads efc_J densely
     spec.worldbody.add_light(name="key", pos=[1.5, -1.5, 2.5], dir=[-0.5, 0.5, -1], diffuse=[0.8, 0.8, 0.8])
     add_visual_geom(spec.worldbody, "floor", 0, 0, type=GEOM.mjGEOM_PLANE, size=[2, 2, 0.1],
                     rgba=[0.85, 0.85, 0.85, 1])
@@ -235,3 +236,28 @@ def _cameras(spec: mujoco.MjSpec) -> None:
     wb.add_camera(name="side", pos=[c[0] + 1.4, c[1] + 0.25, c[2] + 0.35], xyaxes=[0, 1, 0, -0.25, 0, 1], fovy=45)
     wb.add_camera(name="front", pos=[c[0] + 0.25, c[1] + 1.5, c[2] + 0.45], xyaxes=[-1, 0, 0, 0, -0.3, 1], fovy=45)
     wb.add_camera(name="top", pos=[c[0] + 0.1, c[1] + 0.2, c[2] + 1.6], xyaxes=[1, 0, 0, 0, 1, 0], fovy=50)
+
+
+PASSIVE = ("welibot/B1", "welibot/C1", "welibot/A2z", "welibot/A2", "welibot/B2", "welibot/C2")
+
+
+def close_loop(model: mujoco.MjModel, data: mujoco.MjData, theta, iters: int = 50, tol: float = 1e-13) -> float:
+    """Assemble the 4R-5R loop with MuJoCo's own constraint kinematics: the active joints set to ``theta``,
+    Gauss-Newton on the passive joints (from their current values) until the loop weld's residual vanishes.
+    Returns the final residual norm (independent of the analytic solution, so tests can compare the two)."""
+    eq = model.equality("welibot/loop").id
+    qa = [model.joint(n).qposadr[0] for n in ACTIVE]
+    qp = np.array([model.joint(n).qposadr[0] for n in PASSIVE])
+    vp = np.array([model.joint(n).dofadr[0] for n in PASSIVE])
+    data.qpos[qa] = theta
+    res = np.inf
+    for _ in range(iters):
+        mujoco.mj_forward(model, data)
+        rows = np.flatnonzero((data.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (data.efc_id == eq))
+        r = data.efc_pos[rows]
+        res = float(np.linalg.norm(r))
+        if res < tol:
+            break
+        J = data.efc_J[: data.nefc * model.nv].reshape(data.nefc, model.nv)[np.ix_(rows, vp)]
+        data.qpos[qp] -= np.linalg.lstsq(J, r, rcond=None)[0]
+    return res
