@@ -100,7 +100,8 @@ def run_episodes(env, policy, episodes: int, seed: int, frames: list | None = No
             successes.append(bool(info["is_success"]))
     change = {k: (100.0 * (emg_sum[k] - ref_sum[k]) / ref_sum[k] if ref_sum[k] > 1e-9 * steps else 0.0)
               for k in emg_sum}
-    out = {"episodes": episodes, "success_rate": float(np.mean(successes)) if successes else None, "return_mean": float(np.mean(returns)),
+    out = {"episodes": episodes, "success_rate": float(np.mean(successes)) if successes else None,
+           "return_mean": float(np.mean(returns)),
            "return_std": float(np.std(returns)), "returns": [float(r) for r in returns]}
     if emg_sum:
         out["emg_change_pct"] = change
@@ -266,7 +267,8 @@ def format_rate(rate: float | None) -> str:
 
 def _print(rep: dict) -> None:
     print(f"{rep['env']} ({rep['algo']}), design {rep.get('design')}: {rep['episodes']} episodes")
-    print(f"  success rate {format_rate(rep['success_rate'])}, return {rep['return_mean']:.2f} ± {rep['return_std']:.2f}")
+    print(f"  success rate {format_rate(rep['success_rate'])}, "
+          f"return {rep['return_mean']:.2f} ± {rep['return_std']:.2f}")
     for k in ("tau_h_sq_mean", "distance_mean"):
         if k in rep:
             print(f"  {k} = {rep[k]:.4g}")

@@ -306,7 +306,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--seed", type=int, default=0, help="random seed (CPU runs are reproducible)")
     ap.add_argument("--design", default=None, help="SRL design: preset name or 'l1,l2,l3,l4,c' in metres")
     ap.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="env keyword arguments")
-    ap.add_argument("--eval-episodes", type=int, default=None, help="episodes per evaluation (default from the config, else 10)")
+    ap.add_argument("--eval-episodes", type=int, default=None,
+                    help="episodes per evaluation (default from the config, else 10)")
     ap.add_argument("--eval-freq", type=int, default=None,
                     help="training steps between evaluations (default from the config, else 10000)")
     ap.add_argument("--out", default=None, help="run folder (default runs/<env>_<algo>_s<seed>)")

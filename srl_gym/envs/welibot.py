@@ -13,8 +13,7 @@ from srl_gym.devices.welibot import WELiBot, WELiBotParams
 from srl_gym.emg import EMGProxy
 from srl_gym.envs.base import DIVERGENCE_REWARD, checked_action, physics_diverged
 from srl_gym.human import SIDE_SUFFIX, Human, make_human
-from srl_gym.models.welibot import (ACTIVE, ARM_JOINTS, RAIL_CENTRE, ArmPlacement, build_arm_model,
-                                    build_welibot_scene)
+from srl_gym.models.welibot import ACTIVE, ARM_JOINTS, RAIL_CENTRE, ArmPlacement, build_arm_model, build_welibot_scene
 
 #: Start and end points [m] in the rail frame O-XYZ: the assist experiment (§6.2) and the mean measured start
 #: and end points of the four motions of Table III.
@@ -140,7 +139,8 @@ class WELiBotAssistEnv(gym.Env):
         if motion not in (*MOTIONS, "random"):
             raise ValueError(f"{self.env_id}: motion must be one of {[*MOTIONS, 'random']}, got {motion!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"{self.env_id}: render_mode {render_mode!r} is not one of {self.metadata['render_modes']}")
+            modes = self.metadata["render_modes"]
+            raise ValueError(f"{self.env_id}: render_mode {render_mode!r} is not one of {modes}")
         for name, v, lo, hi in (("human_effort", human_effort, 0.0, 1.0), ("start_noise", start_noise, 0.0, 0.02),
                                 ("torque_noise", torque_noise, 0.0, 0.5), ("hold_time", hold_time, 0.0, 5.0),
                                 ("human_bandwidth_hz", human_bandwidth_hz, 0.1, 20.0)):
@@ -384,8 +384,10 @@ class WELiBotAssistEnv(gym.Env):
                 "tracking_rms": track_rms, "displacement": p - self.p_start, "p": p, "p_ref": p_ref.copy(),
                 "tau_r": d.actuator_force[self._act].copy(), "tau_h": d.actuator_force[self._arm_act].copy(),
                 "emg": dict(zip(names, map(float, act))), "emg_unassisted": dict(zip(names, map(float, act_ref))),
-                "emg_rms": dict(zip(names, map(float, rms))), "emg_rms_unassisted": dict(zip(names, map(float, rms_ref))),
-                "emg_mav": dict(zip(names, map(float, mav))), "emg_mav_unassisted": dict(zip(names, map(float, mav_ref))),
+                "emg_rms": dict(zip(names, map(float, rms))),
+                "emg_rms_unassisted": dict(zip(names, map(float, rms_ref))),
+                "emg_mav": dict(zip(names, map(float, mav))),
+                "emg_mav_unassisted": dict(zip(names, map(float, mav_ref))),
                 "is_success": bool(track_rms < 0.005 and err < 0.005)}
         return self._obs(), float(reward), False, False, info
 

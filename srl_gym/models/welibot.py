@@ -65,7 +65,8 @@ def _link(parent, name, pos, length, mass, radius=0.008, rgba=METAL, joint=None,
         b.add_joint(name=joint, type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(axis), damping=damping,
                     armature=armature, **kw)
     if length > 0:
-        set_inertial(b, mass, [length / 2, 0, 0], mass * np.array([radius**2 / 2, *(2 * [(3 * radius**2 + length**2) / 12])]))
+        transverse = (3 * radius**2 + length**2) / 12  # solid cylinder
+        set_inertial(b, mass, [length / 2, 0, 0], mass * np.array([radius**2 / 2, transverse, transverse]))
     else:  # a joint housing: the paper's massless joints would make the closed loop's constraints ill-conditioned
         set_inertial(b, JOINT_HOUSING_KG, [0, 0, 0], np.full(3, JOINT_HOUSING_INERTIA))
     if length > 0:
