@@ -48,6 +48,20 @@ def physics_diverged(data: mujoco.MjData, reset_warnings: bool = True) -> bool:
     return bad
 
 
+def offscreen_frame(env, camera: str) -> np.ndarray | None:
+    """One ``rgb_array`` / ``depth_array`` frame of ``env.model``/``env.data`` from ``camera`` (the renderer is
+    created on first use and kept in ``env._renderer``); warns and returns None without a render mode."""
+    if env.render_mode is None:
+        gym.logger.warn(f"{env.env_id}: render() called without a render_mode")
+        return None
+    if env._renderer is None:
+        env._renderer = mujoco.Renderer(env.model, height=env.height, width=env.width)
+        if env.render_mode == "depth_array":
+            env._renderer.enable_depth_rendering()
+    env._renderer.update_scene(env.data, camera=camera)
+    return env._renderer.render().copy()
+
+
 class SRLBaseEnv(gym.Env):
     """Common machinery; see the subclasses for the spec sheet of each task."""
 
@@ -263,13 +277,7 @@ class SRLBaseEnv(gym.Env):
                 self._viewer = mj_viewer.launch_passive(self.model, self.data)
             self._viewer.sync()
             return None
-        if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.model, height=self.height, width=self.width)
-        if self.render_mode == "depth_array":
-            self._renderer.enable_depth_rendering()
-        self._renderer.update_scene(self.data, camera=self.camera_name)
-        img = self._renderer.render()
-        return img.copy()
+        return offscreen_frame(self, self.camera_name)
 
     def close(self):
         if self._renderer is not None:

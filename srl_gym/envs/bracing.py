@@ -8,7 +8,7 @@ import numpy as np
 from gymnasium import spaces
 
 from srl_gym.emg import EMGProxy
-from srl_gym.envs.base import DIVERGENCE_REWARD, checked_action, physics_diverged
+from srl_gym.envs.base import DIVERGENCE_REWARD, checked_action, offscreen_frame, physics_diverged
 from srl_gym.human import make_human
 from srl_gym.models.bracing import build_bracing_scene, profile_segments
 from srl_gym.statics import ParietiModel, external_load, load_bearing_efficiency, planar_jacobian, srl_ik_to_point
@@ -275,15 +275,7 @@ class BracingEnv(gym.Env):
         return self._obs(), float(reward), False, False, info
 
     def render(self):
-        if self.render_mode is None:
-            gym.logger.warn(f"{self.env_id}: render() called without a render_mode")
-            return None
-        if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.model, height=self.height, width=self.width)
-        if self.render_mode == "depth_array":
-            self._renderer.enable_depth_rendering()
-        self._renderer.update_scene(self.data, camera="side")
-        return self._renderer.render().copy()
+        return offscreen_frame(self, "side")
 
     def close(self):
         if self._renderer is not None:

@@ -11,7 +11,7 @@ from gymnasium import spaces
 
 from srl_gym.devices.welibot import WELiBot, WELiBotParams
 from srl_gym.emg import EMGProxy
-from srl_gym.envs.base import DIVERGENCE_REWARD, checked_action, physics_diverged
+from srl_gym.envs.base import DIVERGENCE_REWARD, checked_action, offscreen_frame, physics_diverged
 from srl_gym.human import SIDE_SUFFIX, Human, make_human
 from srl_gym.models.welibot import ACTIVE, ARM_JOINTS, RAIL_CENTRE, ArmPlacement, build_arm_model, build_welibot_scene
 
@@ -392,15 +392,7 @@ class WELiBotAssistEnv(gym.Env):
         return self._obs(), float(reward), False, False, info
 
     def render(self):
-        if self.render_mode is None:
-            gym.logger.warn(f"{self.env_id}: render() called without a render_mode")
-            return None
-        if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.model, height=self.height, width=self.width)
-        if self.render_mode == "depth_array":
-            self._renderer.enable_depth_rendering()
-        self._renderer.update_scene(self.data, camera=self.camera_name)
-        return self._renderer.render().copy()
+        return offscreen_frame(self, self.camera_name)
 
     def close(self):
         if self._renderer is not None:

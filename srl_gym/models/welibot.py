@@ -89,13 +89,18 @@ def add_welibot(spec: mujoco.MjSpec, bot: WELiBot, origin: np.ndarray = RAIL_CEN
                         size=[0.012, 0, 0], rgba=RAIL)
     arm = 0.01  # reflected rotor inertia of the gear motors [kg m^2] (assumption)
     # limb 1: slider 1 (hinge about Z through O), A_1 (active), B_1, C_1 (passive) and E
-    s1 = _link(wb, "welibot/slider1", origin, 0.0, 0.0, joint="welibot/slider1", axis=[0, 0, 1], rng=(lo, hi),
-               damping=0.2, armature=arm)
-    set_inertial(s1, m["SA1"], [0.5 * (p.rail_radius + p.l11), 0, 0], m["SA1"] * np.array([1e-3, 5e-3, 5e-3]))
-    add_visual_geom(s1, "welibot/slider1_arm", 0, 0, type=GEOM.mjGEOM_CAPSULE,
-                    fromto=[p.rail_radius, 0, 0, p.l11, 0, 0], size=[0.012, 0, 0], rgba=METAL)
-    add_visual_geom(s1, "welibot/slider1_block", 0, 0, type=GEOM.mjGEOM_BOX, pos=[p.rail_radius, 0, 0],
-                    size=[0.02, 0.03, 0.025], rgba=[0.2, 0.4, 0.8, 1])
+    def slider(k: int, reach: float, mass: float, rgba) -> mujoco.MjsBody:
+        """Slider k on the rail (a hinge about Z through O) with its arm out to A_k at ``reach``."""
+        s = _link(wb, f"welibot/slider{k}", origin, 0.0, 0.0, joint=f"welibot/slider{k}", axis=[0, 0, 1],
+                  rng=(lo, hi), damping=0.2, armature=arm)
+        set_inertial(s, mass, [0.5 * (p.rail_radius + reach), 0, 0], mass * np.array([1e-3, 5e-3, 5e-3]))
+        add_visual_geom(s, f"welibot/slider{k}_arm", 0, 0, type=GEOM.mjGEOM_CAPSULE,
+                        fromto=[p.rail_radius, 0, 0, reach, 0, 0], size=[0.012, 0, 0], rgba=METAL)
+        add_visual_geom(s, f"welibot/slider{k}_block", 0, 0, type=GEOM.mjGEOM_BOX, pos=[p.rail_radius, 0, 0],
+                        size=[0.02, 0.03, 0.025], rgba=rgba)
+        return s
+
+    s1 = slider(1, p.l11, m["SA1"], [0.2, 0.4, 0.8, 1])
     ab1 = _link(s1, "welibot/AB1", [p.l11, 0, 0], p.l21, m["AB1"], joint="welibot/A1", damping=0.2, armature=arm)
     bc1 = _link(ab1, "welibot/BC1", [p.l21, 0, 0], p.l31, m["BC1"], joint="welibot/B1")
     ee = _link(bc1, "welibot/E", [p.l31, 0, 0], 0.0, 0.0, joint="welibot/C1")
@@ -109,13 +114,7 @@ def add_welibot(spec: mujoco.MjSpec, bot: WELiBot, origin: np.ndarray = RAIL_CEN
                     rgba=CUFF)
     ee.add_site(name="welibot/P", pos=[0, p.le, 0], size=[0.01, 0, 0], rgba=[1, 0, 0, 1])
     # limb 2: slider 2, the vertical hinge at A_2, hinges A_2, B_2, C_2 about d x Z, and the tip welded to E
-    s2 = _link(wb, "welibot/slider2", origin, 0.0, 0.0, joint="welibot/slider2", axis=[0, 0, 1], rng=(lo, hi),
-               damping=0.2, armature=arm)
-    set_inertial(s2, m["SA2"], [0.5 * (p.rail_radius + p.l12), 0, 0], m["SA2"] * np.array([1e-3, 5e-3, 5e-3]))
-    add_visual_geom(s2, "welibot/slider2_arm", 0, 0, type=GEOM.mjGEOM_CAPSULE,
-                    fromto=[p.rail_radius, 0, 0, p.l12, 0, 0], size=[0.012, 0, 0], rgba=METAL)
-    add_visual_geom(s2, "welibot/slider2_block", 0, 0, type=GEOM.mjGEOM_BOX, pos=[p.rail_radius, 0, 0],
-                    size=[0.02, 0.03, 0.025], rgba=[0.8, 0.3, 0.2, 1])
+    s2 = slider(2, p.l12, m["SA2"], [0.8, 0.3, 0.2, 1])
     a2 = _link(s2, "welibot/A2yaw", [p.l12, 0, 0], 0.0, 0.0, joint="welibot/A2z", axis=[0, 0, 1])
     ab2 = _link(a2, "welibot/AB2", [0, 0, 0], p.l22, m["AB2"], joint="welibot/A2")
     bc2 = _link(ab2, "welibot/BC2", [p.l22, 0, 0], p.l32, m["BC2"], joint="welibot/B2")
