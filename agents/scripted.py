@@ -282,3 +282,66 @@ class WELiBotPDAgent(ScriptedPolicy):
         thd_d = np.linalg.solve(J, v_ref)
         tau = self.kp * np.angle(np.exp(1j * (th_d - th))) + self.kd * (thd_d - thd)
         return np.clip(tau / self.tau_max, -1.0, 1.0).astype(np.float32)
+
+
+class STSSupportAgent(ScriptedPolicy):
+    """Sit-to-stand support from statics (Huo §IV-C-3/4, Fig. 21; Parietti eq. 1): brace at the design's contact
+    offset c (``contact="design"``) or at the c of largest static braced force F_H (``contact="statics"``), then
+    push the pelvis up with tau = J^T f, f = (0, -F) the force the SRL foot presses into the floor (J: the foot's
+    Jacobian w.r.t. q2, q3 in the pelvis-fixed chain), F = ``support_bw`` body weights x a profile that rises to
+    1 at seat-off and falls to 0 as the hip reaches its standing height, scaled down to the motors' peak
+    torques."""
+
+    def __init__(self, env, support_bw: float = 0.5, contact: str = "design"):
+        super().__init__(env)
+        if contact not in ("design", "statics"):
+            raise ValueError(f"contact must be 'design' or 'statics', got {contact!r}")
+        self.support_bw, self.contact = float(support_bw), contact
+        e = self.env
+        pend = e.pend
+        sh, kn, ln = (np.array(a[0]) for a in (e.motion.shank, e.motion.knee, e.motion.trunk_lean))
+        self.hip_z0 = float(pend.joints(sh, kn, ln)["hip"][1])
+        self.hip_z1 = float(pend.joints(np.array(0.0), np.array(0.0), np.array(0.0))["hip"][1])
+        self._jac = np.zeros((3, e.model.nv))
+
+    def contact_offset(self) -> float:
+        e = self.env
+        if self.contact == "design":
+            return float(e.design.c)
+        from srl_gym.statics import sts_braced_force
+
+        cs = np.linspace(*e.contact_range, 21)
+        X = np.tile(e.design.to_vector(), (len(cs), 1))
+        X[:, 4] = cs
+        f = sts_braced_force(X, e.structure, e.human, e.motion).force
+        return float(cs[int(np.argmax(f))])
+
+    def _profile(self) -> float:
+        e = self.env
+        t = e.k * e.dt
+        ramp = np.clip((t - e.ref.seat_off_time + 0.3) / 0.3, 0.0, 1.0)
+        rise = np.clip((e.hip_position()[1] - self.hip_z0) / (self.hip_z1 - self.hip_z0), 0.0, 1.0)
+        return float(ramp * (1.0 - rise))
+
+    def _act(self, obs: np.ndarray) -> np.ndarray:
+        e = self.env
+        a = np.zeros(3, dtype=np.float32)
+        if e.contact_c is None:
+            lo, hi = e.contact_range
+            a[0] = 2.0 * (np.clip(self.contact_offset(), lo, hi) - lo) / (hi - lo) - 1.0
+            return a
+        if not e.braced:
+            return a
+        mujoco.mj_jacSite(e.model, e.data, self._jac, None, e._foot)
+        J = self._jac[[0, 2]][:, e._sv]  # (x, z) of the foot w.r.t. q2, q3
+        peak = e._srl_peak
+        # direction of the foot's push: the one (within 60 deg of straight down) whose torque-limited force has
+        # the largest vertical component; J^T u per unit force for each candidate direction u
+        phis = np.deg2rad(np.linspace(-60.0, 60.0, 25))
+        U = np.stack([np.sin(phis), -np.cos(phis)], axis=1)  # force of the foot on the floor
+        per_unit = np.abs(U @ J)  # (n, 2) |tau| per newton
+        f_max = np.min(peak / np.maximum(per_unit, 1e-9), axis=1)
+        best = int(np.argmax(f_max * np.cos(phis)))
+        F = min(self.support_bw * e.body_weight * self._profile(), float(f_max[best]))
+        a[1:3] = (J.T @ (F * U[best])) / peak
+        return np.clip(a, -1.0, 1.0)

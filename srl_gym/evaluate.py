@@ -31,11 +31,11 @@ from srl_gym.errors import ConfigError, SRLGymError  # noqa: E402
 
 def scripted_controller(env):
     """The scripted controller of an env id (``agents.scripted``)."""
-    from agents.scripted import AnalyticBracingAgent, IKGraspAgent, WELiBotPDAgent
+    from agents.scripted import AnalyticBracingAgent, IKGraspAgent, STSSupportAgent, WELiBotPDAgent
 
     spec_id = env.spec.id if env.spec is not None else ""
     table = {"srl_gym/GraspReach-v0": IKGraspAgent, "srl_gym/Bracing-v0": AnalyticBracingAgent,
-             "srl_gym/WELiBotAssist-v0": WELiBotPDAgent}
+             "srl_gym/WELiBotAssist-v0": WELiBotPDAgent, "srl_gym/SitToStand-v0": STSSupportAgent}
     if spec_id not in table:
         raise ConfigError(f"no scripted controller for {spec_id!r} (available: {', '.join(table)})")
     return table[spec_id](env)

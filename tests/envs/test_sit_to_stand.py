@@ -1,0 +1,87 @@
+"""SitToStand-v0: the strength-limited human, bracing contact selection and the statics support controller."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import srl_gym  # noqa: F401
+from agents.scripted import STSSupportAgent
+from srl_gym.human_motion import split_sides, sts_motion, sts_reference
+
+LIM_STRONG = np.array([[-200.0, 100.0]] * 3)
+LIM_WEAK = np.array([[-20.0, 10.0]] * 3)
+
+
+def episode(strength=None, design="huo2025_optimal", with_srl=True, controller=None, **kw):
+    env = gym.make("srl_gym/SitToStand-v0", design=design, strength=strength, with_srl=with_srl, **kw)
+    obs, _ = env.reset(seed=0)
+    agent = STSSupportAgent(env, contact=controller) if controller else None
+    vl = []
+    while True:
+        a = agent.predict(obs)[0] if agent else np.zeros(3, dtype=np.float32)
+        obs, r, term, trunc, info = env.step(a)
+        vl.append(0.5 * (info["emg"]["vastus_lateralis_r"] + info["emg"]["vastus_lateralis_l"]))
+        if term or trunc:
+            return info, float(np.mean(vl))
+
+
+def test_split_sides_equal_then_limited_by_strength_and_share():
+    r, l = split_sides(np.array([-100.0, 50.0, -30.0]), LIM_STRONG, LIM_STRONG)
+    np.testing.assert_allclose(r, [-50, 50 / 2, -15])
+    np.testing.assert_allclose(r, l)
+    r, l = split_sides(np.array([-300.0, 50.0, -10.0]), LIM_WEAK, LIM_STRONG)
+    assert r[0] == -20.0 and np.isclose(l[0], -20.0 * 0.7 / 0.3)  # the strong leg: at most 70 % of the total
+    assert r[1] == 10.0 and np.isclose(l[1], 0.7 / 0.3 * 10.0)
+    np.testing.assert_allclose([r[2], l[2]], [-5.0, -5.0])  # within both legs' strength: equal shares
+
+
+def test_reference_starts_seated_ends_standing_smoothly():
+    ref = sts_reference(sts_motion(), 0.01)
+    assert np.all(ref.q[-1] == 0) and ref.q[0, 1] > np.deg2rad(90)
+    assert 0.2 < ref.seat_off_time < ref.end_time
+    assert np.abs(ref.qd[[0, -1]]).max() < 1e-9  # at rest when seated and when standing
+    assert np.abs(np.diff(ref.qd, axis=0)).max() < 0.5  # C1: no velocity jumps (< 50 rad/s^2 on a 10 ms grid)
+
+
+def test_healthy_human_rises_alone_and_weak_human_does_not():
+    info, _ = episode(strength=1.0, with_srl=False)
+    assert info["is_success"] and info["standing"]
+    info, _ = episode(strength=0.15, with_srl=False)
+    assert not info["is_success"]
+
+
+def test_statics_controller_rescues_a_weak_human_on_the_optimal_design():
+    info, _ = episode(strength=0.15, controller="statics")
+    assert info["braced"] and info["is_success"]
+
+
+def test_srl_support_lowers_the_vastus_proxy():
+    _, alone = episode(strength=1.0, with_srl=False)
+    _, passive = episode(strength=1.0)  # braced, no torque: the worn SRL only adds mass
+    _, optimal = episode(strength=1.0, controller="statics")
+    _, baseline = episode(strength=1.0, design="huo2025_baseline", controller="design")
+    assert optimal < alone and baseline < alone and optimal < passive
+    # measured (docs/paper_mapping.md): alone 0.0945, optimal 0.0822 (-13 %), baseline 0.0673 (-29 %)
+
+
+def test_contact_selection_maps_the_first_action_and_reports_unreachable():
+    env = gym.make("srl_gym/SitToStand-v0", design="huo2025_optimal")
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.array([-1.0, 0.0, 0.0], dtype=np.float32))
+    assert info["contact_c"] == -0.5
+    env = gym.make("srl_gym/SitToStand-v0", design=[0.1, 0.1, 0.1, 0.1, 0.0])  # a 0.4 m leg cannot reach the floor
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.array([1.0, 0.0, 0.0], dtype=np.float32))
+    assert info["contact_c"] == 0.5 and not info["braced"]
+
+
+@pytest.mark.parametrize("kw, words", [
+    ({"strength": 0.0}, ["strength", "(0, 1]"]),
+    ({"chair_height": 0.9}, ["chair_height", "0.900"]),
+    ({"contact_range": (0.5, -0.5)}, ["contact_range"]),
+])
+def test_bad_options_fail_clearly(kw, words):
+    with pytest.raises(ValueError) as e:
+        gym.make("srl_gym/SitToStand-v0", **kw)
+    for w in words:
+        assert w in str(e.value)
