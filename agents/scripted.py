@@ -292,7 +292,7 @@ class STSSupportAgent(ScriptedPolicy):
     1 at seat-off and falls to 0 as the hip reaches its standing height, scaled down to the motors' peak
     torques."""
 
-    def __init__(self, env, support_bw: float = 0.5, contact: str = "design"):
+    def __init__(self, env, support_bw: float = 0.5, contact: str = "statics"):
         super().__init__(env)
         if contact not in ("design", "statics"):
             raise ValueError(f"contact must be 'design' or 'statics', got {contact!r}")

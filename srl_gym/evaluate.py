@@ -93,7 +93,7 @@ def run_episodes(env, policy, episodes: int, seed: int, frames: list | None = No
             if end:
                 break
         returns.append(total)
-        for k in ("displacement", "emg_mav", "emg_mav_unassisted", "tracking_rms"):  # end-of-episode metrics
+        for k in ("displacement", "emg_mav", "emg_mav_unassisted", "tracking_rms", "grf_peak"):  # end of episode
             if k in info:
                 final.setdefault(k, []).append(info[k])
         if "is_success" in info:  # envs without a success criterion (Bracing-v0) report None, not 0
@@ -130,6 +130,59 @@ def _final_metrics(final: dict) -> dict:
         out["emg_mav_change_pct"] = {k: 100.0 * (mav[k] - ref[k]) / ref[k] if ref[k] > 0 else 0.0 for k in mav}
     if final.get("tracking_rms"):
         out["tracking_rms_mm"] = 1000 * float(np.mean(final["tracking_rms"]))
+    if final.get("grf_peak"):
+        out["grf_peak"] = {k: float(np.mean([g[k] for g in final["grf_peak"]])) for k in final["grf_peak"][0]}
+    return out
+
+
+def _change(a: dict, b: dict) -> dict:
+    return {k: 100.0 * (a[k] - b[k]) / b[k] if abs(b[k]) > 1e-12 else 0.0 for k in a if k in b}
+
+
+#: The paper's measured assistance (Huo et al. 2025, §IV-D and abstract), printed beside ours.
+PAPER_ASSISTANCE = {
+    "srl_gym/SitToStand-v0": {"thigh_emg_change_pct": -25.1, "peak_grf_change_pct": [-11.3, -18.5],
+                              "patients_sts_emg_change_pct": -6.2},
+}
+
+
+def compare_without_device(env_id: str, rep: dict, episodes: int, seed: int, env_kwargs: dict | None = None) -> dict:
+    """The same episodes without the device (the env's ``NO_DEVICE_KWARGS``, zero actions): mean EMG-proxy
+    activity per muscle and peak GRF per leg, and the % change of ``rep``'s values against them."""
+    env = gym.make(env_id, **(env_kwargs or {}), **env_kwargs_no_device(env_id))
+    zero = np.zeros(env.action_space.shape, dtype=env.action_space.dtype)
+    base = run_episodes(env, lambda obs: zero, episodes, seed)
+    out = {"no_device": {k: base[k] for k in ("success_rate", "emg_mean", "grf_peak") if k in base}}
+    if "emg_mean" in rep and "emg_mean" in base:
+        out["emg_change_vs_no_device_pct"] = _change(rep["emg_mean"], base["emg_mean"])
+    if "grf_peak" in rep and "grf_peak" in base:
+        out["grf_peak_change_vs_no_device_pct"] = _change(rep["grf_peak"], base["grf_peak"])
+    env.close()
+    return out
+
+
+def env_kwargs_no_device(env_id: str) -> dict:
+    spec = gym.spec(env_id)
+    module, cls = spec.entry_point.split(":")
+    import importlib
+
+    return dict(getattr(getattr(importlib.import_module(module), cls), "NO_DEVICE_KWARGS", {}))
+
+
+def assistance_report(env_id: str, controller: str = "scripted", designs=("huo2025_baseline", "huo2025_optimal"),
+                      n_episodes: int = 3, seed: int = 1_000_000, env_kwargs: dict | None = None) -> dict:
+    """The paper's assistance metrics per design with the scripted controller (EMG % change per muscle and leg,
+    peak GRF per leg, success) against the same human without the SRL, beside the paper's measured numbers."""
+    if controller != "scripted":
+        raise ConfigError(f"assistance_report supports controller='scripted', got {controller!r}")
+    if not env_kwargs_no_device(env_id):
+        raise ConfigError(f"{env_id} has no no-device variant to compare with (NO_DEVICE_KWARGS)")
+    out = {"env": env_id, "episodes": n_episodes, "paper": PAPER_ASSISTANCE.get(env_id, {}), "designs": {}}
+    for name in designs:
+        rep = evaluate_controller(env_id, n_episodes, name, env_kwargs=env_kwargs, seed=seed)
+        out["designs"][name] = {k: rep[k] for k in ("success_rate", "emg_mean", "grf_peak", "no_device",
+                                                     "emg_change_vs_no_device_pct", "grf_peak_change_vs_no_device_pct")
+                                if k in rep}
     return out
 
 
@@ -203,6 +256,8 @@ def evaluate_controller(env_id: str, episodes: int = 10, design: str | None = No
     out = {"env": env_id, "algo": "scripted", "design": _env_design(env),
            **run_episodes(env, _P(), episodes, seed, frames, rec)}
     _write_media(env, frames, rec, video, plot)
+    if env_kwargs_no_device(env_id):  # e.g. SitToStand-v0: the same human without the SRL
+        out.update(compare_without_device(env_id, out, episodes, seed, env_kwargs))
     variants = getattr(env.unwrapped, "EVAL_VARIANTS", {})
     for key, values in variants.items():  # e.g. WELiBot: one report per motion type
         if key in (env_kwargs or {}):
@@ -277,9 +332,26 @@ def _print(rep: dict) -> None:
         print("  EMG proxy, % change vs unassisted (most active groups): "
               + ", ".join(f"{k} {rep['emg_change_pct'][k]:+.1f}%" for k in active))
     _print_final(rep, "  ")
+    _print_assistance(rep)
     for name, sub in rep.get("variants", {}).items():
         print(f"  {name}: success {format_rate(sub['success_rate'])}, return {sub['return_mean']:.1f}")
         _print_final(sub, "    ")
+
+
+def _print_assistance(rep: dict) -> None:
+    if "emg_change_vs_no_device_pct" not in rep:
+        return
+    paper = PAPER_ASSISTANCE.get(rep["env"], {})
+    ch = rep["emg_change_vs_no_device_pct"]
+    print(f"  vs the same human without the SRL (no-device success {format_rate(rep['no_device']['success_rate'])}):")
+    print("    EMG proxy % change: " + ", ".join(f"{k} {v:+.1f}%" for k, v in ch.items()))
+    if "grf_peak_change_vs_no_device_pct" in rep:
+        print("    peak GRF % change: " + ", ".join(f"{k} {v:+.1f}%" for k, v in
+                                                   rep["grf_peak_change_vs_no_device_pct"].items()))
+    if paper:
+        print(f"    paper (Huo 2025): thigh EMG {paper['thigh_emg_change_pct']:+.1f}%, peak GRF "
+              f"{paper['peak_grf_change_pct'][0]:+.1f}% / {paper['peak_grf_change_pct'][1]:+.1f}%, patients' STS EMG "
+              f"{paper['patients_sts_emg_change_pct']:+.1f}%")
 
 
 def _print_final(rep: dict, pad: str) -> None:
