@@ -79,7 +79,8 @@ class SitToStandEnv(gym.Env):
             raise ValueError(f"{self.env_id}: duration must be in [0.5, 10] s, got {duration!r}")
         lo, hi = contact_range
         if not (-1.0 <= lo < hi <= 1.0):
-            raise ValueError(f"{self.env_id}: contact_range must satisfy -1 <= low < high <= 1 m, got {contact_range!r}")
+            raise ValueError(f"{self.env_id}: contact_range must satisfy -1 <= low < high <= 1 m, "
+                             f"got {contact_range!r}")
         if int(frame_skip) < 1:
             raise ValueError(f"{self.env_id}: frame_skip must be >= 1, got {frame_skip}")
         self.design = SRLDesign.coerce(design)

@@ -17,8 +17,15 @@ import numpy as np
 from srl_gym.design import SRLDesign
 from srl_gym.human import Human
 from srl_gym.kinematics import srl_chain
-from srl_gym.models._spec import (GEOM, HUMAN_CONAFFINITY, HUMAN_CONTYPE, WORLD_CONAFFINITY, WORLD_CONTYPE,
-                                  add_visual_geom, set_inertial)
+from srl_gym.models._spec import (
+    GEOM,
+    HUMAN_CONAFFINITY,
+    HUMAN_CONTYPE,
+    WORLD_CONAFFINITY,
+    WORLD_CONTYPE,
+    add_visual_geom,
+    set_inertial,
+)
 from srl_gym.robot import SRLStructure, srl_parts
 from srl_gym.statics import TriplePendulum
 
