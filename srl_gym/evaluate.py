@@ -226,6 +226,8 @@ def evaluate_run(run_dir: str | Path, episodes: int = 10, design: str | None = N
     out = run_episodes(env, policy, episodes, seed, frames, rec, vec=vec)
     out = {"env": cfg["env"], "algo": cfg["algo"], "design": _env_design(env), **out}
     _write_media(env, frames, rec, video, plot)
+    if env_kwargs_no_device(cfg["env"]):
+        out.update(compare_without_device(cfg["env"], out, episodes, seed, env_kwargs))
     return out
 
 

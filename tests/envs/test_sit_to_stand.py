@@ -88,3 +88,21 @@ def test_bad_options_fail_clearly(kw, words):
         gym.make("srl_gym/SitToStand-v0", **kw)
     for w in words:
         assert w in str(e.value)
+
+
+def test_assistance_report_and_evaluate_cli_compare_with_no_srl(capsys):
+    import json
+
+    from srl_gym import evaluate
+
+    rep = evaluate.assistance_report("srl_gym/SitToStand-v0", designs=("huo2025_optimal",), n_episodes=1)
+    d = rep["designs"]["huo2025_optimal"]
+    assert rep["paper"]["thigh_emg_change_pct"] == -25.1
+    assert d["emg_change_vs_no_device_pct"]["vastus_lateralis_r"] < 0
+    assert set(d["grf_peak_change_vs_no_device_pct"]) == {"right", "left"}
+    assert evaluate.main(["--env", "srl_gym/SitToStand-v0", "--controller", "scripted", "--design", "huo2025_optimal",
+                          "--episodes", "1", "--json"]) == 0
+    cli = json.loads(capsys.readouterr().out)
+    assert cli["emg_change_vs_no_device_pct"] == d["emg_change_vs_no_device_pct"]  # same numbers both ways
+    with pytest.raises(evaluate.ConfigError, match="no no-device variant"):
+        evaluate.assistance_report("srl_gym/Bracing-v0")
