@@ -62,6 +62,19 @@ def offscreen_frame(env, camera: str) -> np.ndarray | None:
     return env._renderer.render().copy()
 
 
+class OffscreenRenderMixin:
+    """``render()`` (rgb/depth frames from ``self.camera_name``, default ``"side"``) and ``close()`` for the envs that
+    build their own model (Bracing, SitToStand, WELiBot)."""
+
+    def render(self):
+        return offscreen_frame(self, getattr(self, "camera_name", "side"))
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
 class SRLBaseEnv(gym.Env):
     """Common machinery; see the subclasses for the spec sheet of each task."""
 

@@ -8,7 +8,7 @@ import numpy as np
 from gymnasium import spaces
 
 from srl_gym.emg import EMGProxy
-from srl_gym.envs.base import DIVERGENCE_REWARD, checked_action, offscreen_frame, physics_diverged
+from srl_gym.envs.base import DIVERGENCE_REWARD, OffscreenRenderMixin, checked_action, physics_diverged
 from srl_gym.human import make_human
 from srl_gym.models.bracing import build_bracing_scene, profile_segments
 from srl_gym.statics import ParietiModel, external_load, load_bearing_efficiency, planar_jacobian, srl_ik_to_point
@@ -31,7 +31,7 @@ def profile_candidates(segments, hip: np.ndarray, reach: float, k: int) -> np.nd
     return out
 
 
-class BracingEnv(gym.Env):
+class BracingEnv(OffscreenRenderMixin, gym.Env):
     """Parietti & Asada (2014): a worker holds a crouch; the SRL chooses where to brace, then shares the load.
 
     Planar sagittal model of half the human-machine system (`srl_gym.models.bracing`): foot fixed, ankle,
@@ -273,11 +273,3 @@ class BracingEnv(gym.Env):
                 "contact": None if self.contact is None else self.contact.copy(),
                 "eta": self._eta, "emg": self.emg.as_dict(act), "emg_unassisted": dict(self._emg_unassisted)}
         return self._obs(), float(reward), False, False, info
-
-    def render(self):
-        return offscreen_frame(self, "side")
-
-    def close(self):
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None

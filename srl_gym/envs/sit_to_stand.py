@@ -9,7 +9,7 @@ from gymnasium import spaces
 
 from srl_gym.design import SRLDesign
 from srl_gym.emg import EMGProxy
-from srl_gym.envs.base import DIVERGENCE_REWARD, checked_action, offscreen_frame, physics_diverged
+from srl_gym.envs.base import DIVERGENCE_REWARD, OffscreenRenderMixin, checked_action, physics_diverged
 from srl_gym.human import SIDE_SUFFIX, SIDES, make_human
 from srl_gym.human_motion import seated_on, split_sides, sts_motion, sts_reference
 from srl_gym.kinematics import srl_lower_ik
@@ -26,7 +26,7 @@ GRF_FILTER_S = 0.05  # time constant of the low-pass filter before taking GRF pe
 SEATED_GAIN = 0.1  # knee/ankle PD gains while seated, relative to the rise (legs at rest, not pushing the chair)
 
 
-class SitToStandEnv(gym.Env):
+class SitToStandEnv(OffscreenRenderMixin, gym.Env):
     """Sit-to-stand (Huo §IV-C-4/§IV-D) with the SRL in lower-limb mode braced on the floor.
 
     Sagittal model (`srl_gym.models.sts`): the human is Huo's triple inverted pendulum (shin, thigh, HAT;
@@ -295,11 +295,3 @@ class SitToStandEnv(gym.Env):
                 "tau_h": (legs["right"] + legs["left"]).copy(), "tau_r": d.actuator_force[self._sa].copy(),
                 "srl_power": power}
         return self._obs(), float(reward), False, False, info
-
-    def render(self):
-        return offscreen_frame(self, "side")
-
-    def close(self):
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None

@@ -11,7 +11,7 @@ from gymnasium import spaces
 
 from srl_gym.devices.welibot import WELiBot, WELiBotParams
 from srl_gym.emg import EMGProxy
-from srl_gym.envs.base import DIVERGENCE_REWARD, checked_action, offscreen_frame, physics_diverged
+from srl_gym.envs.base import DIVERGENCE_REWARD, OffscreenRenderMixin, checked_action, physics_diverged
 from srl_gym.human import SIDE_SUFFIX, Human, make_human
 from srl_gym.models.welibot import ACTIVE, ARM_JOINTS, RAIL_CENTRE, ArmPlacement, build_arm_model, build_welibot_scene
 
@@ -88,7 +88,7 @@ class _Reference:
     duration: float
 
 
-class WELiBotAssistEnv(gym.Env):
+class WELiBotAssistEnv(OffscreenRenderMixin, gym.Env):
     """WELiBot (Jiang et al. 2025) assists a seated person's arm along straight cuff paths.
 
     The robot (`srl_gym.devices.welibot`, Table I geometry) is on a rail around the trunk; the person's forearm
@@ -390,11 +390,3 @@ class WELiBotAssistEnv(gym.Env):
                 "emg_mav_unassisted": dict(zip(names, map(float, mav_ref))),
                 "is_success": bool(track_rms < 0.005 and err < 0.005)}
         return self._obs(), float(reward), False, False, info
-
-    def render(self):
-        return offscreen_frame(self, self.camera_name)
-
-    def close(self):
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
