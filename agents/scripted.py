@@ -266,7 +266,7 @@ class WELiBotPDAgent(ScriptedPolicy):
     (eqs. 24-28) and a PD on the three active joints, tau = Kp (theta_d - theta) + Kd (dtheta_d - dtheta), with
     dtheta_d = J^-1 dx_d from the mechanism's Jacobian. Gains in N m/rad and N m s/rad (slider 1, A_1, slider 2)."""
 
-    def __init__(self, env, kp=(2000.0, 2000.0, 2000.0), kd=(15.0, 15.0, 15.0)):
+    def __init__(self, env, kp=(1500.0, 1500.0, 1500.0), kd=(5.0, 5.0, 5.0)):
         super().__init__(env)
         self.bot = self.env.bot
         self.kp, self.kd = np.asarray(kp, float), np.asarray(kd, float)

@@ -306,8 +306,9 @@ def _write_media(env, frames, rec, video, plot) -> None:
             ax.legend(fontsize=8, ncol=3)
         if rec.tau_h:
             T = np.array(rec.tau_h)
+            labels = getattr(env.unwrapped, "TAU_H_LABELS", None) or [f"tau_{j + 1}H" for j in range(T.shape[1])]
             for j in range(T.shape[1]):
-                axes[1, 0].plot(rec.t[: len(T)], T[:, j], label=f"tau_{j + 1}H")
+                axes[1, 0].plot(rec.t[: len(T)], T[:, j], label=labels[j])
             axes[1, 0].set_ylabel("human joint torque [N m]")
             axes[1, 0].legend()
         axes[-1, 0].set_xlabel("time [s]")

@@ -62,6 +62,7 @@ class SitToStandEnv(OffscreenRenderMixin, gym.Env):
 
     metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 100}
     env_id = "srl_gym/SitToStand-v0"
+    TAU_H_LABELS = ("ankle dorsiflexion", "knee flexion", "hip flexion")  # info["tau_h"], both legs [N m]
     NO_DEVICE_KWARGS = {"with_srl": False}  # the comparison of `srl_gym.evaluate`: the same human without the SRL
 
     def __init__(self, design: SRLDesign | str | np.ndarray | list | None = None, human: str | None = None,

@@ -128,6 +128,7 @@ class WELiBotAssistEnv(OffscreenRenderMixin, gym.Env):
 
     metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 100}
     env_id = "srl_gym/WELiBotAssist-v0"
+    TAU_H_LABELS = ("shoulder flexion", "shoulder abduction", "shoulder rotation", "elbow flexion")
     EVAL_VARIANTS = {"motion": ("circumferential", "rising", "reaching", "combined", "assist")}
 
     def __init__(self, motion: str = "assist", human: Human | str | None = None, side: str = "right",

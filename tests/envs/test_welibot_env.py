@@ -12,10 +12,13 @@ from srl_gym import evaluate
 from srl_gym.envs.welibot import MOTIONS, emg_rms, motion_duration, repeatability, trapezoid_profile
 
 
-def rollout(env, policy, seed, motion):
+def rollout(env, policy, seed, motion, actions=None):
     obs, _ = env.reset(seed=seed, options={"motion": motion})
     while True:
-        obs, r, term, trunc, info = env.step(policy(obs))
+        a = policy(obs)
+        if actions is not None:
+            actions.append(a)
+        obs, r, term, trunc, info = env.step(a)
         if term or trunc:
             return info
 
@@ -53,8 +56,11 @@ def test_repeatability_eq46():
 def test_scripted_pd_tracks_within_5mm_and_lowers_biceps(motion):
     env = gym.make("srl_gym/WELiBotAssist-v0")
     agent = WELiBotPDAgent(env)
-    info = rollout(env, lambda o: agent.predict(o)[0], 0, motion)
+    actions = []
+    info = rollout(env, lambda o: agent.predict(o)[0], 0, motion, actions)
     assert info["tracking_rms"] < 0.005 and info["is_success"]
+    # no chatter: a limit cycle of the 100 Hz PD would shake the arm and inflate the unassisted reference
+    assert np.abs(np.diff(np.array(actions), axis=0)).mean() < 0.05
     assert info["emg_mav"]["biceps_brachii_r"] < 0.8 * info["emg_mav_unassisted"]["biceps_brachii_r"]
     start, end = (np.array(p) for p in MOTIONS[motion])
     np.testing.assert_allclose(info["displacement"], end - start, atol=0.006)
