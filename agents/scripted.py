@@ -303,6 +303,8 @@ class STSSupportAgent(ScriptedPolicy):
         self.hip_z0 = float(pend.joints(sh, kn, ln)["hip"][1])
         self.hip_z1 = float(pend.joints(np.array(0.0), np.array(0.0), np.array(0.0))["hip"][1])
         self._jac = np.zeros((3, e.model.nv))
+        phis = np.deg2rad(np.linspace(-60.0, 60.0, 25))
+        self._push_dirs = np.stack([np.sin(phis), -np.cos(phis)], axis=1)
 
     def contact_offset(self) -> float:
         e = self.env
@@ -337,11 +339,9 @@ class STSSupportAgent(ScriptedPolicy):
         peak = e._srl_peak
         # direction of the foot's push: the one (within 60 deg of straight down) whose torque-limited force has
         # the largest vertical component; J^T u per unit force for each candidate direction u
-        phis = np.deg2rad(np.linspace(-60.0, 60.0, 25))
-        U = np.stack([np.sin(phis), -np.cos(phis)], axis=1)  # force of the foot on the floor
-        per_unit = np.abs(U @ J)  # (n, 2) |tau| per newton
-        f_max = np.min(peak / np.maximum(per_unit, 1e-9), axis=1)
-        best = int(np.argmax(f_max * np.cos(phis)))
+        U = self._push_dirs  # unit forces of the foot on the floor, within 60 deg of straight down
+        f_max = np.min(peak / np.maximum(np.abs(U @ J), 1e-9), axis=1)  # torque-limited force per direction
+        best = int(np.argmax(f_max * -U[:, 1]))
         F = min(self.support_bw * e.body_weight * self._profile(), float(f_max[best]))
         a[1:3] = (J.T @ (F * U[best])) / peak
         return np.clip(a, -1.0, 1.0)

@@ -162,11 +162,10 @@ def compare_without_device(env_id: str, rep: dict, episodes: int, seed: int, env
 
 
 def env_kwargs_no_device(env_id: str) -> dict:
-    spec = gym.spec(env_id)
-    module, cls = spec.entry_point.split(":")
-    import importlib
+    """The env class's ``NO_DEVICE_KWARGS`` (the same human without the device), ``{}`` if it has none."""
+    from gymnasium.envs.registration import load_env_creator
 
-    return dict(getattr(getattr(importlib.import_module(module), cls), "NO_DEVICE_KWARGS", {}))
+    return dict(getattr(load_env_creator(gym.spec(env_id).entry_point), "NO_DEVICE_KWARGS", {}))
 
 
 def assistance_report(env_id: str, controller: str = "scripted", designs=("huo2025_baseline", "huo2025_optimal"),
@@ -236,6 +235,19 @@ def _env_design(env) -> list | None:
     return None if d is None else d.to_vector().tolist()
 
 
+class _ControllerPolicy:
+    """A controller with SB3's ``predict()`` as the ``policy(obs) -> action`` of :func:`run_episodes`."""
+
+    def __init__(self, ctrl):
+        self.ctrl = ctrl
+
+    def __call__(self, obs):
+        return self.ctrl.predict(obs)[0]
+
+    def reset(self):
+        self.ctrl.reset()
+
+
 def evaluate_controller(env_id: str, episodes: int = 10, design: str | None = None, env_kwargs: dict | None = None,
                         seed: int = 1_000_000, video=None, plot=None) -> dict:
     """Evaluate the env's scripted controller through the same loop as trained policies."""
@@ -244,19 +256,10 @@ def evaluate_controller(env_id: str, episodes: int = 10, design: str | None = No
     check_env_id(env_id)
     render = {"render_mode": "rgb_array"} if video else {}
     env = gym.make(env_id, **(env_kwargs or {}), **_design_kwargs(design), **render)
-    ctrl = scripted_controller(env)
-
-    class _P:
-        def __call__(self, obs):
-            return ctrl.predict(obs)[0]
-
-        def reset(self):
-            ctrl.reset()
-
     frames = [] if video else None
     rec = _Recorder() if plot else None
     out = {"env": env_id, "algo": "scripted", "design": _env_design(env),
-           **run_episodes(env, _P(), episodes, seed, frames, rec)}
+           **run_episodes(env, _ControllerPolicy(scripted_controller(env)), episodes, seed, frames, rec)}
     _write_media(env, frames, rec, video, plot)
     if env_kwargs_no_device(env_id):  # e.g. SitToStand-v0: the same human without the SRL
         out.update(compare_without_device(env_id, out, episodes, seed, env_kwargs))
@@ -267,16 +270,8 @@ def evaluate_controller(env_id: str, episodes: int = 10, design: str | None = No
         out["variants"] = {}
         for v in values:
             venv = gym.make(env_id, **{**(env_kwargs or {}), key: v}, **_design_kwargs(design))
-            vctrl = scripted_controller(venv)
-
-            class _V:
-                def __call__(self, obs, c=vctrl):
-                    return c.predict(obs)[0]
-
-                def reset(self, c=vctrl):
-                    c.reset()
-
-            out["variants"][f"{key}={v}"] = run_episodes(venv, _V(), episodes, seed)
+            out["variants"][f"{key}={v}"] = run_episodes(venv, _ControllerPolicy(scripted_controller(venv)), episodes,
+                                                         seed)
             venv.close()
     return out
 

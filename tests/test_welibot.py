@@ -6,7 +6,7 @@ import pytest
 
 from srl_gym.devices.welibot import JOINTS, LINKS, WELiBot, WELiBotParams
 from srl_gym.errors import ConfigError
-from srl_gym.models.welibot import ACTIVE, PASSIVE, RAIL_CENTRE, build_welibot_scene, close_loop
+from srl_gym.models.welibot import ACTIVE, PASSIVE, RAIL_CENTRE, build_welibot_scene, close_loop, set_assembled
 
 BOT = WELiBot()
 ALPHA = BOT.p.alpha
@@ -131,13 +131,10 @@ def test_vertical_load_sign_pattern():
 def _assembled(th, perturb=0.0, seed=0):
     m = build_welibot_scene(BOT, None)
     d = mujoco.MjData(m)
-    J = BOT.joint_positions(th)
-    vals = dict(zip(PASSIVE, (J["theta31"], J["theta41"], J["psi2"], J["theta22"], J["theta32"], J["theta42"])))
+    set_assembled(m, d, BOT, th)
     rng = np.random.default_rng(seed)
-    for n, v in vals.items():
-        d.qpos[m.joint(n).qposadr[0]] = v + perturb * rng.uniform(-1, 1)
-    for n, v in zip(ACTIVE, th):
-        d.qpos[m.joint(n).qposadr[0]] = v
+    for n in PASSIVE:
+        d.qpos[m.joint(n).qposadr[0]] += perturb * rng.uniform(-1, 1)
     mujoco.mj_forward(m, d)
     return m, d
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 
 import gymnasium as gym
@@ -13,7 +14,15 @@ from srl_gym.devices.welibot import WELiBot, WELiBotParams
 from srl_gym.emg import EMGProxy
 from srl_gym.envs.base import DIVERGENCE_REWARD, OffscreenRenderMixin, checked_action, physics_diverged
 from srl_gym.human import SIDE_SUFFIX, Human, make_human
-from srl_gym.models.welibot import ACTIVE, ARM_JOINTS, RAIL_CENTRE, ArmPlacement, build_arm_model, build_welibot_scene
+from srl_gym.models.welibot import (
+    ACTIVE,
+    ARM_JOINTS,
+    RAIL_CENTRE,
+    ArmPlacement,
+    build_arm_model,
+    build_welibot_scene,
+    set_assembled,
+)
 
 #: Start and end points [m] in the rail frame O-XYZ: the assist experiment (§6.2) and the mean measured start
 #: and end points of the four motions of Table III.
@@ -169,7 +178,6 @@ class WELiBotAssistEnv(OffscreenRenderMixin, gym.Env):
         self._act_v = np.array([m.joint(n).dofadr[0] for n in ACTIVE])
         self._act = np.array([m.actuator(n + "_motor").id for n in ACTIVE])
         self._tau_max = np.asarray(self.bot.p.torque_limits, float)
-        self._passive = {n: m.joint("welibot/" + n).qposadr[0] for n in ("B1", "C1", "A2z", "A2", "B2", "C2")}
         arm = ["human/" + j + s for j in ARM_JOINTS]
         self._arm_q = np.array([m.joint(n).qposadr[0] for n in arm])
         self._arm_v = np.array([m.joint(n).dofadr[0] for n in arm])
@@ -257,18 +265,10 @@ class WELiBotAssistEnv(OffscreenRenderMixin, gym.Env):
 
     # --------------------------------------------------------------------------- state
     def _set_configuration(self, P: np.ndarray, q_arm: np.ndarray) -> None:
-        """Robot joints for the cuff at P (analytic IK and passive angles) and the arm posture."""
-        th = self.bot.inverse(P)
-        J = self.bot.joint_positions(th)
-        d = self.data
-        d.qpos[self._act_q] = th
-        for k in ("B1", "C1"):
-            d.qpos[self._passive[k]] = J["theta" + {"B1": "31", "C1": "41"}[k]]
-        d.qpos[self._passive["A2z"]] = J["psi2"]
-        d.qpos[self._passive["A2"]], d.qpos[self._passive["B2"]], d.qpos[self._passive["C2"]] = (
-            J["theta22"], J["theta32"], J["theta42"])
-        d.qpos[self._arm_q] = q_arm
-        d.qvel[:] = 0.0
+        """Robot joints for the cuff at P (analytic IK and passive angles) and the arm posture, at rest."""
+        set_assembled(self.model, self.data, self.bot, self.bot.inverse(P))
+        self.data.qpos[self._arm_q] = q_arm
+        self.data.qvel[:] = 0.0
 
     def cuff_position(self) -> np.ndarray:
         return self.data.site_xpos[self._site_P] - RAIL_CENTRE
@@ -311,6 +311,8 @@ class WELiBotAssistEnv(OffscreenRenderMixin, gym.Env):
         self.emg._lam[:] = 0.0
         self._emg_ref._lam[:] = 0.0
         self._hist_emg, self._hist_ref, self._sq_err = [], [], []
+        self._recent = deque(maxlen=max(int(round(EMG_WINDOW_S / self.dt)), 1))
+        self._mav = (np.zeros(len(self._muscles)), np.zeros(len(self._muscles)))
         return self._obs(), {"motion": name, "p_start": self.p_start.copy(), "p_end": self.ref.p[-1].copy()}
 
     def _obs(self) -> np.ndarray:
@@ -369,16 +371,16 @@ class WELiBotAssistEnv(OffscreenRenderMixin, gym.Env):
         reward = 0.0
         for v in terms.values():
             reward += v
-        in_motion = self.k * self.dt <= self.ref.duration + 1e-9
-        if in_motion:
+        self._recent.append((act, act_ref))
+        recent = np.array(self._recent)  # (n <= 300 ms, 2, muscles)
+        rms, rms_ref = np.sqrt((recent**2).mean(axis=0))  # eq. 45 online: trailing window
+        if self.k * self.dt <= self.ref.duration + 1e-9:  # MAV over the motion: changes only while it lasts
             self._hist_emg.append(act)
             self._hist_ref.append(act_ref)
             self._sq_err.append(err**2)
-        H, R = np.array(self._hist_emg or [act]), np.array(self._hist_ref or [act_ref])
-        n_win = max(int(round(EMG_WINDOW_S / self.dt)), 1)
-        rms = np.sqrt((H[-n_win:] ** 2).mean(axis=0))
-        rms_ref = np.sqrt((R[-n_win:] ** 2).mean(axis=0))
-        mav, mav_ref = emg_rms(H, self.dt).mean(axis=0), emg_rms(R, self.dt).mean(axis=0)
+            H, R = np.array(self._hist_emg), np.array(self._hist_ref)
+            self._mav = emg_rms(H, self.dt).mean(axis=0), emg_rms(R, self.dt).mean(axis=0)
+        mav, mav_ref = self._mav
         track_rms = float(np.sqrt(np.mean(self._sq_err))) if self._sq_err else err
         names = self._muscle_names
         info = {**terms, "physics_diverged": False, "motion": self.current_motion, "tracking_error": err,

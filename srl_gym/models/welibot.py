@@ -241,6 +241,15 @@ def _cameras(spec: mujoco.MjSpec) -> None:
 PASSIVE = ("welibot/B1", "welibot/C1", "welibot/A2z", "welibot/A2", "welibot/B2", "welibot/C2")
 
 
+def set_assembled(model: mujoco.MjModel, data: mujoco.MjData, bot: WELiBot, theta) -> None:
+    """Write the active joints ``theta`` and the analytic passive angles of that configuration into ``data``."""
+    J = bot.joint_positions(theta)
+    values = (*np.asarray(theta, float), J["theta31"], J["theta41"], J["psi2"], J["theta22"], J["theta32"],
+              J["theta42"])
+    for name, v in zip((*ACTIVE, *PASSIVE), values):
+        data.qpos[model.joint(name).qposadr[0]] = v
+
+
 def close_loop(model: mujoco.MjModel, data: mujoco.MjData, theta, iters: int = 50, tol: float = 1e-13) -> float:
     """Assemble the 4R-5R loop with MuJoCo's own constraint kinematics: the active joints set to ``theta``,
     Gauss-Newton on the passive joints (from their current values) until the loop weld's residual vanishes.
