@@ -345,3 +345,40 @@ class STSSupportAgent(ScriptedPolicy):
         F = min(self.support_bw * e.body_weight * self._profile(), float(f_max[best]))
         a[1:3] = (J.T @ (F * U[best])) / peak
         return np.clip(a, -1.0, 1.0)
+
+
+class GaitReplayAgent(ScriptedPolicy):
+    """Gait replay for GaitFollow (Huo §IV-D: the SRL's joints follow an offline trajectory derived from the
+    human's leg): PD on q2, q3 to the replay trajectory at the followed leg's estimated phase (+ the gait's
+    offset) with gravity and Coriolis compensation, plus, while the target is in stance, a body-weight support
+    push tau = -J^T (0, 0, F) with F = ``support_bw`` body weights x the stance load share of the target phase
+    (``stance_load``). Gains: inertia-scaled PD of ``bandwidth_hz``; torques clipped to the motors' peaks by
+    the action range."""
+
+    def __init__(self, env, bandwidth_hz: float = 3.0, damping_ratio: float = 0.8, support_bw: float = 0.1,
+                 lookahead_s: float = 0.03):
+        super().__init__(env)
+        e = self.env
+        if not e.with_srl:
+            raise ValueError("GaitReplayAgent needs the env with its SRL (with_srl=True)")
+        self.w, self.zeta, self.support_bw = 2 * np.pi * bandwidth_hz, damping_ratio, float(support_bw)
+        self.lookahead = float(lookahead_s) / e.ref.stride_time  # phase lead that offsets the PD's lag
+        self._jac = np.zeros((3, e.model.nv))
+
+    def _act(self, obs: np.ndarray) -> np.ndarray:
+        from srl_gym.envs.gait_follow import stance_load
+
+        e = self.env
+        m, d, ix = e.model, e.data, e._idx
+        tp = float(np.mod(e.target_phase() + self.lookahead, 1.0))
+        q_ref, qd_ref = e.replay_q(tp)
+        sv = ix["sv"]
+        inertia = joint_inertia(m, d, sv)
+        tau = (inertia * (self.w**2 * (q_ref - d.qpos[ix["sq"]]) + 2 * self.zeta * self.w * (qd_ref - d.qvel[sv]))
+               + d.qfrc_bias[sv])
+        load = float(stance_load(tp, e.ref.contact_on, e.ref.contact_off))
+        if load > 0 and self.support_bw > 0:
+            mujoco.mj_jac(m, d, self._jac, None, d.site_xpos[ix["ssite"]], m.site_bodyid[ix["ssite"]])
+            tau -= self._jac[2, sv] * self.support_bw * load * e.body_weight
+        peak = m.actuator_ctrlrange[ix["sa"], 1]
+        return np.clip(tau / peak, -1.0, 1.0).astype(np.float32)

@@ -31,11 +31,12 @@ from srl_gym.errors import ConfigError, SRLGymError  # noqa: E402
 
 def scripted_controller(env):
     """The scripted controller of an env id (``agents.scripted``)."""
-    from agents.scripted import AnalyticBracingAgent, IKGraspAgent, STSSupportAgent, WELiBotPDAgent
+    from agents.scripted import AnalyticBracingAgent, GaitReplayAgent, IKGraspAgent, STSSupportAgent, WELiBotPDAgent
 
     spec_id = env.spec.id if env.spec is not None else ""
     table = {"srl_gym/GraspReach-v0": IKGraspAgent, "srl_gym/Bracing-v0": AnalyticBracingAgent,
-             "srl_gym/WELiBotAssist-v0": WELiBotPDAgent, "srl_gym/SitToStand-v0": STSSupportAgent}
+             "srl_gym/WELiBotAssist-v0": WELiBotPDAgent, "srl_gym/SitToStand-v0": STSSupportAgent,
+             "srl_gym/GaitFollow-v0": GaitReplayAgent}
     if spec_id not in table:
         raise ConfigError(f"no scripted controller for {spec_id!r} (available: {', '.join(table)})")
     return table[spec_id](env)
@@ -93,7 +94,8 @@ def run_episodes(env, policy, episodes: int, seed: int, frames: list | None = No
             if end:
                 break
         returns.append(total)
-        for k in ("displacement", "emg_mav", "emg_mav_unassisted", "tracking_rms", "grf_peak"):  # end of episode
+        for k in ("displacement", "emg_mav", "emg_mav_unassisted", "tracking_rms", "grf_peak", "cop_metrics",
+                  "stance_overlap"):  # end of episode
             if k in info:
                 final.setdefault(k, []).append(info[k])
         if "is_success" in info:  # envs without a success criterion (Bracing-v0) report None, not 0
@@ -132,6 +134,11 @@ def _final_metrics(final: dict) -> dict:
         out["tracking_rms_mm"] = 1000 * float(np.mean(final["tracking_rms"]))
     if final.get("grf_peak"):
         out["grf_peak"] = {k: float(np.mean([g[k] for g in final["grf_peak"]])) for k in final["grf_peak"][0]}
+    if final.get("cop_metrics"):  # CoP sway of the walking task (Huo Figs. 17-18)
+        out["cop_metrics"] = {k: float(np.nanmean([c[k] for c in final["cop_metrics"]])) for k in final["cop_metrics"][0]}
+    overlap = [v for v in final.get("stance_overlap", []) if v is not None]
+    if overlap:
+        out["stance_overlap"] = float(np.mean(overlap))
     return out
 
 
@@ -143,6 +150,10 @@ def _change(a: dict, b: dict) -> dict:
 PAPER_ASSISTANCE = {
     "srl_gym/SitToStand-v0": {"thigh_emg_change_pct": -25.1, "peak_grf_change_pct": [-11.3, -18.5],
                               "patients_sts_emg_change_pct": -6.2},
+    # walking: optimised vs pre-optimisation design (not vs no SRL): calf EMG of the leg opposite the SRL,
+    # CoP mediolateral deviation; peak GRF and AP deviation not significantly changed
+    "srl_gym/GaitFollow-v0": {"calf_emg_change_one_leg_optimal_vs_baseline_pct": -12.7,
+                              "cop_ml_deviation_change_optimal_vs_baseline_pct": -16.6},
 }
 
 
@@ -152,7 +163,9 @@ def compare_without_device(env_id: str, rep: dict, episodes: int, seed: int, env
     env = gym.make(env_id, **(env_kwargs or {}), **env_kwargs_no_device(env_id))
     zero = np.zeros(env.action_space.shape, dtype=env.action_space.dtype)
     base = run_episodes(env, lambda obs: zero, episodes, seed)
-    out = {"no_device": {k: base[k] for k in ("success_rate", "emg_mean", "grf_peak") if k in base}}
+    out = {"no_device": {k: base[k] for k in ("success_rate", "emg_mean", "grf_peak", "cop_metrics") if k in base}}
+    if "cop_metrics" in rep and "cop_metrics" in base:
+        out["cop_change_vs_no_device_pct"] = _change(rep["cop_metrics"], base["cop_metrics"])
     if "emg_mean" in rep and "emg_mean" in base:
         out["emg_change_vs_no_device_pct"] = _change(rep["emg_mean"], base["emg_mean"])
     if "grf_peak" in rep and "grf_peak" in base:
@@ -180,8 +193,16 @@ def assistance_report(env_id: str, controller: str = "scripted", designs=("huo20
     for name in designs:
         rep = evaluate_controller(env_id, n_episodes, name, env_kwargs=env_kwargs, seed=seed)
         out["designs"][name] = {k: rep[k] for k in ("success_rate", "emg_mean", "grf_peak", "no_device",
-                                                     "emg_change_vs_no_device_pct", "grf_peak_change_vs_no_device_pct")
+                                                     "emg_change_vs_no_device_pct", "grf_peak_change_vs_no_device_pct",
+                                                     "cop_metrics", "cop_change_vs_no_device_pct", "stance_overlap")
                                 if k in rep}
+    names = list(out["designs"])
+    if len(names) >= 2:  # the paper's walking numbers compare the optimised design with the pre-optimisation one
+        first, last = out["designs"][names[0]], out["designs"][names[-1]]
+        cmp = {"designs": [names[-1], names[0]], "emg_change_pct": _change(last["emg_mean"], first["emg_mean"])}
+        if "cop_metrics" in last and "cop_metrics" in first:
+            cmp["cop_change_pct"] = _change(last["cop_metrics"], first["cop_metrics"])
+        out["last_vs_first_design"] = cmp
     return out
 
 
@@ -346,10 +367,10 @@ def _print_assistance(rep: dict) -> None:
     if "grf_peak_change_vs_no_device_pct" in rep:
         print("    peak GRF % change: " + ", ".join(f"{k} {v:+.1f}%" for k, v in
                                                    rep["grf_peak_change_vs_no_device_pct"].items()))
+    if "cop_change_vs_no_device_pct" in rep:
+        print("    CoP sway % change: " + ", ".join(f"{k} {v:+.1f}%" for k, v in rep["cop_change_vs_no_device_pct"].items()))
     if paper:
-        print(f"    paper (Huo 2025): thigh EMG {paper['thigh_emg_change_pct']:+.1f}%, peak GRF "
-              f"{paper['peak_grf_change_pct'][0]:+.1f}% / {paper['peak_grf_change_pct'][1]:+.1f}%, patients' STS EMG "
-              f"{paper['patients_sts_emg_change_pct']:+.1f}%")
+        print("    paper (Huo 2025): " + ", ".join(f"{k} {v}" for k, v in paper.items()))
 
 
 def _print_final(rep: dict, pad: str) -> None:
@@ -358,6 +379,12 @@ def _print_final(rep: dict, pad: str) -> None:
     if "emg_mav_change_pct" in rep:
         print(f"{pad}EMG MAV (eq. 45, 300 ms RMS), % change vs unassisted: "
               + ", ".join(f"{k} {v:+.1f}%" for k, v in rep["emg_mav_change_pct"].items()))
+    if "cop_metrics" in rep:
+        c = rep["cop_metrics"]
+        print(f"{pad}CoP: 95% ellipse {c['ellipse_area_cm2']:.1f} cm^2, ML SD {c['ml_sd_mm']:.1f} mm, "
+              f"AP SD {c['ap_sd_mm']:.1f} mm")
+    if rep.get("stance_overlap") is not None:
+        print(f"{pad}SRL stance overlap with the followed leg {rep['stance_overlap']:.3f}")
     if "repeatability_mm" in rep:
         dx = ", ".join(f"{v:+.2f}" for v in rep["displacement_mean_mm"])
         print(f"{pad}mean displacement ({dx}) mm, repeatability R = {rep['repeatability_mm']:.3f} mm (eq. 46)")

@@ -102,3 +102,199 @@ def split_sides(tau: np.ndarray, limits_right: np.ndarray, limits_left: np.ndarr
     # ... and the share limit: neither leg more than max_share of the total
     lft, r = np.minimum(lft, ratio * r), np.minimum(r, ratio * lft)
     return sgn * r, sgn * lft
+
+
+# ------------------------------------------------------------------------------------------ treadmill gait
+@dataclass(frozen=True)
+class GaitLeg:
+    """Sagittal leg geometry of the gait model: thigh, shank, and a foot sole from heel to toe [m]."""
+
+    thigh: float
+    shank: float
+    ankle_height: float
+    heel: float  # sole behind the ankle
+    foot: float  # sole length, heel to toe
+
+    @classmethod
+    def of(cls, human) -> GaitLeg:
+        s = human.segments
+        return cls(s["thigh_r"].length, s["shank_r"].length, human.dims["ankle_height"], human.dims["foot_heel"],
+                   s["foot_r"].length)
+
+    def points(self, hip: np.ndarray, knee: np.ndarray, ankle: np.ndarray) -> dict[str, np.ndarray]:
+        """Planar FK in the pelvis frame (x forward, z up; origin at the hip joint) with the model's signs: hip
+        + = flexion (thigh forward), knee + = flexion, ankle + = dorsiflexion. Returns (..., 2) points of the
+        knee, ankle, heel and toe (sole corners) and the foot pitch (toe up +)."""
+        h, k, a = (np.asarray(v, float) for v in (hip, knee, ankle))
+        knee_p = self.thigh * np.stack([np.sin(h), -np.cos(h)], -1)
+        ankle_p = knee_p + self.shank * np.stack([np.sin(h - k), -np.cos(h - k)], -1)
+        pitch = h - k + a
+        c, s = np.cos(pitch)[..., None], np.sin(pitch)[..., None]
+
+        def sole(x):
+            z = -self.ankle_height
+            return ankle_p + np.concatenate([x * c - z * s, x * s + z * c], -1)
+
+        return {"knee": knee_p, "ankle": ankle_p, "heel": sole(-self.heel), "toe": sole(self.foot - self.heel),
+                "pitch": pitch}
+
+    def lowest(self, q: np.ndarray) -> np.ndarray:
+        """Height of the lowest sole corner below the hip [m, negative] for joint angles q (..., 3)."""
+        p = self.points(q[..., 0], q[..., 1], q[..., 2])
+        return np.minimum(p["heel"][..., 1], p["toe"][..., 1])
+
+
+class FourierSeries:
+    """Periodic curve a0 + sum_k a_k cos(2 pi k p) + b_k sin(2 pi k p) over the gait phase p in [0, 1)."""
+
+    def __init__(self, coef: np.ndarray):
+        self.coef = np.asarray(coef, float)
+        self.k = 2 * np.pi * np.arange(1, (len(self.coef) - 1) // 2 + 1)
+
+    @classmethod
+    def fit(cls, phase: np.ndarray, values: np.ndarray, harmonics: int) -> FourierSeries:
+        """Least-squares fit to samples of one cycle."""
+        cols = [np.ones_like(phase)]
+        for w in 2 * np.pi * np.arange(1, harmonics + 1):
+            cols += [np.cos(w * phase), np.sin(w * phase)]
+        coef, *_ = np.linalg.lstsq(np.stack(cols, 1), values, rcond=None)
+        return cls(coef)
+
+    def __call__(self, p, derivative: int = 0) -> np.ndarray:
+        """Value (or d/dp, d2/dp2) at phase p."""
+        P = np.multiply.outer(np.asarray(p, float), self.k)
+        a, b = self.coef[1::2], self.coef[2::2]
+        if derivative == 0:
+            return self.coef[0] + np.cos(P) @ a + np.sin(P) @ b
+        if derivative == 1:
+            return (-np.sin(P) * self.k) @ a + (np.cos(P) * self.k) @ b
+        if derivative == 2:
+            return (-np.cos(P) * self.k**2) @ a + (-np.sin(P) * self.k**2) @ b
+        raise ValueError(f"derivative must be 0, 1 or 2, got {derivative}")
+
+
+def _periodic_pchip(phase: np.ndarray, values: np.ndarray):
+    from scipy.interpolate import PchipInterpolator
+
+    x = np.concatenate([phase - 1, phase, phase + 1, [2.0]])
+    return PchipInterpolator(x, np.concatenate([values, values, values, values[:1]]))
+
+
+@dataclass(frozen=True)
+class GaitReference:
+    """One leg's periodic joint references (hip, knee, ankle) and the pelvis height over the gait phase.
+
+    The other leg is the same curve half a cycle later. ``q(p)``/``qd(p)``/``qdd(p)`` are in rad, rad/s and
+    rad/s^2 (time derivatives, for the stride time); ``pelvis_z(p)`` is the height of the hip joints above the
+    belt when the lower foot of the two touches it.
+    """
+
+    joints: tuple[FourierSeries, FourierSeries, FourierSeries]
+    pelvis: FourierSeries
+    stride_time: float
+    speed: float  # belt speed [m/s]
+    toe_off: float  # phase of toe-off in the source table (start of the swing lift)
+    contact_on: float  # phase at which the reference sole reaches the belt (heel strike of the kinematics)
+    contact_off: float  # phase at which it leaves it (stance = [contact_on, contact_off))
+    hip_scale: float  # hip excursion scale that matches the stance foot to the belt speed
+    swing_lift_deg: float  # added knee flexion (and half of it at the hip) in mid swing for toe clearance
+    leg: GaitLeg
+    source: str
+
+    def q(self, p) -> np.ndarray:
+        return np.stack([f(p) for f in self.joints], -1)
+
+    def qd(self, p) -> np.ndarray:
+        return np.stack([f(p, 1) for f in self.joints], -1) / self.stride_time
+
+    def qdd(self, p) -> np.ndarray:
+        return np.stack([f(p, 2) for f in self.joints], -1) / self.stride_time**2
+
+    def pelvis_z(self, p, derivative: int = 0) -> np.ndarray:
+        return self.pelvis(p, derivative) / self.stride_time**derivative
+
+    def in_stance(self, p) -> np.ndarray:
+        """The reference sole is on the belt (between the kinematic heel strike and toe-off)."""
+        p = np.mod(p, 1.0)
+        return (p >= self.contact_on) & (p < self.contact_off)
+
+    def sole(self, p) -> np.ndarray:
+        """Point under the ankle on the sole (pelvis frame, (x, z)) of the leg at phase p."""
+        q = self.q(p)
+        pts = self.leg.points(q[..., 0], q[..., 1], q[..., 2])
+        c, s = np.cos(pts["pitch"])[..., None], np.sin(pts["pitch"])[..., None]
+        return pts["ankle"] + np.concatenate([self.leg.ankle_height * s, -self.leg.ankle_height * c], -1)
+
+
+CONTACT_TOL = 0.003  # a reference sole within this height of the belt is on it [m]
+
+
+def gait_reference(leg: GaitLeg, config: str = "gait", speed_kmh: float | None = None,
+                   stride_time: float | None = None, min_clearance: float = 0.01, n: int = 400) -> GaitReference:
+    """Treadmill gait reference of ``configs/envs/<config>.yaml``, adapted to ``leg`` and the belt speed.
+
+    1. periodic PCHIP through the phase-boundary angles, sampled at ``n`` phases;
+    2. the hip excursion about its cycle mean scaled so the ankle moves backwards by speed x stance time over
+       the stance phase (the stance foot stays on the belt);
+    3. a sin^2 swing lift (knee flexion A, hip flexion A/2 over toe-off..100 %), A the smallest (0.5 deg steps)
+       giving ``min_clearance`` of the swing sole over mid swing (the phase-boundary values, being sparse,
+       drag the toe at slow speed);
+    4. a Fourier series of ``harmonics`` terms fitted to each joint and to the pelvis height (the hip joints'
+       height when the lower of the two feet is on the belt);
+    5. the stance phase of the kinematics: where the sole is within ``CONTACT_TOL`` of the belt.
+    """
+    from scipy.optimize import brentq
+
+    g = load_yaml(resolve_config_path(config, "envs"))
+    speed = float(g["speed_kmh"] if speed_kmh is None else speed_kmh) / 3.6
+    T = float(g["stride_time_s"] if stride_time is None else stride_time)
+    if not 0.0 < speed <= 2.0:
+        raise ValueError(f"gait speed must be in (0, 7.2] km/h, got {speed * 3.6!r}")
+    if not 0.5 <= T <= 3.0:
+        raise ValueError(f"stride_time must be in [0.5, 3] s, got {T!r}")
+    ph = np.asarray(g["phase_pct"], float) / 100.0
+    toe_off = float(g["toe_off_pct"]) / 100.0
+    K = int(g["harmonics"])
+    p = np.arange(n) / n
+    base = np.stack([_periodic_pchip(ph, np.deg2rad(np.asarray(g[k], float)))(p)
+                     for k in ("hip_deg", "knee_deg", "ankle_deg")], -1)
+    mean_hip = base[:, 0].mean()
+    i_off = int(round(toe_off * n))
+
+    def shaped(scale, lift_deg):
+        q = base.copy()
+        q[:, 0] = mean_hip + scale * (base[:, 0] - mean_hip)
+        bump = np.where(p >= toe_off, np.sin(np.pi * (p - toe_off) / (1 - toe_off)) ** 2, 0.0) * np.deg2rad(lift_deg)
+        q[:, 1] += bump
+        q[:, 0] += 0.5 * bump
+        return q
+
+    def slip(scale):
+        ankle = leg.points(*shaped(scale, 0.0)[[0, i_off]].T)["ankle"]
+        return (ankle[1, 0] - ankle[0, 0]) + speed * toe_off * T
+
+    if slip(0.05) * slip(3.0) > 0:
+        raise ValueError(f"no hip excursion matches a belt speed of {speed * 3.6:.2f} km/h with stride time {T} s")
+    scale = brentq(slip, 0.05, 3.0, xtol=1e-10)
+
+    def heights(q):
+        low = leg.lowest(q)
+        other = np.roll(low, n // 2)
+        return np.maximum(-low, -other), low
+
+    mid = (p > toe_off + 0.06) & (p < 0.9)
+    lift = 0.0
+    while True:
+        q = shaped(scale, lift)
+        pelvis, low = heights(q)
+        if (low + pelvis)[mid].min() >= min_clearance or lift >= 40.0:
+            break
+        lift += 0.5
+    if (low + pelvis)[mid].min() < min_clearance:
+        raise ValueError(f"no swing lift up to 40 deg gives {min_clearance} m toe clearance")
+    joints = tuple(FourierSeries.fit(p, q[:, j], K) for j in range(3))
+    on_belt = (low + pelvis) < CONTACT_TOL
+    first = int(np.argmax(on_belt & (p < toe_off)))
+    last = int(np.nonzero(on_belt & (p < toe_off + 0.1))[0].max())
+    return GaitReference(joints, FourierSeries.fit(p, pelvis, K), T, speed, toe_off, float(p[first]),
+                         float(p[last] + 1.0 / n), float(scale), lift, leg, str(g.get("source", "")))

@@ -13,6 +13,7 @@ ENVS = {
     "srl_gym/GraspReach-v0": ("srl_gym.envs.grasp_reach:GraspReachEnv", 300),
     "srl_gym/Bracing-v0": ("srl_gym.envs.bracing:BracingEnv", 100),
     "srl_gym/SitToStand-v0": ("srl_gym.envs.sit_to_stand:SitToStandEnv", 350),
+    "srl_gym/GaitFollow-v0": ("srl_gym.envs.gait_follow:GaitFollowEnv", 1000),
     "srl_gym/WELiBotAssist-v0": ("srl_gym.envs.welibot:WELiBotAssistEnv", 250),
 }
 

@@ -21,6 +21,8 @@ from srl_gym.models._spec import (
     GEOM,
     HUMAN_CONAFFINITY,
     HUMAN_CONTYPE,
+    SRL_CONAFFINITY,
+    SRL_CONTYPE,
     WORLD_CONAFFINITY,
     WORLD_CONTYPE,
     add_visual_geom,
@@ -114,7 +116,11 @@ def build_sts_scene(human: Human, design: SRLDesign | None, structure: SRLStruct
     return spec.compile()
 
 
-def _add_srl(spec, hat, human: Human, design: SRLDesign, structure: SRLStructure) -> None:
+def _add_srl(spec, hat, human: Human, design: SRLDesign, structure: SRLStructure, lateral: bool = False,
+             foot_contact: bool = False) -> None:
+    """The lower-limb-mode SRL on ``hat`` (a body whose frame is the pelvis frame). ``lateral`` keeps the mount's
+    side offset (gait: the leg walks beside the human's); otherwise it is drawn in the sagittal plane (y = 0).
+    ``foot_contact`` lets the rubber foot touch the floor (gait); in STS it is pinned instead."""
     side = human.config.impaired_side
     chain = srl_chain(design, structure, human, "lower", side)
     pivot = structure.mount_position(human, side)
@@ -126,7 +132,7 @@ def _add_srl(spec, hat, human: Human, design: SRLDesign, structure: SRLStructure
     groups = {"hat": ("base", "link1"), "upper": ("link2",), "lower": ("link3", "link4", "end_effector")}
 
     def xz(v):
-        return [float(v[0]), 0.0, float(v[2])]
+        return [float(v[0]), float(v[1]) if lateral else 0.0, float(v[2])]
 
     m_u, c_u, I_u = _lump([(p, origin[p.body]) for p in parts if p.body in groups["upper"]], j2)
     m_l, c_l, I_l = _lump([(p, origin[p.body]) for p in parts if p.body in groups["lower"]], j3)
@@ -136,26 +142,28 @@ def _add_srl(spec, hat, human: Human, design: SRLDesign, structure: SRLStructure
     add_visual_geom(harness, "srl/harness_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=[*xz(pivot), *xz(j2)],
                     size=[0.025, 0, 0], rgba=SRL_RGBA)
     upper = hat.add_body(name="srl/upper", pos=xz(j2))
+    rel = (lambda v: [float(v[0]), 0.0, float(v[2])])  # offsets between joints lie in the sagittal plane
     upper.add_joint(name="srl/q2", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, -1, 0], damping=0.1, armature=0.01)
-    set_inertial(upper, m_u, xz(c_u), I_u)
-    add_visual_geom(upper, "srl/upper_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=[0, 0, 0, *xz(j3 - j2)],
+    set_inertial(upper, m_u, rel(c_u), I_u)
+    add_visual_geom(upper, "srl/upper_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=[0, 0, 0, *rel(j3 - j2)],
                     size=[0.02, 0, 0], rgba=SRL_RGBA)
-    lower = upper.add_body(name="srl/lower", pos=xz(j3 - j2))
+    lower = upper.add_body(name="srl/lower", pos=rel(j3 - j2))
     lower.add_joint(name="srl/q3", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, -1, 0], damping=0.1, armature=0.005)
-    set_inertial(lower, m_l, xz(c_l), I_l)
-    add_visual_geom(lower, "srl/lower_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=[0, 0, 0, *xz(tool - j3)],
+    set_inertial(lower, m_l, rel(c_l), I_l)
+    add_visual_geom(lower, "srl/lower_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=[0, 0, 0, *rel(tool - j3)],
                     size=[0.02, 0, 0], rgba=SRL_RGBA)
     ee = structure.end_effectors[structure.mode("lower").end_effector]
-    add_visual_geom(lower, "srl/foot_geom", 0, 0, type=GEOM.mjGEOM_SPHERE, pos=xz(tool - j3),
-                    size=[ee.contact_offset, 0, 0], rgba=[0.8, 0.1, 0.1, 1])
-    lower.add_site(name="srl/foot", pos=xz(tool - j3), size=[0.015, 0, 0])
+    ct, ca = (SRL_CONTYPE, SRL_CONAFFINITY) if foot_contact else (0, 0)
+    add_visual_geom(lower, "srl/foot_geom", ct, ca, type=GEOM.mjGEOM_SPHERE, pos=rel(tool - j3),
+                    size=[ee.contact_offset, 0, 0], rgba=[0.8, 0.1, 0.1, 1], friction=[ee.friction, 0.005, 0.0001])
+    lower.add_site(name="srl/foot", pos=rel(tool - j3), size=[0.015, 0, 0])
     # the rubber foot on its base plate: a pin (no slip, free to roll). A weld would also fix the lower
     # link's angle and leave the braced human-SRL chain 2 DoF, too few for the 3-DoF STS motion.
     eq = spec.add_equality(name="srl/brace", type=mujoco.mjtEq.mjEQ_CONNECT, name1="srl/lower",
                            objtype=mujoco.mjtObj.mjOBJ_BODY)
     eq.active = False
     eq.solref = [0.005, 1.0]
-    eq.data = [*xz(tool - j3), 0.0, 0.0, 0.0] + [0.0] * (len(eq.data) - 6)
+    eq.data = [*rel(tool - j3), 0.0, 0.0, 0.0] + [0.0] * (len(eq.data) - 6)
     for name, motor in (("srl/q2", structure.joint_motor(1)), ("srl/q3", structure.joint_motor(2))):
         a = spec.add_actuator(name=name + "_motor", target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         a.set_to_motor()
