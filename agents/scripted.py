@@ -355,8 +355,8 @@ class GaitReplayAgent(ScriptedPolicy):
     (``stance_load``). Gains: inertia-scaled PD of ``bandwidth_hz``; torques clipped to the motors' peaks by
     the action range."""
 
-    def __init__(self, env, bandwidth_hz: float = 3.0, damping_ratio: float = 0.8, support_bw: float = 0.1,
-                 lookahead_s: float = 0.03):
+    def __init__(self, env, bandwidth_hz: float = 2.5, damping_ratio: float = 0.8, support_bw: float = 0.1,
+                 lookahead_s: float = 0.0):
         super().__init__(env)
         e = self.env
         if not e.with_srl:

@@ -134,8 +134,9 @@ def _final_metrics(final: dict) -> dict:
         out["tracking_rms_mm"] = 1000 * float(np.mean(final["tracking_rms"]))
     if final.get("grf_peak"):
         out["grf_peak"] = {k: float(np.mean([g[k] for g in final["grf_peak"]])) for k in final["grf_peak"][0]}
-    if final.get("cop_metrics"):  # CoP sway of the walking task (Huo Figs. 17-18)
-        out["cop_metrics"] = {k: float(np.nanmean([c[k] for c in final["cop_metrics"]])) for k in final["cop_metrics"][0]}
+    cop = [c for c in final.get("cop_metrics", []) if c is not None]
+    if cop:  # CoP sway of the walking task (Huo Figs. 17-18)
+        out["cop_metrics"] = {k: float(np.nanmean([c[k] for c in cop])) for k in cop[0]}
     overlap = [v for v in final.get("stance_overlap", []) if v is not None]
     if overlap:
         out["stance_overlap"] = float(np.mean(overlap))
@@ -368,7 +369,8 @@ def _print_assistance(rep: dict) -> None:
         print("    peak GRF % change: " + ", ".join(f"{k} {v:+.1f}%" for k, v in
                                                    rep["grf_peak_change_vs_no_device_pct"].items()))
     if "cop_change_vs_no_device_pct" in rep:
-        print("    CoP sway % change: " + ", ".join(f"{k} {v:+.1f}%" for k, v in rep["cop_change_vs_no_device_pct"].items()))
+        cop = rep["cop_change_vs_no_device_pct"]
+        print("    CoP sway % change: " + ", ".join(f"{k} {v:+.1f}%" for k, v in cop.items()))
     if paper:
         print("    paper (Huo 2025): " + ", ".join(f"{k} {v}" for k, v in paper.items()))
 

@@ -227,6 +227,7 @@ class GaitReference:
 
 
 CONTACT_TOL = 0.003  # a reference sole within this height of the belt is on it [m]
+PELVIS_HARMONICS = 2  # pelvis height: stride harmonics 1-2 (the legs alternate: the step frequency), a smooth bob
 
 
 def gait_reference(leg: GaitLeg, config: str = "gait", speed_kmh: float | None = None,
@@ -280,7 +281,7 @@ def gait_reference(leg: GaitLeg, config: str = "gait", speed_kmh: float | None =
     def heights(q):
         low = leg.lowest(q)
         other = np.roll(low, n // 2)
-        return np.maximum(-low, -other), low
+        return FourierSeries.fit(p, np.maximum(-low, -other), PELVIS_HARMONICS)(p), low
 
     mid = (p > toe_off + 0.06) & (p < 0.9)
     lift = 0.0
@@ -296,5 +297,5 @@ def gait_reference(leg: GaitLeg, config: str = "gait", speed_kmh: float | None =
     on_belt = (low + pelvis) < CONTACT_TOL
     first = int(np.argmax(on_belt & (p < toe_off)))
     last = int(np.nonzero(on_belt & (p < toe_off + 0.1))[0].max())
-    return GaitReference(joints, FourierSeries.fit(p, pelvis, K), T, speed, toe_off, float(p[first]),
+    return GaitReference(joints, FourierSeries.fit(p, pelvis, PELVIS_HARMONICS), T, speed, toe_off, float(p[first]),
                          float(p[last] + 1.0 / n), float(scale), lift, leg, str(g.get("source", "")))

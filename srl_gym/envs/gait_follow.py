@@ -26,8 +26,9 @@ COP_MIN_BW = 0.1  # CoP samples only while the feet carry at least this fraction
 COP_SKIP_S = 1.0  # the first second (start-up transient) is left out of the CoP metrics
 CHI2_95_2DOF = 5.991464547107979  # chi-square quantile, 2 degrees of freedom, p = 0.95
 REPLAY_PRESS = 0.01  # the replay path runs this far below the belt in stance [m]
-REPLAY_HARMONICS = 6  # Fourier terms of the replay trajectory
+REPLAY_HARMONICS = 4  # Fourier terms of the replay trajectory
 ROLL_END = 0.85  # the support point reaches this fraction of the sole length (from the heel) at toe-off
+GRF_FILTER_S = 0.05  # time constant of the low-pass filter before taking GRF peaks [s] (as SitToStand)
 FALL_DROP = 0.15  # the human has fallen when the pelvis is this far below its lowest reference height [m]
 
 
@@ -106,8 +107,9 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
     ## Episode end
     Truncation at the registered limit (1000 steps = 10 s, about 7 strides); termination on a fall or if the
     physics diverges. ``info``: reward terms, ``emg``/``emg_unassisted`` per muscle and leg, ``grf`` (each
-    human foot's vertical GRF [N]) and ``grf_peak``, ``srl_grf``, ``cop`` (x: AP relative to the hip, y: ML) and
-    ``cop_metrics`` of the episode so far (95 % ellipse area, ML and AP deviation), ``phase`` (followed leg,
+    human foot's vertical GRF [N]) and ``grf_peak`` (of the 50 ms low-passed force), ``srl_grf``, ``cop`` (x: AP relative to the hip, y: ML) and
+    ``cop_metrics`` of the episode so far (95 % ellipse area, ML and AP deviation; None before the first
+    samples), ``phase`` (followed leg,
     estimated), ``phase_error``, ``stance_overlap`` (fraction of steps whose SRL contact matches the followed
     foot's contact, shifted by the offset), ``fallen``, ``is_success`` (not fallen and overlap >= 0.8; without
     the SRL: not fallen), ``tau_h`` (six leg torques), ``tau_r``.
@@ -127,7 +129,8 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
                  render_mode: str | None = None, width: int = 480, height: int = 360, robot: str = "srl_huo2025",
                  with_srl: bool = True):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"{self.env_id}: render_mode {render_mode!r} is not one of {self.metadata['render_modes']}")
+            modes = self.metadata["render_modes"]
+            raise ValueError(f"{self.env_id}: render_mode {render_mode!r} is not one of {modes}")
         if strength is not None and not (np.isfinite(strength) and 0.0 < strength <= 1.0):
             raise ValueError(f"{self.env_id}: strength must be in (0, 1], got {strength!r}")
         if gait not in GAITS:
@@ -242,8 +245,8 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
                     raise ValueError(f"{self.env_id}: design {self.design} cannot reach the gait path")
                 qi = prev
             q[i], path[i], prev = qi, tgt[[0, 2]], qi
-        self.replay = (FourierSeries.fit(p, q[:, 0], REPLAY_HARMONICS), FourierSeries.fit(p, q[:, 1], REPLAY_HARMONICS))
-        self.replay_path = (FourierSeries.fit(p, path[:, 0], REPLAY_HARMONICS), FourierSeries.fit(p, path[:, 1], REPLAY_HARMONICS))
+        self.replay = tuple(FourierSeries.fit(p, q[:, j], REPLAY_HARMONICS) for j in range(2))
+        self.replay_path = tuple(FourierSeries.fit(p, path[:, j], REPLAY_HARMONICS) for j in range(2))
         self._replay_p = np.arange(360) / 360
         self._replay_grid = np.stack([f(self._replay_p) for f in self.replay], 1)
 
@@ -322,7 +325,8 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
         ez = self.ref.pelvis_z(pr) - z
         ezd = self.ref.pelvis_z(pr, 1) - zd
         F = mass * (9.81 + self.ref.pelvis_z(pr, 2) + self.w_z**2 * ez + 2.0 * self.w_z * ezd) - srl_force
-        share = stance_load([pr, pl], self.ref.contact_on, self.ref.contact_off) * (contacts["force"] > CONTACT_BW * mass * 9.81)
+        on_belt = contacts["force"] > CONTACT_BW * mass * 9.81
+        share = stance_load([pr, pl], self.ref.contact_on, self.ref.contact_off) * on_belt
         if F > 0 and share.sum() > 0:
             share = share / share.sum()
             hip = d.site_xpos[ix["hip"]]
@@ -375,6 +379,7 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
             d.qpos[ix["sq"]], d.qvel[ix["sv"]] = q, qd
         mujoco.mj_forward(m, d)
         self.grf_peak = np.zeros(2)
+        self._grf_f = np.zeros(2)
         self._cop_ap, self._cop_ml = [], []
         self._overlap_n = self._overlap_hits = 0
         self.fallen = False
@@ -428,7 +433,10 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
         act_u = self._activations(self._emg_ref, tau_u)
         hip = self._hip_xz(m, d, ix)
         total = float(c["force"].sum())
-        self.grf_peak = np.maximum(self.grf_peak, c["force"])
+        # peaks of the 50 ms low-passed force (a force plate's filtered signal; contact impulses do not count)
+        a_f = self.dt / (GRF_FILTER_S + self.dt)
+        self._grf_f = self._grf_f + a_f * (c["force"] - self._grf_f)
+        self.grf_peak = np.maximum(self.grf_peak, self._grf_f)
         cop = None
         if total > COP_MIN_BW * self.human_weight:
             cop_xy = np.nansum(c["cop"] * c["force"][:, None], axis=0) / total
@@ -458,7 +466,7 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
             success = (not self.fallen) and overlap >= self.SUCCESS_OVERLAP
             tau_r = d.actuator_force[ix["sa"]].copy()
         else:
-            srl_contact, target_stance, track_err, phase_err, overlap = False, False, float("nan"), float("nan"), None
+            srl_contact, target_stance, track_err, phase_err, overlap = False, False, None, None, None
             terms = {}
             success = not self.fallen
             tau_r = np.zeros(2)
@@ -471,7 +479,8 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
                 "emg_unassisted": dict(zip(names, map(float, act_u))),
                 "grf": {"right": float(c["force"][0]), "left": float(c["force"][1])},
                 "grf_peak": {"right": float(self.grf_peak[0]), "left": float(self.grf_peak[1])},
-                "srl_grf": float(c["srl"]), "cop": cop, "cop_metrics": cop_sway(self._cop_ap, self._cop_ml),
+                "srl_grf": float(c["srl"]), "cop": cop,
+                "cop_metrics": cop_sway(self._cop_ap, self._cop_ml) if len(self._cop_ap) >= 3 else None,
                 "phase": ph, "target_phase": tp, "phase_error": phase_err, "track_error": track_err,
                 "srl_contact": srl_contact, "target_stance": target_stance, "follow_contact": follow_contact,
                 "stance_overlap": overlap, "fallen": self.fallen, "is_success": bool(success),

@@ -60,11 +60,13 @@ def build_gait_scene(human: Human, design: SRLDesign | None, structure: SRLStruc
     spec.option.timestep = timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     wb = spec.worldbody
-    wb.add_light(name="key", pos=[0, -3, 3], dir=[0, 1, -1], diffuse=[0.8, 0.8, 0.8], mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM)
+    wb.add_light(name="key", pos=[0, -3, 3], dir=[0, 1, -1], diffuse=[0.8, 0.8, 0.8],
+                 mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM)
     add_visual_geom(wb, "floor", WORLD_CONTYPE, WORLD_CONAFFINITY, type=GEOM.mjGEOM_PLANE, size=[0, 0, 0.1],
                     rgba=[0.3, 0.3, 0.32, 1], friction=[1.0, 0.005, 0.0001])
     segs = human.segments
-    parts = [(_Part(segs[n].mass, segs[n].com, np.diag(segs[n].inertia)), human.segment_origin(n)) for n in HAT_SEGMENTS]
+    parts = [(_Part(segs[n].mass, segs[n].com, np.diag(segs[n].inertia)), human.segment_origin(n))
+             for n in HAT_SEGMENTS]
     m_hat, c_hat, I_hat = _lump(parts, np.zeros(3))
     hat = wb.add_body(name="human/hat", pos=[0, 0, 0])
     hat.add_joint(name="human/tx", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0], damping=0.0)

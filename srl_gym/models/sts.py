@@ -142,7 +142,10 @@ def _add_srl(spec, hat, human: Human, design: SRLDesign, structure: SRLStructure
     add_visual_geom(harness, "srl/harness_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=[*xz(pivot), *xz(j2)],
                     size=[0.025, 0, 0], rgba=SRL_RGBA)
     upper = hat.add_body(name="srl/upper", pos=xz(j2))
-    rel = (lambda v: [float(v[0]), 0.0, float(v[2])])  # offsets between joints lie in the sagittal plane
+
+    def rel(v):  # offsets between the joints lie in the sagittal plane
+        return [float(v[0]), 0.0, float(v[2])]
+
     upper.add_joint(name="srl/q2", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, -1, 0], damping=0.1, armature=0.01)
     set_inertial(upper, m_u, rel(c_u), I_u)
     add_visual_geom(upper, "srl/upper_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=[0, 0, 0, *rel(j3 - j2)],

@@ -1,0 +1,166 @@
+"""GaitFollow-v0: the normative gait reference, the treadmill walker, the gait-replay SRL and the CoP metrics."""
+
+import json
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+
+import srl_gym  # noqa: F401
+from agents.scripted import GaitReplayAgent
+from srl_gym.config import load_yaml, resolve_config_path
+from srl_gym.envs.gait_follow import GaitFollowEnv, PhaseEstimator, cop_sway, stance_load, wrap_phase
+from srl_gym.human import make_human
+from srl_gym.human_motion import FourierSeries, GaitLeg, gait_reference
+
+LEG = GaitLeg.of(make_human())
+REF = gait_reference(LEG)
+TABLE = load_yaml(resolve_config_path("gait", "envs"))
+
+
+def run(env, agent=None, steps=1000, seed=0):
+    obs, _ = env.reset(seed=seed)
+    calf, calf_u = 0.0, 0.0
+    side = "_l" if env.unwrapped.follow == "left" else "_r"
+    for k in range(steps):
+        a = agent.predict(obs)[0] if agent else np.zeros(2, dtype=np.float32)
+        obs, r, term, trunc, info = env.step(a)
+        calf += info["emg"]["soleus" + side] + info["emg"]["medial_gastrocnemius" + side]
+        calf_u += info["emg_unassisted"]["soleus" + side] + info["emg_unassisted"]["medial_gastrocnemius" + side]
+        if term or trunc:
+            break
+    return info, k + 1, calf, calf_u
+
+
+def test_fourier_series_reproduces_the_table_and_its_derivatives():
+    p = np.asarray(TABLE["phase_pct"]) / 100
+    stance = p < TABLE["toe_off_pct"] / 100  # the swing lift changes knee and hip in swing only
+    np.testing.assert_allclose(np.rad2deg(REF.joints[2](p)), TABLE["ankle_deg"], atol=0.6)
+    np.testing.assert_allclose(np.rad2deg(REF.joints[1](p[stance])), np.asarray(TABLE["knee_deg"])[stance], atol=0.6)
+    hip = REF.joints[0]
+    unscaled = hip.coef[0] + (hip(p[stance]) - hip.coef[0]) / REF.hip_scale
+    np.testing.assert_allclose(np.rad2deg(unscaled), np.asarray(TABLE["hip_deg"])[stance], atol=1.5)
+    f = FourierSeries(np.array([0.3, 0.0, 2.0]))  # 0.3 + 2 sin(2 pi p)
+    assert np.isclose(f(0.25), 2.3) and np.isclose(f(0.0, 1), 4 * np.pi) and np.isclose(f(0.25, 2), -8 * np.pi**2)
+    with pytest.raises(ValueError, match="derivative"):
+        f(0.1, 3)
+
+
+def test_reference_stance_foot_moves_with_the_belt_and_swing_clears_it():
+    p_on, p_off = REF.contact_on, REF.contact_off
+    assert 0.0 <= p_on < 0.2 and 0.55 < p_off < 0.7
+    ankle = LEG.points(*REF.q(np.array([0.0, REF.toe_off])).T)["ankle"]
+    slip = (ankle[1, 0] - ankle[0, 0]) + REF.speed * REF.toe_off * REF.stride_time
+    assert abs(slip) < 0.005  # matched on the interpolated table; the 6-term Fourier fit moves it by 3 mm
+    p = np.arange(400) / 400
+    swing = (p > REF.toe_off + 0.06) & (p < 0.9)
+    height = LEG.lowest(REF.q(p)) + REF.pelvis_z(p)
+    # toe clearance; the smooth step-frequency pelvis bob sits at most 2 cm below the legs' kinematic height
+    # (the stance knee absorbs it; docs/paper_mapping.md)
+    assert height[swing].min() >= 0.01 - 1e-6 and height.min() > -0.02
+    assert REF.speed == pytest.approx(2.0 / 3.6)
+    with pytest.raises(ValueError, match="stride_time"):
+        gait_reference(LEG, stride_time=5.0)
+
+
+def test_planar_leg_kinematics_equal_mujoco():
+    env = GaitFollowEnv()
+    m, d, ix = env.model, env.data, env._idx
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        q = rng.uniform([-0.3, 0.0, -0.5, -0.3, 0.0, -0.5], [1.0, 1.2, 0.3, 1.0, 1.2, 0.3])
+        d.qpos[ix["q"]] = q
+        mujoco.mj_forward(m, d)
+        hip = d.site_xpos[ix["hip"]][[0, 2]]
+        for k, side in enumerate(("r", "l")):
+            pts = LEG.points(*q[3 * k:3 * k + 3])
+            foot = m.body(f"human/foot_{side}").id
+            np.testing.assert_allclose(d.xpos[foot][[0, 2]] - hip, pts["ankle"], atol=1e-12)
+            R = d.xmat[foot].reshape(3, 3)
+            toe = d.xpos[foot] + R @ [LEG.foot - LEG.heel, 0, -LEG.ankle_height]
+            np.testing.assert_allclose(toe[[0, 2]] - hip, pts["toe"], atol=1e-12)
+
+
+def test_phase_estimate_is_exact_on_the_reference_and_wraps():
+    est = PhaseEstimator(REF.joints[0], REF.joints[1], REF.stride_time)
+    for p in np.linspace(0, 0.99, 23):
+        q, qd = REF.q(p), REF.qd(p)
+        assert abs(wrap_phase(est(q[:2], qd[:2]) - p)) <= 1 / 400 + 1e-12
+    assert wrap_phase(0.95 - 0.05) == pytest.approx(-0.1)
+    np.testing.assert_allclose(stance_load([REF.contact_on, 0.4, 0.9], REF.contact_on, REF.contact_off), [0, 1, 0])
+
+
+def test_cop_sway_known_answers():
+    t = np.linspace(0, 2 * np.pi, 4000, endpoint=False)
+    ap, ml = 0.03 * np.cos(t), 0.01 * np.sin(t)  # SDs 0.03/sqrt 2 and 0.01/sqrt 2, independent
+    out = cop_sway(ap, ml)
+    area = np.pi * 5.991464547107979 * (0.03 / np.sqrt(2)) * (0.01 / np.sqrt(2)) * 1e4
+    assert out["ellipse_area_cm2"] == pytest.approx(area, rel=1e-3)
+    assert out["ap_sd_mm"] == pytest.approx(30 / np.sqrt(2), rel=1e-6)
+    assert out["ml_sd_mm"] == pytest.approx(10 / np.sqrt(2), rel=1e-6)
+    assert np.isnan(cop_sway([0.0], [0.0])["ellipse_area_cm2"])
+
+
+def test_healthy_human_walks_alone_loads_each_foot_and_a_very_weak_one_falls():
+    env = gym.make("srl_gym/GaitFollow-v0", with_srl=False)
+    info, steps, _, _ = run(env)
+    assert steps == 1000 and not info["fallen"] and info["is_success"]
+    bw = env.unwrapped.human_weight
+    for leg in ("right", "left"):
+        assert 0.9 * bw < info["grf_peak"][leg] < 1.8 * bw  # single support carries the body (50 ms low-pass; docs)
+    c = info["cop_metrics"]
+    assert 40 < c["ml_sd_mm"] < 120 and c["ellipse_area_cm2"] > 0  # the CoP moves between the feet (16.7 cm apart)
+    for seed in range(3):  # an impaired leg at 15 % strength cannot hold the body: it collapses (docs)
+        info, steps, _, _ = run(gym.make("srl_gym/GaitFollow-v0", with_srl=False, strength=0.15), seed=seed)
+        assert info["fallen"] and steps < 1000 and not info["is_success"]
+
+
+def test_gait_replay_follows_the_leg_and_lowers_its_calf_proxy():
+    env = gym.make("srl_gym/GaitFollow-v0", design="huo2025_optimal")
+    agent = GaitReplayAgent(env)
+    for seed in range(2):
+        info, steps, calf, calf_u = run(env, agent, seed=seed)
+        assert steps == 1000 and info["is_success"]
+        assert info["stance_overlap"] >= 0.8  # the issue's criterion
+        assert abs(info["phase_error"]) < 0.1 and calf < 0.95 * calf_u  # in phase; the followed calf is helped
+    info, *_ = run(env, None, steps=300)  # a passive SRL does not follow
+    assert info["stance_overlap"] < 0.8
+
+
+def test_third_leg_gait_runs_half_a_cycle_behind():
+    env = GaitFollowEnv(gait="third_leg")
+    agent = GaitReplayAgent(env)
+    obs, _ = env.reset(seed=0)
+    lag = []
+    for _ in range(400):
+        obs, r, term, trunc, info = env.step(agent.predict(obs)[0])
+        lag.append(wrap_phase(info["target_phase"] - info["phase"]))
+    np.testing.assert_allclose(np.abs(lag), 0.5)
+    assert info["stance_overlap"] > 0.7  # against the reference stance half a cycle on
+
+
+@pytest.mark.parametrize("kw, words", [
+    ({"strength": 0.0}, "strength must be in (0, 1]"),
+    ({"gait": "hop"}, "gait must be one of"),
+    ({"follow": "middle"}, "follow must be one of"),
+    ({"speed_kmh": 0.0}, "gait speed must be in"),
+    ({"render_mode": "ascii"}, "render_mode"),
+])
+def test_bad_options_fail_clearly(kw, words):
+    with pytest.raises(ValueError, match=words.replace("(", r"\(").replace(")", r"\)")):
+        gym.make("srl_gym/GaitFollow-v0", **kw)
+    env = gym.make("srl_gym/GaitFollow-v0")
+    with pytest.raises(ValueError, match=r"options\['phase'\] must be in \[0, 1\)"):
+        env.reset(options={"phase": 1.5})
+
+
+def test_evaluate_cli_reports_cop_overlap_and_the_no_srl_comparison(capsys):
+    from srl_gym import evaluate
+
+    assert evaluate.main(["--env", "srl_gym/GaitFollow-v0", "--controller", "scripted", "--design", "huo2025_optimal",
+                          "--episodes", "1", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["stance_overlap"] >= 0.8 and set(rep["cop_metrics"]) == {"ellipse_area_cm2", "ml_sd_mm", "ap_sd_mm"}
+    assert set(rep["cop_change_vs_no_device_pct"]) == set(rep["cop_metrics"])
+    assert rep["emg_change_vs_no_device_pct"]["soleus_l"] < 0
