@@ -204,6 +204,20 @@ class GaitReference:
     def q(self, p) -> np.ndarray:
         return np.stack([f(p) for f in self.joints], -1)
 
+    def state(self, p) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, qd, qdd) of the three joints at the phases ``p`` (n,), each (n, 3): one product per derivative
+        with the stacked coefficients (the env's per-step path)."""
+        if not hasattr(self, "_stack"):
+            object.__setattr__(self, "_stack", np.stack([f.coef for f in self.joints], 1))  # (2K+1, 3)
+        C, k = self._stack, self.joints[0].k
+        P = np.multiply.outer(np.asarray(p, float), k)
+        c, s = np.cos(P), np.sin(P)
+        a, b = C[1::2], C[2::2]
+        q = C[0] + c @ a + s @ b
+        qd = ((-s * k) @ a + (c * k) @ b) / self.stride_time
+        qdd = ((-c * k**2) @ a + (-s * k**2) @ b) / self.stride_time**2
+        return q, qd, qdd
+
     def qd(self, p) -> np.ndarray:
         return np.stack([f(p, 1) for f in self.joints], -1) / self.stride_time
 

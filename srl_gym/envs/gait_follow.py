@@ -46,6 +46,29 @@ def cop_sway(ap: np.ndarray, ml: np.ndarray) -> dict[str, float]:
             "ap_sd_mm": float(1000 * np.std(ap))}
 
 
+class CoPStats:
+    """Running sums of a CoP trace, so that :func:`cop_sway` of the episode so far costs O(1) per step."""
+
+    def __init__(self):
+        self.n = 0
+        self.s = np.zeros(2)
+        self.ss = np.zeros(3)  # sum ap^2, ml^2, ap ml
+
+    def add(self, ap: float, ml: float) -> None:
+        self.n += 1
+        self.s += (ap, ml)
+        self.ss += (ap * ap, ml * ml, ap * ml)
+
+    def sway(self) -> dict[str, float]:
+        """The same numbers as ``cop_sway`` of the samples added (population SDs, sample covariance)."""
+        n, (ma, mm) = self.n, self.s / self.n
+        va, vm, cam = self.ss[0] / n - ma * ma, self.ss[1] / n - mm * mm, self.ss[2] / n - ma * mm
+        f = n / (n - 1)  # np.cov's unbiased covariance
+        det = max((va * vm - cam * cam) * f * f, 0.0)
+        return {"ellipse_area_cm2": float(np.pi * CHI2_95_2DOF * np.sqrt(det) * 1e4),
+                "ml_sd_mm": float(1000 * np.sqrt(max(vm, 0.0))), "ap_sd_mm": float(1000 * np.sqrt(max(va, 0.0)))}
+
+
 def stance_load(p, on: float, off: float) -> np.ndarray:
     """Share of a leg in the body's support over its gait phase: 0 -> 1 over ``LOAD_RAMP`` after the reference
     heel strike ``on``, 1 in single support, 1 -> 0 over ``LOAD_RAMP`` before toe-off ``off`` (the double-support
@@ -107,7 +130,8 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
     ## Episode end
     Truncation at the registered limit (1000 steps = 10 s, about 7 strides); termination on a fall or if the
     physics diverges. ``info``: reward terms, ``emg``/``emg_unassisted`` per muscle and leg, ``grf`` (each
-    human foot's vertical GRF [N]) and ``grf_peak`` (of the 50 ms low-passed force), ``srl_grf``, ``cop`` (x: AP relative to the hip, y: ML) and
+    human foot's vertical GRF [N]) and ``grf_peak`` (of the 50 ms low-passed force), ``srl_grf``, ``cop``
+    (x: AP relative to the hip, y: ML) and
     ``cop_metrics`` of the episode so far (95 % ellipse area, ML and AP deviation; None before the first
     samples), ``phase`` (followed leg,
     estimated), ``phase_error``, ``stance_overlap`` (fraction of steps whose SRL contact matches the followed
@@ -313,9 +337,7 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
         support -J^T (0, 0, F_i): F = m (g + zdd_ref + w_z^2 e_z + 2 w_z de_z) - (what the SRL foot carries),
         shared by the legs in contact in proportion to their phase's load share (`stance_load`)."""
         pr, pl = self.clock_phase("right"), self.clock_phase("left")
-        q_ref = np.concatenate([self.ref.q(pr), self.ref.q(pl)])
-        qd_ref = np.concatenate([self.ref.qd(pr), self.ref.qd(pl)])
-        qdd_ref = np.concatenate([self.ref.qdd(pr), self.ref.qdd(pl)])
+        q_ref, qd_ref, qdd_ref = (x.ravel() for x in self.ref.state(np.array([pr, pl])))
         v = ix["v"]
         e, ed = q_ref - d.qpos[ix["q"]], qd_ref - d.qvel[v]
         mujoco.mj_fullM(m, d, fullM)
@@ -380,7 +402,7 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
         mujoco.mj_forward(m, d)
         self.grf_peak = np.zeros(2)
         self._grf_f = np.zeros(2)
-        self._cop_ap, self._cop_ml = [], []
+        self._cop = CoPStats()
         self._overlap_n = self._overlap_hits = 0
         self.fallen = False
         self.emg._lam[:] = 0.0
@@ -442,8 +464,7 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
             cop_xy = np.nansum(c["cop"] * c["force"][:, None], axis=0) / total
             cop = (float(cop_xy[0] - hip[0]), float(cop_xy[1]))
             if self.k * self.dt >= COP_SKIP_S:
-                self._cop_ap.append(cop[0])
-                self._cop_ml.append(cop[1])
+                self._cop.add(cop[0], cop[1])
         self.fallen = bool(d.qpos[ix["tz"]] < self._fall_z)
         ph = self.estimated_phase()
         tp = float(np.mod(ph + self.offset, 1.0))
@@ -480,7 +501,7 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
                 "grf": {"right": float(c["force"][0]), "left": float(c["force"][1])},
                 "grf_peak": {"right": float(self.grf_peak[0]), "left": float(self.grf_peak[1])},
                 "srl_grf": float(c["srl"]), "cop": cop,
-                "cop_metrics": cop_sway(self._cop_ap, self._cop_ml) if len(self._cop_ap) >= 3 else None,
+                "cop_metrics": self._cop.sway() if self._cop.n >= 3 else None,
                 "phase": ph, "target_phase": tp, "phase_error": phase_err, "track_error": track_err,
                 "srl_contact": srl_contact, "target_stance": target_stance, "follow_contact": follow_contact,
                 "stance_overlap": overlap, "fallen": self.fallen, "is_success": bool(success),

@@ -23,14 +23,16 @@ def run(env, agent=None, steps=1000, seed=0):
     obs, _ = env.reset(seed=seed)
     calf, calf_u = 0.0, 0.0
     side = "_l" if env.unwrapped.follow == "left" else "_r"
-    for k in range(steps):
+    n = 0
+    while n < steps:
         a = agent.predict(obs)[0] if agent else np.zeros(2, dtype=np.float32)
         obs, r, term, trunc, info = env.step(a)
+        n += 1
         calf += info["emg"]["soleus" + side] + info["emg"]["medial_gastrocnemius" + side]
         calf_u += info["emg_unassisted"]["soleus" + side] + info["emg_unassisted"]["medial_gastrocnemius" + side]
         if term or trunc:
             break
-    return info, k + 1, calf, calf_u
+    return info, n, calf, calf_u
 
 
 def test_fourier_series_reproduces_the_table_and_its_derivatives():
@@ -164,3 +166,21 @@ def test_evaluate_cli_reports_cop_overlap_and_the_no_srl_comparison(capsys):
     assert rep["stance_overlap"] >= 0.8 and set(rep["cop_metrics"]) == {"ellipse_area_cm2", "ml_sd_mm", "ap_sd_mm"}
     assert set(rep["cop_change_vs_no_device_pct"]) == set(rep["cop_metrics"])
     assert rep["emg_change_vs_no_device_pct"]["soleus_l"] < 0
+
+
+def test_running_cop_statistics_equal_the_batch_formula_and_reference_state_equals_the_series():
+    from srl_gym.envs.gait_follow import CoPStats
+
+    rng = np.random.default_rng(1)
+    ap, ml = rng.normal(0.1, 0.03, 500), 0.5 * rng.normal(0, 0.02, 500) + 0.2 * rng.normal(0, 0.03, 500)
+    st = CoPStats()
+    for a, b in zip(ap, ml):
+        st.add(a, b)
+    batch, run = cop_sway(ap, ml), st.sway()
+    for k in batch:
+        assert run[k] == pytest.approx(batch[k], rel=1e-9)
+    p = np.array([0.1, 0.73])
+    q, qd, qdd = REF.state(p)
+    np.testing.assert_allclose(q, REF.q(p), atol=1e-12)
+    np.testing.assert_allclose(qd, REF.qd(p), atol=1e-10)
+    np.testing.assert_allclose(qdd, REF.qdd(p), atol=1e-8)
