@@ -331,13 +331,19 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
         return {"force": force, "cop": cop, "srl": srl}
 
     # ---------------------------------------------------------------------------- the scripted human
-    def _human_torque(self, m, d, ix, fullM, jac, contacts: dict, srl_force: float, mass: float) -> np.ndarray:
+    def _human_torque(self, m, d, ix, fullM, jac, contacts: dict, srl_force: float, mass: float,
+                      lag_s: float = 0.0, ref_offset: np.ndarray | None = None) -> np.ndarray:
         """Leg torques of the scripted human (right hip, knee, ankle, left ...), before the strength limits:
         computed-torque PD tracking tau = M (qdd_ref + w^2 e + 2 w de) + bias, plus the stance legs' body-weight
         support -J^T (0, 0, F_i): F = m (g + zdd_ref + w_z^2 e_z + 2 w_z de_z) - (what the SRL foot carries),
-        shared by the legs in contact in proportion to their phase's load share (`stance_load`)."""
-        pr, pl = self.clock_phase("right"), self.clock_phase("left")
+        shared by the legs in contact in proportion to their phase's load share (`stance_load`). ``lag_s`` tracks
+        the reference that many seconds late and ``ref_offset`` (6,) [rad] shifts its angles (the delayed and noisy
+        scripted humans of `agents.human`)."""
+        shift = lag_s / self.ref.stride_time
+        pr, pl = self.clock_phase("right") - shift, self.clock_phase("left") - shift
         q_ref, qd_ref, qdd_ref = (x.ravel() for x in self.ref.state(np.array([pr, pl])))
+        if ref_offset is not None:
+            q_ref = q_ref + ref_offset
         v = ix["v"]
         e, ed = q_ref - d.qpos[ix["q"]], qd_ref - d.qvel[v]
         mujoco.mj_fullM(m, d, fullM)
@@ -369,6 +375,14 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
                 cols = v[3 * k:3 * k + 3]
                 tau[3 * k:3 * k + 3] -= jac[:, cols].T @ f
         return tau
+
+    def human_tracking_torque(self, lag_s: float = 0.0, ref_offset: np.ndarray | None = None) -> np.ndarray:
+        """The built-in human's six leg torques at the current state, clipped to its strength (for scripted humans
+        that drive ``step(..., human_torque=...)``)."""
+        c = self._contact_state
+        tau = self._human_torque(self.model, self.data, self._idx, self._fullM, self._jac, c, c["srl"],
+                                 sum(self.model.body_mass), lag_s, ref_offset)
+        return np.clip(tau, self._limits[:, 0], self._limits[:, 1])
 
     def _activations(self, proxy: EMGProxy, tau: np.ndarray) -> np.ndarray:
         full = np.zeros(len(proxy.joint_names))
@@ -426,12 +440,19 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
                                [np.sin(2 * np.pi * ph), np.cos(2 * np.pi * ph)], foot, sole, [contact]]
                               ).astype(np.float64)
 
-    def step(self, action):
+    def step(self, action, human_torque: np.ndarray | None = None):
+        """Gymnasium step. ``human_torque`` (six leg torques [N m], right hip, knee, ankle, then left) replaces the
+        built-in human for this step, clipped to its strength as the built-in one is (the human agent of
+        `srl_gym.multiagent` drives the same env this way); the unassisted reference stays the built-in human."""
         a = checked_action(self.env_id, self.action_space, action)
         m, d, ix = self.model, self.data, self._idx
-        c = self._contact_state
-        tau = self._human_torque(m, d, ix, self._fullM, self._jac, c, c["srl"], sum(m.body_mass))
-        tau = np.clip(tau, self._limits[:, 0], self._limits[:, 1])
+        if human_torque is None:
+            tau = self.human_tracking_torque()
+        else:
+            tau = np.asarray(human_torque, float)
+            if tau.shape != (6,) or not np.isfinite(tau).all():
+                raise ValueError(f"{self.env_id}: human_torque must be 6 finite leg torques, got {tau.tolist()}")
+            tau = np.clip(tau, self._limits[:, 0], self._limits[:, 1])
         d.ctrl[ix["a"]] = tau
         d.ctrl[ix["tread"]] = self.ref.speed
         if self.with_srl:

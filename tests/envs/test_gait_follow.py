@@ -184,3 +184,19 @@ def test_running_cop_statistics_equal_the_batch_formula_and_reference_state_equa
     np.testing.assert_allclose(q, REF.q(p), atol=1e-12)
     np.testing.assert_allclose(qd, REF.qd(p), atol=1e-10)
     np.testing.assert_allclose(qdd, REF.qdd(p), atol=1e-8)
+
+
+def test_external_human_torque_equal_to_the_builtin_gives_the_same_trajectory():
+    a, b = GaitFollowEnv(), GaitFollowEnv()
+    oa, _ = a.reset(seed=4)
+    ob, _ = b.reset(seed=4)
+    for _ in range(50):
+        oa, ra, *_ = a.step(np.zeros(2))
+        ob, rb, *_ = b.step(np.zeros(2), human_torque=b.human_tracking_torque())
+        np.testing.assert_array_equal(oa, ob)
+        assert ra == rb
+    weak = b.human_tracking_torque() * 0 + 1e4  # beyond any strength: clipped to the limits
+    b.step(np.zeros(2), human_torque=weak)
+    np.testing.assert_array_equal(b.data.ctrl[b._idx["a"]], b._limits[:, 1])
+    with pytest.raises(ValueError, match="human_torque must be 6 finite"):
+        b.step(np.zeros(2), human_torque=np.zeros(3))
