@@ -207,6 +207,42 @@ def assistance_report(env_id: str, controller: str = "scripted", designs=("huo20
     return out
 
 
+def format_assistance_table(rep: dict) -> str:
+    """Markdown table of an :func:`assistance_report`: one row per design (and the no-SRL reference), % changes vs
+    the same human without the SRL, then the paper's measured numbers."""
+    names = list(rep["designs"])
+    first = rep["designs"][names[0]]
+    muscles = list(first.get("emg_change_vs_no_device_pct", {}))
+    legs = list(first.get("grf_peak", {}))
+    cop = list(first.get("cop_metrics", {}))
+    head = (["design", "success"] + [f"EMG {m}" for m in muscles] + [f"peak GRF {g}" for g in legs]
+            + [f"CoP {c}" for c in cop] + (["stance overlap"] if "stance_overlap" in first else []))
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    base = first["no_device"]
+    row = ["no SRL", format_rate(base.get("success_rate"))] + [f"{base['emg_mean'][m]:.4f}" for m in muscles]
+    row += [f"{base['grf_peak'][g]:.0f} N" for g in legs] + [f"{base['cop_metrics'][c]:.1f}" for c in cop]
+    lines.append("| " + " | ".join(row + ([""] if "stance_overlap" in first else [])) + " |")
+    for name in names:
+        d = rep["designs"][name]
+        row = [name, format_rate(d.get("success_rate"))]
+        row += [f"{d['emg_change_vs_no_device_pct'][m]:+.1f} %" for m in muscles]
+        row += [f"{d['grf_peak_change_vs_no_device_pct'][g]:+.1f} %" for g in legs]
+        row += [f"{d['cop_change_vs_no_device_pct'][c]:+.1f} %" for c in cop]
+        if "stance_overlap" in d:
+            row.append(f"{d['stance_overlap']:.3f}")
+        lines.append("| " + " | ".join(row) + " |")
+    out = [f"{rep['env']}: scripted controller, {rep['episodes']} episodes per design; % change vs no SRL", ""] + lines
+    if "last_vs_first_design" in rep:
+        c = rep["last_vs_first_design"]
+        out += ["", f"{c['designs'][0]} vs {c['designs'][1]}: EMG "
+                + ", ".join(f"{k} {v:+.1f} %" for k, v in c["emg_change_pct"].items())
+                + ("; CoP " + ", ".join(f"{k} {v:+.1f} %" for k, v in c["cop_change_pct"].items())
+                   if "cop_change_pct" in c else "")]
+    if rep.get("paper"):
+        out += ["", "paper (Huo 2025): " + ", ".join(f"{k} {v}" for k, v in rep["paper"].items())]
+    return "\n".join(out)
+
+
 def _design_kwargs(design: str | None) -> dict:
     if design is None:
         return {}
@@ -404,10 +440,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--video", default=None, help="MP4 path for one episode")
     ap.add_argument("--plot", default=None, help="PNG path for the EMG / torque time series")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--assistance", default=None, metavar="DESIGNS",
+                    help="with --controller scripted: assistance_report over these comma-separated designs "
+                         "(e.g. huo2025_baseline,huo2025_optimal), printed as a table beside the paper's numbers")
     args = ap.parse_args(argv)
     try:
         if args.episodes < 1:
             raise ConfigError(f"--episodes must be >= 1, got {args.episodes}")
+        if args.assistance is not None:
+            if not (args.controller and args.env):
+                raise ConfigError("--assistance needs --controller scripted --env ID")
+            designs = tuple(d.strip() for d in args.assistance.split(",") if d.strip())
+            if not designs:
+                raise ConfigError(f"--assistance needs at least one design, got {args.assistance!r}")
+            rep = assistance_report(args.env, args.controller, designs, args.episodes, args.seed)
+            print(json.dumps(rep) if args.json else format_assistance_table(rep))
+            return 0
         if args.controller:
             if not args.env:
                 raise ConfigError("--controller scripted needs --env ID")

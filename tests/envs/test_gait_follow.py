@@ -200,3 +200,15 @@ def test_external_human_torque_equal_to_the_builtin_gives_the_same_trajectory():
     np.testing.assert_array_equal(b.data.ctrl[b._idx["a"]], b._limits[:, 1])
     with pytest.raises(ValueError, match="human_torque must be 6 finite"):
         b.step(np.zeros(2), human_torque=np.zeros(3))
+
+
+def test_assistance_table_lists_designs_no_srl_and_the_paper(capsys):
+    from srl_gym import evaluate
+
+    assert evaluate.main(["--env", "srl_gym/GaitFollow-v0", "--controller", "scripted", "--episodes", "1",
+                          "--assistance", "huo2025_baseline,huo2025_optimal"]) == 0
+    out = capsys.readouterr().out
+    rows = [line for line in out.splitlines() if line.startswith("| ")]
+    assert [r.split("|")[1].strip() for r in rows[1:]] == ["no SRL", "huo2025_baseline", "huo2025_optimal"]
+    assert "CoP ml_sd_mm" in rows[0] and "huo2025_optimal vs huo2025_baseline" in out and "-12.7" in out
+    assert evaluate.main(["--env", "srl_gym/GaitFollow-v0", "--assistance", "huo2025_optimal"]) == 2
