@@ -44,6 +44,22 @@ srl_gym/Bracing-v0:
     gamma: 0.95
     gae_lambda: 0.95
     ent_coef: 0.0
+srl_gym/GaitFollow-v0:
+  n_envs: 2
+  n_timesteps: 100000
+  policy: MlpPolicy
+  normalize: true
+  policy_kwargs: {net_arch: [128, 128], log_std_init: -1.0}
+  hyperparameters:
+    n_steps: 1000               # one 10 s episode per env
+    batch_size: 200
+    n_epochs: 10
+    learning_rate: 3.0e-4
+    gamma: 0.99
+    gae_lambda: 0.95
+    clip_range: 0.2
+    ent_coef: 0.0
+
 srl_gym/SitToStand-v0:
   n_envs: 2
   n_timesteps: 100000
