@@ -226,6 +226,12 @@ class IKGraspAgent(ScriptedPolicy):
             start, goal, _ = self._line
             frac = min(1.0, self.t_phase * self.line_speed / max(np.linalg.norm(goal - start), 1e-6))
             self.q_des = self.ik(start + frac * (goal - start), self.q_des, iters=10)
+        return np.concatenate([self._joint_torques(q, qd), [pressure]]).astype(np.float32)
+
+    def _joint_torques(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """q1..q4 actions tracking ``self.q_des``: a rate-limited set point and PID with gravity compensation."""
+        e = self.env
+        d = e.data
         # rate-limited set point toward the IK solution, so the limb moves smoothly (max_speed rad/s)
         if self.q_cmd is None:
             self.q_cmd = q.copy()
@@ -236,8 +242,74 @@ class IKGraspAgent(ScriptedPolicy):
         self.integral = np.clip(self.integral + err * e.dt, -0.2, 0.2)
         tau = (self.w**2 * inertia * err - 2.0 * self.w * inertia * qd + 0.5 * self.w**3 * inertia * self.integral
                + d.qfrc_bias[e._srl_vadr])
-        a = np.clip(tau / e._srl_peak, -1.0, 1.0)
-        return np.concatenate([a, [pressure]]).astype(np.float32)
+        return np.clip(tau / e._srl_peak, -1.0, 1.0)
+
+
+class HandoverSRLAgent(IKGraspAgent):
+    """Grasp (IKGraspAgent's phases up to the lift), then hand the object to the human (`HandoverEnv`).
+
+    After ``lift_time`` s of lift: ``carry`` the object above the human's moving hand (``carry_height`` above
+    where it is put down), ``place`` it down onto the hand until they touch, hold it there (``handoff``) until the
+    human's grip has been closed for ``handoff_time`` s, ``release`` the gripper and ``retreat`` upward. The IK
+    goal follows the moving hand at most ``line_speed`` m/s; the torques are IKGraspAgent's PID.
+    """
+
+    def __init__(self, env, lift_time: float = 0.6, carry_height: float = 0.06, handoff_time: float = 0.2,
+                 release_time: float = 0.3, **kwargs):
+        super().__init__(env, **kwargs)
+        self.lift_time, self.carry_height = lift_time, carry_height
+        self.handoff_time, self.release_time = handoff_time, release_time
+
+    def reset(self) -> None:
+        super().reset()
+        self._goal = None
+
+    def _put_down_tip(self) -> np.ndarray:
+        """Gripper tip position that rests the held object's bottom on the hand (the tip holds the object's top)."""
+        from srl_gym.envs.grasp_reach import object_half_height
+
+        e = self.env
+        return e.hand_top() + np.array([0.0, 0.0, 2.0 * object_half_height(e.target) + 0.003])
+
+    def _act(self, obs: np.ndarray) -> np.ndarray:
+        e = self.env
+        grasping = self.phase in ("high", "approach", "descend", "grip")
+        if grasping or (self.phase == "lift" and self.t_phase < self.lift_time):
+            return super()._act(obs)
+        d = e.data
+        q = d.qpos[e._srl_qadr].copy()
+        qd = d.qvel[e._srl_vadr].copy()
+        tip = d.site_xpos[e._ee_site].copy()
+        self.t_phase += e.dt
+        down = self._put_down_tip()
+        pressure = 1.0
+        if self.phase == "lift":
+            self.phase, self.t_phase, self._goal = "carry", 0.0, tip.copy()
+        if self.phase == "carry":
+            target = down + np.array([0.0, 0.0, self.carry_height])
+            if np.linalg.norm(tip - target) < 0.02 or self.t_phase > 3.0:
+                self.phase, self.t_phase = "place", 0.0
+        if self.phase == "place":
+            target = down - np.array([0.0, 0.0, 0.01])  # a little into the hand: contact, then the grip holds
+            if e.object_touches_hand() or self.t_phase > 1.5:
+                self.phase, self.t_phase = "handoff", 0.0
+        if self.phase == "handoff":
+            target = down
+            if e.object_in_hand():
+                if self.t_phase > self.handoff_time:
+                    self.phase, self.t_phase = "release", 0.0
+            else:
+                self.t_phase = 0.0
+        if self.phase == "release":
+            target, pressure = down, -1.0
+            if self.t_phase > self.release_time:
+                self.phase, self.t_phase = "retreat", 0.0
+        if self.phase == "retreat":
+            target, pressure = down + np.array([0.0, 0.05, 0.12]), -1.0
+        step = self.line_speed * e.dt
+        self._goal = self._goal + np.clip(target - self._goal, -step, step)
+        self.q_des = self.ik(self._goal, self.q_des, iters=10)
+        return np.concatenate([self._joint_torques(q, qd), [pressure]]).astype(np.float32)
 
 
 class AnalyticBracingAgent(ScriptedPolicy):

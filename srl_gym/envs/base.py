@@ -202,16 +202,17 @@ class SRLBaseEnv(gym.Env):
         self._fullM = np.zeros((self.model.nv, self.model.nv))
         self._hh = np.ix_(self._human_vadr, self._human_vadr)
 
-    def _human_control(self) -> np.ndarray:
+    def _human_control(self, ref: np.ndarray | None = None) -> np.ndarray:
         """Posture-holding human: computed-torque PD to the reference, tau = M_hh (kp e - kd de) + bias,
         with the human block of the joint-space inertia M (the joints are coupled; a per-joint gain
         holding for frame_skip steps made the light wrist and shoulder chain oscillate), then clipped to
-        the strength limits (MVC torque x strength factor per direction)."""
+        the strength limits (MVC torque x strength factor per direction). ``ref`` replaces the reference
+        posture ``self._human_ref`` (the scripted humans of `agents.human` track a delayed or noisy one)."""
         d = self.data
         q = d.qpos[self._human_qadr]
         qd = d.qvel[self._human_vadr]
         mujoco.mj_fullM(self.model, d, self._fullM)
-        acc = self._kp * (self._human_ref - q) - self._kd * qd
+        acc = self._kp * ((self._human_ref if ref is None else ref) - q) - self._kd * qd
         tau = self._fullM[self._hh] @ acc + d.qfrc_bias[self._human_vadr]
         return np.clip(tau, self._human_lim[:, 0], self._human_lim[:, 1])
 
@@ -254,10 +255,13 @@ class SRLBaseEnv(gym.Env):
             self.render()
         return obs, {"design": self.design.to_vector(), **self._task_info()}
 
-    def step(self, action):
+    def step(self, action, human_torque: np.ndarray | None = None):
+        """Gymnasium step. ``human_torque`` (one torque per joint of ``self._human_joints`` [N m], already within
+        the strength limits) replaces the built-in posture controller for this step: the human agent of
+        `srl_gym.multiagent` drives the same env this way."""
         a = checked_action(self.env_id, self.action_space, action)
         d = self.data
-        d.ctrl[self._human_act] = self._human_control()
+        d.ctrl[self._human_act] = self._human_control() if human_torque is None else human_torque
         self._apply_action(a)
         mujoco.mj_step(self.model, d, nstep=self.frame_skip)
         if physics_diverged(d):

@@ -14,6 +14,8 @@ from srl_gym.models.scene import GRASP_OBJECTS, SHELF_TOP_FRACTION, TABLE_TOP_FR
 REGIONS = {
     "table": ((0.35, 0.72), (-0.60, -0.15)),
     "shelf": ((0.38, 0.62), (-0.95, -0.79)),
+    # the table's far part, clear of the human's hand as it rises to take an object (HandoverEnv's default)
+    "table_far": ((0.52, 0.72), (-0.60, -0.15)),
 }
 
 
@@ -130,7 +132,7 @@ class GraspReachEnv(SRLBaseEnv):
             self.data.qpos[a + 3 : a + 7] = [1, 0, 0, 0]
         region = self.placement if self.placement != "any" else ("table", "shelf")[int(rng.integers(2))]
         (x0, x1), (y0, y1) = REGIONS[region]
-        top = (TABLE_TOP_FRACTION if region == "table" else SHELF_TOP_FRACTION) * self.human.height
+        top = (TABLE_TOP_FRACTION if region.startswith("table") else SHELF_TOP_FRACTION) * self.human.height
         half_h = object_half_height(self.target)
         pos = np.array([rng.uniform(x0, x1), rng.uniform(y0, y1), top + half_h + 0.002])
         a = self._obj_qadr[self.target]

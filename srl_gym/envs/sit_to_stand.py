@@ -214,19 +214,24 @@ class SitToStandEnv(OffscreenRenderMixin, gym.Env):
                                [float(self.braced), 0.0 if self.contact_c is None else self.contact_c,
                                 t / self.ref.end_time], self.hip_position(), [self.com_x()]]).astype(np.float64)
 
-    def _human_torque(self) -> np.ndarray:
+    def _human_torque(self, k: int | None = None, ref_offset: np.ndarray | None = None) -> np.ndarray:
         """Computed-torque PD to the reference (lumped legs): tau = M (qdd_ref + w^2 e + 2 w de) + bias. Until
         seat-off the chair bears the thighs, so the knee and ankle only hold the posture (PD); their gravity
         and inertia terms blend in over the 0.2 s before seat-off. Support from the SRL shows up as a small
-        tracking deviation that lowers the human's torque by the SRL's share."""
+        tracking deviation that lowers the human's torque by the SRL's share. ``k`` (default: the current step)
+        picks the reference sample and the seat-off blend, ``ref_offset`` [rad] shifts the reference angles (the
+        delayed and noisy scripted humans of `agents.human`)."""
         d, m = self.data, self.model
-        q_ref, qd_ref, qdd_ref = self._ref_at(self.k)
+        k = self.k if k is None else int(k)
+        q_ref, qd_ref, qdd_ref = self._ref_at(k)
+        if ref_offset is not None:
+            q_ref = q_ref + ref_offset
         e, ed = q_ref - d.qpos[self._hq], qd_ref - d.qvel[self._hv]
         mujoco.mj_fullM(m, d, self._fullM)
         M = self._fullM[np.ix_(self._hv, self._hv)]
         acc = qdd_ref + self.w_h**2 * e + 2.0 * self.w_h * ed
         tau = M @ acc + d.qfrc_bias[self._hv] - d.qfrc_passive[self._hv]
-        blend = float(np.clip((self.k * self.dt - self.ref.seat_off_time + 0.2) / 0.2, 0.0, 1.0))
+        blend = float(np.clip((k * self.dt - self.ref.seat_off_time + 0.2) / 0.2, 0.0, 1.0))
         w = self.w_h * np.sqrt(SEATED_GAIN)
         hold = M[:2, :2] @ (w**2 * e[:2] + 2.0 * w * ed[:2])
         tau[:2] = blend * tau[:2] + (1.0 - blend) * hold
@@ -250,7 +255,10 @@ class SitToStandEnv(OffscreenRenderMixin, gym.Env):
         mujoco.mj_inverse(rm, rd)
         return rd.qfrc_inverse[self._rv] - rd.qfrc_passive[self._rv]
 
-    def step(self, action):
+    def step(self, action, human_torque: np.ndarray | None = None):
+        """Gymnasium step. ``human_torque`` (the lumped ankle, knee, hip torques of both legs [N m]) replaces the
+        built-in reference tracking for this step; it is shared between the legs and clipped to each leg's
+        strength as the built-in one is (the human agent of `srl_gym.multiagent` drives the same env this way)."""
         a = checked_action(self.env_id, self.action_space, action)
         d = self.data
         if self.contact_c is None:  # phase 1: bracing contact selection
@@ -258,7 +266,7 @@ class SitToStandEnv(OffscreenRenderMixin, gym.Env):
             self.contact_c = float(lo + (np.clip(a[0], -1, 1) + 1) / 2 * (hi - lo))
             self.braced = self.with_srl and self._place_srl(self.contact_c)
         tau_r = np.clip(a[1:3], -1, 1) * self._srl_peak if self.braced else np.zeros(len(self._sa))
-        legs = self._legs(self._human_torque())
+        legs = self._legs(self._human_torque() if human_torque is None else np.asarray(human_torque, float))
         d.ctrl[self._ha] = legs["right"] + legs["left"]
         d.ctrl[self._sa] = tau_r
         mujoco.mj_step(self.model, d, nstep=self.frame_skip)

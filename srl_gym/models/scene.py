@@ -18,7 +18,7 @@ from srl_gym.models.human_model import RootType, _limb_radius, add_human
 from srl_gym.models.srl_model import add_srl
 from srl_gym.robot import Mode, SRLStructure, srl_total_mass
 
-Task = Literal["grasp_reach", "gait_follow", "sit_to_stand"]
+Task = Literal["grasp_reach", "gait_follow", "sit_to_stand", "handover"]
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,7 @@ TASKS: MappingProxyType[str, TaskSpec] = MappingProxyType(
         "grasp_reach": TaskSpec("upper", "fixed", "standing human, SRL in upper-limb mode, a table in front"),
         "gait_follow": TaskSpec("lower", "free", "human on a treadmill deck, SRL in lower-limb mode"),
         "sit_to_stand": TaskSpec("lower", "free", "human seated on a chair, SRL in lower-limb mode"),
+        "handover": TaskSpec("upper", "fixed", "grasp_reach's table and objects; the human's right hand can grip"),
     }
 )
 CAMERAS = ("side", "front", "top", "track")
@@ -50,6 +51,11 @@ GRASP_OBJECTS = {
 TABLE_TOP_FRACTION = 0.45
 SHELF_TOP_FRACTION = 0.30
 TIMESTEP = 0.002
+#: Grip of the human's right hand in the handover task: adhesion at full closure [N] (assumption: enough for the
+#: 0.1-0.3 kg objects with a wide margin, far below a healthy power grip of ~400 N) and the distance from which
+#: the closing fingers take hold [m] (the SRL gripper's value).
+HAND_GRIP_N = 30.0
+HAND_GRIP_REACH_M = 0.01
 
 
 @dataclass(frozen=True)
@@ -150,6 +156,8 @@ def make_scene(
     seated = task == "sit_to_stand"
     pelvis_pos = np.array([0.0, 0.0, ground_z + hum.pelvis_height])
     pelvis = add_human(spec, spec.worldbody, hum, pelvis_pos, root=root)
+    if task == "handover":
+        _add_hand_grip(spec)
     if with_srl:
         add_srl(spec, pelvis, design, struct, hum, tspec.mode)
     _add_cameras(spec, pelvis, hum)
@@ -192,7 +200,7 @@ def _add_world(spec: mujoco.MjSpec, task: str, human: Human) -> float:
                  castshadow=False)
     ct, ca = WORLD_CONTYPE, WORLD_CONAFFINITY
     H = human.height
-    if task == "grasp_reach":
+    if task in ("grasp_reach", "handover"):
         top = TABLE_TOP_FRACTION * H  # table top at 0.79 m for 1.75 m
         add_visual_geom(wb, "table", ct, ca, type=GEOM.mjGEOM_BOX, pos=[0.55, -0.25, top - 0.02],
                         size=[0.25, 0.40, 0.02], rgba=[0.55, 0.40, 0.25, 1.0])
@@ -212,6 +220,19 @@ def _add_world(spec: mujoco.MjSpec, task: str, human: Human) -> float:
         add_visual_geom(wb, "chair_base", ct, ca, type=GEOM.mjGEOM_BOX, pos=[-0.05, 0, 0.5 * (seat - 0.04)],
                         size=[0.18, 0.2, 0.5 * (seat - 0.04)], rgba=[0.3, 0.22, 0.18, 1.0])
     return deck
+
+
+def _add_hand_grip(spec: mujoco.MjSpec) -> None:
+    """Actuator ``human/hand_grip_r``: adhesion (0 = open, 1 = closed) on the contacts of the right hand's geom,
+    which takes hold from :data:`HAND_GRIP_REACH_M` away (as the SRL's soft gripper)."""
+    g = spec.geom("human/hand_r_geom")
+    g.margin = HAND_GRIP_REACH_M
+    g.gap = HAND_GRIP_REACH_M
+    g.condim = 4
+    act = spec.add_actuator(name="human/hand_grip_r", target="human/hand_r", trntype=mujoco.mjtTrn.mjTRN_BODY)
+    act.set_to_adhesion(HAND_GRIP_N)
+    act.ctrlrange = [0.0, 1.0]
+    act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
 
 
 def grasp_object_park(i: int) -> np.ndarray:
