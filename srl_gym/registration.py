@@ -14,6 +14,9 @@ ENVS = {
     "srl_gym/Bracing-v0": ("srl_gym.envs.bracing:BracingEnv", 100),
     "srl_gym/SitToStand-v0": ("srl_gym.envs.sit_to_stand:SitToStandEnv", 350),
     "srl_gym/WELiBotAssist-v0": ("srl_gym.envs.welibot:WELiBotAssistEnv", 250),
+    # single-agent views of srl_gym.multiagent.human_srl_v0: the SRL with a scripted human agent
+    "srl_gym/HumanSRL-SitToStand-v0": ("srl_gym.multiagent.single_agent:HumanSRLSitToStandEnv", 350),
+    "srl_gym/HumanSRL-Handover-v0": ("srl_gym.multiagent.single_agent:HumanSRLHandoverEnv", 500),
 }
 
 

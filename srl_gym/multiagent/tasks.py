@@ -1,0 +1,226 @@
+"""Tasks of the human + SRL multi-agent env: each adapts one single-agent env class (the same physics, model builder
+and metrics) to two agents.
+
+An adapter owns the single-agent env (``core``) and says what the human agent observes and commands, how its action
+becomes joint torque, and which numbers are its effort, task progress and success. The SRL agent keeps the core
+env's own observation, action and task reward. Adding a task (e.g. ``"gait"`` once ``srl_gym/GaitFollow-v0``
+exists) is one adapter class and one entry of :data:`TASKS`.
+
+Human action -> torque (both tasks): ``a`` in [-1, 1] per joint is a fraction of the strength limit in the
+direction of ``a``: tau = a x upper limit for a >= 0, |a| x lower limit for a < 0 (MVC torque x strength factor of
+the side, per direction). The built-in tracking controller of the core env therefore maps to an action inside the
+box, and no action can exceed the human's strength.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+
+def torque_from_action(a: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Normalised action in [-1, 1] -> torque between ``lower`` (< 0) and ``upper`` (> 0) [N m]."""
+    a = np.clip(a, -1.0, 1.0)
+    return np.where(a >= 0.0, a * upper, -a * lower)
+
+
+def action_from_torque(tau: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`torque_from_action`, clipped to [-1, 1] (a torque beyond the strength saturates)."""
+    tau = np.asarray(tau, float)
+    return np.clip(np.where(tau >= 0.0, tau / upper, -tau / lower), -1.0, 1.0)
+
+
+class TaskAdapter:
+    """Interface of a multi-agent task (see the module docstring). ``core`` is the single-agent env."""
+
+    name: str = ""
+    max_cycles: int = 0
+    #: seconds per step are the core env's ``dt``; the number of reference angles the noisy human perturbs
+    n_ref: int = 0
+
+    def __init__(self, core):
+        self.core = core
+        self.human_action_space: spaces.Box
+        self.human_observation_space: spaces.Box
+        self.lower: np.ndarray
+        self.upper: np.ndarray
+
+    # ------------------------------------------------------------------ human agent
+    def human_obs(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def step_kwargs(self, a_human: np.ndarray) -> dict[str, Any]:
+        """Keyword arguments of ``core.step`` that apply the human's action."""
+        raise NotImplementedError
+
+    def tracking_action(self, lag_s: float = 0.0, ref_offset: np.ndarray | None = None) -> np.ndarray:
+        """The core env's built-in human controller as an action: reference tracking, optionally of the reference
+        ``lag_s`` s late and shifted by ``ref_offset`` [rad] (scripted humans of `agents.human`)."""
+        raise NotImplementedError
+
+    def side_scale(self, side: str, factor: float) -> np.ndarray:
+        """Per action dimension, the fraction of the full strength left when ``side`` has strength ``factor``."""
+        raise NotImplementedError
+
+    # ------------------------------------------------------------------ metrics
+    @staticmethod
+    def effort(info: dict) -> tuple[float, float]:
+        """Mean EMG proxy over the task's reported muscle groups, with the SRL and without it (the core env's
+        ``emg`` and ``emg_unassisted``)."""
+        return float(np.mean(list(info["emg"].values()))), float(np.mean(list(info["emg_unassisted"].values())))
+
+    def progress(self, info: dict) -> float:
+        raise NotImplementedError
+
+    @staticmethod
+    def success(info: dict) -> bool:
+        return bool(info.get("is_success", False))
+
+    def scripted_srl(self):
+        """The suite's scripted SRL controller for this task (`agents.scripted`), built on the core env."""
+        raise NotImplementedError
+
+
+class SitToStandTask(TaskAdapter):
+    """``srl_gym/SitToStand-v0`` (`srl_gym.envs.sit_to_stand.SitToStandEnv`, kwargs passed through).
+
+    Human action (3): lumped ankle, knee, hip torques of both legs as fractions of the two legs' summed strength;
+    the env shares them between the legs and clips each leg to its own strength (``split_sides``), exactly as for
+    its built-in human. Human observation (17): ankle/knee/hip angles and velocities, their reference angles and
+    velocities, time / reference end time, hip (x, z), CoM x [m], SRL braced flag. Progress: hip height from seated
+    (0) to standing (1).
+    """
+
+    name = "sit_to_stand"
+    max_cycles = 350
+    n_ref = 3
+
+    def __init__(self, core):
+        super().__init__(core)
+        lim = core._limits
+        self.lower = lim["right"][:, 0] + lim["left"][:, 0]
+        self.upper = lim["right"][:, 1] + lim["left"][:, 1]
+        self.human_action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+        self.human_observation_space = spaces.Box(-np.inf, np.inf, shape=(17,), dtype=np.float64)
+        pend, mo = core.pend, core.motion
+        sh, kn, ln = (np.array(a[0]) for a in (mo.shank, mo.knee, mo.trunk_lean))
+        self.hip_z0 = float(pend.joints(sh, kn, ln)["hip"][1])
+        self.hip_z1 = float(pend.joints(np.array(0.0), np.array(0.0), np.array(0.0))["hip"][1])
+
+    def human_obs(self) -> np.ndarray:
+        e = self.core
+        d = e.data
+        k = min(e.k, len(e.ref.q) - 1)
+        return np.concatenate([d.qpos[e._hq], d.qvel[e._hv], e.ref.q[k], e.ref.qd[k], [e.k * e.dt / e.ref.end_time],
+                               e.hip_position(), [e.com_x()], [float(e.braced)]]).astype(np.float64)
+
+    def step_kwargs(self, a_human: np.ndarray) -> dict[str, Any]:
+        return {"human_torque": torque_from_action(a_human, self.lower, self.upper)}
+
+    def tracking_action(self, lag_s: float = 0.0, ref_offset: np.ndarray | None = None) -> np.ndarray:
+        e = self.core
+        k = max(e.k - int(round(lag_s / e.dt)), 0)
+        return action_from_torque(e._human_torque(k, ref_offset), self.lower, self.upper)
+
+    def side_scale(self, side: str, factor: float) -> np.ndarray:
+        """The lumped joints belong to both legs: the weak leg keeps ``factor`` of its strength (direction of
+        extension, the upper limit, which standing up needs)."""
+        lim = self.core._limits
+        other = "left" if side == "right" else "right"
+        return (lim[other][:, 1] + factor * lim[side][:, 1]) / self.upper
+
+    def progress(self, info: dict) -> float:
+        z = float(self.core.hip_position()[1])
+        return float(np.clip((z - self.hip_z0) / (self.hip_z1 - self.hip_z0), 0.0, 1.0))
+
+    def scripted_srl(self):
+        from agents.scripted import STSSupportAgent
+
+        return STSSupportAgent(self.core)
+
+
+class HandoverTask(TaskAdapter):
+    """Handover (`srl_gym.envs.handover.HandoverEnv`, kwargs passed through).
+
+    Human action (22): the 21 joint torques (``core._human_joints`` order) as fractions of each joint's strength,
+    then the right hand's grip (-1 open .. 1 closed). Human observation (69): joint angles (21), velocities (21),
+    the reference posture (21), object relative to the hand centre (3) [m], grip command (1), 1 if the object
+    touches the hand (1), time / raise time (1). Progress: 1 - tanh(5 d) of the object-hand distance d [m].
+    """
+
+    name = "handover"
+    max_cycles = 500
+
+    def __init__(self, core):
+        super().__init__(core)
+        self.lower = core._human_lim[:, 0].copy()
+        self.upper = core._human_lim[:, 1].copy()
+        n = len(core._human_joints)
+        self.n_ref = n
+        self.human_action_space = spaces.Box(-1.0, 1.0, shape=(n + 1,), dtype=np.float32)
+        self.human_observation_space = spaces.Box(-np.inf, np.inf, shape=(3 * n + 6,), dtype=np.float64)
+
+    def human_obs(self) -> np.ndarray:
+        e = self.core
+        d = e.data
+        hand = e.hand_position()
+        return np.concatenate([d.qpos[e._human_qadr], d.qvel[e._human_vadr], e._human_ref,
+                               d.xpos[e._obj_body[e.target]] - hand, [e._grip], [float(e.object_touches_hand())],
+                               [e._t / e.raise_time]]).astype(np.float64)
+
+    def step_kwargs(self, a_human: np.ndarray) -> dict[str, Any]:
+        return {"human_torque": torque_from_action(a_human[:-1], self.lower, self.upper),
+                "human_grip": 0.5 * (float(np.clip(a_human[-1], -1.0, 1.0)) + 1.0)}
+
+    def tracking_action(self, lag_s: float = 0.0, ref_offset: np.ndarray | None = None) -> np.ndarray:
+        e = self.core
+        ref = e._human_ref if lag_s == 0.0 else e.hand_reference(max(e._t - lag_s, 0.0))
+        if ref_offset is not None:
+            ref = ref + ref_offset
+        a = action_from_torque(e._human_control(ref), self.lower, self.upper)
+        return np.append(a, 2.0 * e.grip_rule() - 1.0)
+
+    def side_scale(self, side: str, factor: float) -> np.ndarray:
+        suffix = "_r" if side == "right" else "_l"
+        scale = np.array([factor if j.endswith(suffix) else 1.0 for j in self.core._human_joints])
+        return np.append(scale, factor if side == "right" else 1.0)  # the gripping hand is the right one
+
+    def progress(self, info: dict) -> float:
+        return float(1.0 - np.tanh(5.0 * info["object_to_hand"]))
+
+    def scripted_srl(self):
+        from agents.scripted import HandoverSRLAgent
+
+        return HandoverSRLAgent(self.core)
+
+
+def _make_sit_to_stand(**kwargs):
+    from srl_gym.envs.sit_to_stand import SitToStandEnv
+
+    return SitToStandTask(SitToStandEnv(**kwargs))
+
+
+def _make_handover(**kwargs):
+    from srl_gym.envs.handover import HandoverEnv
+
+    return HandoverTask(HandoverEnv(**kwargs))
+
+
+#: task name -> factory(**core env kwargs) -> adapter. "gait" joins here once srl_gym/GaitFollow-v0 exists.
+TASKS = {
+    "sit_to_stand": _make_sit_to_stand,
+    "handover": _make_handover,
+}
+
+
+def make_task(task: str, **kwargs) -> TaskAdapter:
+    """The adapter of ``task``; an unknown name raises ValueError listing the valid ones."""
+    if task not in TASKS:
+        import difflib
+
+        hint = difflib.get_close_matches(str(task), list(TASKS), n=1)
+        extra = f"; did you mean {hint[0]!r}?" if hint else ""
+        raise ValueError(f"human_srl_v0: unknown task {task!r}{extra} (valid tasks: {', '.join(TASKS)})")
+    return TASKS[task](**kwargs)
