@@ -34,6 +34,8 @@ def scripted_controller(env):
     from agents.scripted import AnalyticBracingAgent, IKGraspAgent, STSSupportAgent, WELiBotPDAgent
 
     spec_id = env.spec.id if env.spec is not None else ""
+    if hasattr(env.unwrapped, "parallel") and getattr(env.unwrapped, "agent", None) == "srl":
+        return env.unwrapped.parallel.scripted_srl()  # a HumanSRL-* view: the task's scripted SRL
     table = {"srl_gym/GraspReach-v0": IKGraspAgent, "srl_gym/Bracing-v0": AnalyticBracingAgent,
              "srl_gym/WELiBotAssist-v0": WELiBotPDAgent, "srl_gym/SitToStand-v0": STSSupportAgent}
     if spec_id not in table:

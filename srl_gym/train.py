@@ -2,11 +2,14 @@
 
     python -m srl_gym.train --env srl_gym/GraspReach-v0 --algo ppo --seed 0 --out runs/grasp_ppo
     python -m srl_gym.train --env srl_gym/Bracing-v0 --algo sac --total-timesteps 20000 --env-kwargs profile=aircraft
+    python -m srl_gym.train --multiagent --task sit_to_stand --total-timesteps 20000 --rounds 2 --out runs/ma_sts
 
 Every option is checked before anything is created or trained. The run folder holds ``model.zip``,
 ``vecnormalize.pkl`` (observation/reward statistics), ``config.yaml`` (the resolved configuration),
 ``versions.json``, ``metrics.json`` (final deterministic evaluation), ``tb/`` (TensorBoard) and
-``checkpoints/``. On CPU, the same seed gives the same result.
+``checkpoints/``. On CPU, the same seed gives the same result. ``--multiagent`` trains both agents of
+`srl_gym.multiagent.human_srl_v0` with independent, alternating PPO instead (`srl_gym.multiagent.joint_train`:
+``srl.zip`` and ``human.zip``).
 """
 
 from __future__ import annotations
@@ -313,11 +316,39 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--out", default=None, help="run folder (default runs/<env>_<algo>_s<seed>)")
     ap.add_argument("--device", default="cpu", help="torch device")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ma = ap.add_argument_group("multi-agent (human + SRL, srl_gym.multiagent.joint_train)")
+    ma.add_argument("--multiagent", action="store_true", help="train the human and the SRL with independent PPO")
+    ma.add_argument("--task", default="sit_to_stand", help="human_srl_v0 task (with --multiagent)")
+    ma.add_argument("--rounds", type=int, default=2, help="alternations SRL -> human (with --multiagent)")
+    ma.add_argument("--human-start", default="healthy", help="scripted human of the first SRL phase")
     return ap
+
+
+def main_multiagent(args: argparse.Namespace) -> int:
+    from srl_gym.multiagent.joint_train import train_joint
+
+    steps = int(_given(args.total_timesteps, 20_000))
+    out = Path(args.out or f"runs/multiagent_{args.task}_s{args.seed}")
+    try:
+        if args.algo != "ppo":
+            raise ConfigError(f"--multiagent trains independent PPO; --algo {args.algo!r} is not supported")
+        m = train_joint(args.task, steps, int(args.rounds), int(args.seed), out, human_start=args.human_start,
+                        env_kwargs=parse_env_kwargs(args.env_kwargs), eval_episodes=int(_given(args.eval_episodes, 5)))
+    except SRLGymError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    f = m["final"]
+    print(f"human_srl_v0[{args.task}] independent PPO, {m['train_steps_per_agent']} steps per agent in "
+          f"{m['train_wall_time_s']:.0f} s; evaluation over {f['episodes']} episodes: success {f['success_rate']:.0%}, "
+          f"return human {f['return_human']:.2f}, SRL {f['return_srl']:.2f}")
+    print(f"policies saved in {out / 'srl.zip'} and {out / 'human.zip'}")
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.multiagent:
+        return main_multiagent(args)
     try:
         cfg = build_config(args)
     except SRLGymError as exc:

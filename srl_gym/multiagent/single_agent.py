@@ -12,11 +12,25 @@ Observation, action, reward, termination, truncation and info are the exposed ag
 
 from __future__ import annotations
 
+import inspect
+
 import gymnasium as gym
 import numpy as np
 
 from srl_gym.envs.base import checked_action
 from srl_gym.multiagent.human_srl_v0 import AGENTS, HumanSRLParallelEnv
+
+
+def reset_partner(policy, seed: int) -> None:
+    """Start a partner's episode: ``reset(seed=...)`` if its reset takes a seed (scripted humans), ``reset()`` if
+    it takes none (scripted SRLs), nothing if it has no reset (SB3 models)."""
+    reset = getattr(policy, "reset", None)
+    if not callable(reset):
+        return
+    if "seed" in inspect.signature(reset).parameters:
+        reset(seed=seed)
+    else:
+        reset()
 
 
 class HumanSRLSingleAgentEnv(gym.Env):
@@ -83,20 +97,21 @@ class HumanSRLSingleAgentEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         obs, infos = self.parallel.reset(seed=seed, options=options)
-        partner_seed = int(self.np_random.integers(2**31 - 1))
-        from agents.human import TrackingHuman
-
-        if isinstance(self.partner, TrackingHuman):
-            self.partner.reset(seed=partner_seed)
-        elif callable(getattr(self.partner, "reset", None)):
-            self.partner.reset()
+        reset_partner(self.partner, int(self.np_random.integers(2**31 - 1)))
         self._partner_obs = obs[self.other]
         return obs[self.agent], infos[self.agent]
 
     def step(self, action):
         a = checked_action(self.env_id, self.action_space, action)
         other, _ = self.partner.predict(self._partner_obs, deterministic=True)
-        obs, rew, term, trunc, info = self.parallel.step({self.agent: a, self.other: np.asarray(other)})
+        other = np.asarray(other, dtype=np.float64)
+        if not np.isfinite(other).all():
+            d = self.data
+            if np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all():
+                raise ValueError(f"{self.env_id}: the {self.other} partner returned a non-finite action "
+                                 f"{other.tolist()} from a finite state")
+            other = np.zeros_like(other)  # a diverged state: the env ends the episode as physics_diverged
+        obs, rew, term, trunc, info = self.parallel.step({self.agent: a, self.other: other})
         self._partner_obs = obs[self.other]
         ag = self.agent
         return obs[ag], rew[ag], term[ag], trunc[ag], info[ag]
