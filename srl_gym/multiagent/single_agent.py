@@ -90,6 +90,10 @@ class HumanSRLSingleAgentEnv(gym.Env):
         return self.parallel.core.model
 
     @property
+    def design(self):
+        return self.parallel.core.design
+
+    @property
     def dt(self) -> float:
         return self.parallel.dt
 
