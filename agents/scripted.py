@@ -251,12 +251,14 @@ class HandoverSRLAgent(IKGraspAgent):
     After ``lift_time`` s of lift: ``carry`` the object above the human's moving hand (``carry_height`` above
     where it is put down), ``place`` it down onto the hand until they touch, hold it there (``handoff``) until the
     human's grip has been closed for ``handoff_time`` s, ``release`` the gripper and ``retreat`` upward. The IK
-    goal follows the moving hand at most ``line_speed`` m/s; the torques are IKGraspAgent's PID.
+    goal follows the moving hand at most ``line_speed`` m/s; the torques are IKGraspAgent's PID. ``clearance``
+    (above the object before the descent) is 10 cm, not IKGraspAgent's 6: the joint-space approach overshoots
+    downward by up to 5 cm and knocked objects near the table's edge off it.
     """
 
     def __init__(self, env, lift_time: float = 0.6, carry_height: float = 0.06, handoff_time: float = 0.2,
-                 release_time: float = 0.3, **kwargs):
-        super().__init__(env, **kwargs)
+                 release_time: float = 0.3, clearance: float = 0.10, **kwargs):
+        super().__init__(env, clearance=clearance, **kwargs)
         self.lift_time, self.carry_height = lift_time, carry_height
         self.handoff_time, self.release_time = handoff_time, release_time
 
@@ -265,11 +267,15 @@ class HandoverSRLAgent(IKGraspAgent):
         self._goal = None
 
     def _put_down_tip(self) -> np.ndarray:
-        """Gripper tip position that rests the held object's bottom on the hand (the tip holds the object's top)."""
+        """Gripper tip position that rests the held object's bottom on the hand: the object's centre goes above the
+        hand's top by its half height, the tip keeps its measured offset from the object (a grasp need not be
+        centred on the object's top)."""
         from srl_gym.envs.grasp_reach import object_half_height
 
         e = self.env
-        return e.hand_top() + np.array([0.0, 0.0, 2.0 * object_half_height(e.target) + 0.003])
+        d = e.data
+        obj_goal = e.hand_top() + np.array([0.0, 0.0, object_half_height(e.target) + 0.003])
+        return d.site_xpos[e._ee_site] + obj_goal - d.xpos[e._obj_body[e.target]]
 
     def _act(self, obs: np.ndarray) -> np.ndarray:
         e = self.env
