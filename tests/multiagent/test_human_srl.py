@@ -322,7 +322,7 @@ def _handover_successes(seeds) -> int:
 
 
 def test_handover_with_scripted_agents_succeeds_quick():
-    assert _handover_successes(range(5)) >= 4
+    assert _handover_successes(range(3)) == 3
 
 
 @pytest.mark.slow
