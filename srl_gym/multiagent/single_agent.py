@@ -1,9 +1,11 @@
 """Single-agent views of `human_srl_v0`: one agent exposed as a Gymnasium env, the other driven by a fixed policy.
 
 ``srl_gym/HumanSRL-SitToStand-v0`` and ``srl_gym/HumanSRL-Handover-v0`` expose the SRL with a scripted human from
-`agents.human` (``human="healthy"`` by default; any name of ``agents.human.HUMAN_POLICIES``, with
-``human_kwargs``), so SB3 trains the SRL directly. The two agents' spaces differ, which SuperSuit's
-``pettingzoo_env_to_vec_env_v1`` does not allow; this view needs no SuperSuit.
+`agents.human` (``human_policy="healthy"`` by default; any name of ``agents.human.HUMAN_POLICIES``, with
+``human_policy_kwargs``), so SB3 trains the SRL directly. ``human`` is, as in every srl-gym env, the human's body
+(config name, e.g. ``"hemiparetic_right"``) and goes to the single-agent env with the other keyword arguments.
+The two agents' spaces differ, which SuperSuit's ``pettingzoo_env_to_vec_env_v1`` does not allow; this view needs
+no SuperSuit.
 
 ``agent="human"`` exposes the human instead, its partner being the task's scripted SRL (``partner="scripted"``) or
 any object with SB3's ``predict()`` (a trained PPO model): `srl_gym.train --multiagent` alternates the two.
@@ -36,8 +38,8 @@ def reset_partner(policy, seed: int) -> None:
 class HumanSRLSingleAgentEnv(gym.Env):
     """One agent of `HumanSRLParallelEnv` (``task``) as a Gymnasium env; see the module docstring.
 
-    ``partner``: for ``agent="srl"``, a scripted human name or a ``predict()`` policy (default ``human``'s value,
-    ``"healthy"``); for ``agent="human"``, ``"scripted"`` (the task's scripted SRL) or a ``predict()`` policy.
+    ``partner``: for ``agent="srl"``, a scripted human name or a ``predict()`` policy (default ``human_policy``'s
+    value, ``"healthy"``); for ``agent="human"``, ``"scripted"`` (the task's scripted SRL) or a ``predict()`` policy.
     Other keyword arguments go to `HumanSRLParallelEnv` and the task's single-agent env.
     """
 
@@ -45,28 +47,30 @@ class HumanSRLSingleAgentEnv(gym.Env):
     task: str = "sit_to_stand"
     env_id: str = "srl_gym/HumanSRL"
 
-    def __init__(self, human="healthy", human_kwargs: dict | None = None, agent: str = "srl", partner=None,
-                 task: str | None = None, **kwargs):
+    def __init__(self, human_policy="healthy", human_policy_kwargs: dict | None = None, agent: str = "srl",
+                 partner=None, task: str | None = None, **kwargs):
         if agent not in AGENTS:
             raise ValueError(f"{self.env_id}: agent must be one of {list(AGENTS)}, got {agent!r}")
+        if task is not None and type(self) is not HumanSRLSingleAgentEnv and task != self.task:
+            raise ValueError(f"{self.env_id}: is the {self.task!r} task; got task={task!r} (use its own id)")
         self.task = task or self.task
         self.parallel = HumanSRLParallelEnv(task=self.task, **kwargs)
         self.agent, self.other = agent, "human" if agent == "srl" else "srl"
         if partner is None:
-            partner = human if agent == "srl" else "scripted"
-        self.partner = self._make_partner(partner, human_kwargs or {})
+            partner = human_policy if agent == "srl" else "scripted"
+        self.partner = self._make_partner(partner, human_policy_kwargs or {})
         self.observation_space = self.parallel.observation_space(agent)
         self.action_space = self.parallel.action_space(agent)
         self.render_mode = self.parallel.render_mode
         self.metadata = {**self.metadata, "render_fps": self.parallel.metadata["render_fps"]}
         self._partner_obs = None
 
-    def _make_partner(self, partner, human_kwargs: dict):
+    def _make_partner(self, partner, policy_kwargs: dict):
         if isinstance(partner, str):
             if self.other == "human":
                 from agents.human import make_human_policy
 
-                return make_human_policy(partner, self.parallel, **human_kwargs)
+                return make_human_policy(partner, self.parallel, **policy_kwargs)
             if partner != "scripted":
                 raise ValueError(f"{self.env_id}: the SRL partner must be 'scripted' or a policy with predict(), "
                                  f"got {partner!r}")

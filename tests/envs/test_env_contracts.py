@@ -65,8 +65,9 @@ def test_reward_is_the_sum_of_its_terms_and_observations_stay_in_space(env_id):
               "srl_gym/Bracing-v0": {"randomize_profile": True},
               "srl_gym/WELiBotAssist-v0": {"motion": "random"},
               "srl_gym/SitToStand-v0": {"strength": 0.5},
-              "srl_gym/HumanSRL-SitToStand-v0": {"human": "noisy", "strength": 0.5},
-              "srl_gym/HumanSRL-Handover-v0": {"human": "noisy", "randomize_design": True, "design_in_obs": True},
+              "srl_gym/HumanSRL-SitToStand-v0": {"human_policy": "noisy", "strength": 0.5},
+              "srl_gym/HumanSRL-Handover-v0": {"human_policy": "noisy", "randomize_design": True,
+                                              "design_in_obs": True},
               }[env_id]  # the widest variety of each env
     env = gym.make(env_id, **kwargs)
     obs, _ = env.reset(seed=0)

@@ -225,7 +225,7 @@ def test_scripted_humans_predict_like_sb3_and_validate():
 
 
 def _sts_episode(human: str, srl: str = "scripted", **kw):
-    view = gym.make("srl_gym/HumanSRL-SitToStand-v0", human=human, human_kwargs=kw).unwrapped
+    view = gym.make("srl_gym/HumanSRL-SitToStand-v0", human_policy=human, human_policy_kwargs=kw).unwrapped
     obs, _ = view.reset(seed=0)
     srl_policy = view.parallel.scripted_srl()
     stood, actions = False, []
@@ -273,7 +273,7 @@ def test_uncertain_humans_deviate_from_the_healthy_one_and_repeat_with_the_seed(
 # ------------------------------------------------------------------------------ single-agent view
 @pytest.mark.parametrize("task", TASK_NAMES)
 def test_single_agent_view_gives_the_parallel_env_trajectory(task):
-    view = gym.make(VIEW_IDS[task], human="noisy").unwrapped
+    view = gym.make(VIEW_IDS[task], human_policy="noisy").unwrapped
     par = human_srl_v0.parallel_env(task=task)
     obs_v, _ = view.reset(seed=4)
     obs, _ = par.reset(seed=4)
@@ -328,3 +328,10 @@ def test_handover_with_scripted_agents_succeeds_quick():
 @pytest.mark.slow
 def test_handover_with_scripted_agents_succeeds_80_percent_of_50_seeds():
     assert _handover_successes(range(50)) >= 40
+
+
+def test_view_passes_the_body_config_through_and_rejects_a_wrong_task():
+    view = gym.make("srl_gym/HumanSRL-SitToStand-v0", human="hemiparetic_right", human_policy="weak").unwrapped
+    assert view.core.human.config.impaired_side == "right" and type(view.partner).__name__ == "WeakHuman"
+    with pytest.raises(ValueError, match="is the 'sit_to_stand' task; got task='handover'"):
+        gym.make("srl_gym/HumanSRL-SitToStand-v0", task="handover")
