@@ -17,6 +17,7 @@ ENVS = {
     "srl_gym/WELiBotAssist-v0": ("srl_gym.envs.welibot:WELiBotAssistEnv", 250),
     # single-agent views of srl_gym.multiagent.human_srl_v0: the SRL with a scripted human agent
     "srl_gym/HumanSRL-SitToStand-v0": ("srl_gym.multiagent.single_agent:HumanSRLSitToStandEnv", 350),
+    "srl_gym/HumanSRL-Gait-v0": ("srl_gym.multiagent.single_agent:HumanSRLGaitEnv", 1000),
     "srl_gym/HumanSRL-Handover-v0": ("srl_gym.multiagent.single_agent:HumanSRLHandoverEnv", 500),
 }
 

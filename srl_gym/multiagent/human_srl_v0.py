@@ -23,8 +23,8 @@ success bonus). ``shared_reward=True`` gives both agents the sum of all five ter
 
 ## Episode end
 Both agents end together: termination when the core env terminates (object dropped, physics diverged),
-truncation after ``max_cycles`` steps (350 for sit_to_stand, 500 for handover). On divergence both get -10
-(``reward_diverged``).
+truncation after ``max_cycles`` steps (350 for sit_to_stand, 1000 for gait, 500 for handover). On divergence
+both get -10 (``reward_diverged``).
 """
 
 from __future__ import annotations

@@ -49,8 +49,8 @@ class _PolicyRef:
 
 
 def evaluate_pair(task: str, srl, human, episodes: int, seed: int, env_kwargs: dict | None = None) -> dict:
-    """Both policies together in the ParallelEnv: mean return per agent, success rate, mean EMG proxy with the SRL
-    and without it."""
+    """Both policies together in the ParallelEnv: mean return per agent, success rate (``is_success`` of the last
+    step, as SB3's evaluation reads it), mean EMG proxy with the SRL and without it."""
     from srl_gym.multiagent.human_srl_v0 import parallel_env
 
     env = parallel_env(task=task, **(env_kwargs or {}))
@@ -70,7 +70,7 @@ def evaluate_pair(task: str, srl, human, episodes: int, seed: int, env_kwargs: d
             if "emg" in i:
                 emg.append(np.mean(list(i["emg"].values())))
                 emg_u.append(np.mean(list(i["emg_unassisted"].values())))
-            ok = ok or bool(i.get("is_success", False))
+            ok = bool(i.get("is_success", False))
         for a in ret:
             returns[a].append(ret[a])
         successes.append(ok)

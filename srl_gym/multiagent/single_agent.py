@@ -138,6 +138,13 @@ class HumanSRLSitToStandEnv(HumanSRLSingleAgentEnv):
     env_id = "srl_gym/HumanSRL-SitToStand-v0"
 
 
+class HumanSRLGaitEnv(HumanSRLSingleAgentEnv):
+    """``srl_gym/HumanSRL-Gait-v0``: the SRL of GaitFollow-v0 with a scripted human agent."""
+
+    task = "gait"
+    env_id = "srl_gym/HumanSRL-Gait-v0"
+
+
 class HumanSRLHandoverEnv(HumanSRLSingleAgentEnv):
     """``srl_gym/HumanSRL-Handover-v0``: the SRL hands objects to a scripted human agent."""
 

@@ -196,6 +196,54 @@ class HandoverTask(TaskAdapter):
         return HandoverSRLAgent(self.core)
 
 
+class GaitTask(TaskAdapter):
+    """``srl_gym/GaitFollow-v0`` (`srl_gym.envs.gait_follow.GaitFollowEnv`, kwargs passed through).
+
+    Human action (6): right hip, knee, ankle, then left, as fractions of each joint's strength (MVC x strength of
+    its side, per direction); the env applies them instead of its built-in human (``step(..., human_torque=)``).
+    Human observation (29): leg angles and velocities, their reference angles and velocities at the human's own gait
+    clock, pelvis height and vertical velocity, sin/cos of the right leg's clock phase, the SRL foot's vertical GRF /
+    body weight. Progress: 1 while walking (not fallen), 0 after a fall.
+    """
+
+    name = "gait"
+    max_cycles = 1000
+    n_ref = 6
+
+    def __init__(self, core):
+        super().__init__(core)
+        self.lower = core._limits[:, 0].copy()
+        self.upper = core._limits[:, 1].copy()
+        self.human_action_space = spaces.Box(-1.0, 1.0, shape=(6,), dtype=np.float32)
+        self.human_observation_space = spaces.Box(-np.inf, np.inf, shape=(29,), dtype=np.float64)
+
+    def human_obs(self) -> np.ndarray:
+        e = self.core
+        d, ix = e.data, e._idx
+        pr, pl = e.clock_phase("right"), e.clock_phase("left")
+        q_ref, qd_ref, _ = (x.ravel() for x in e.ref.state(np.array([pr, pl])))
+        return np.concatenate([d.qpos[ix["q"]], d.qvel[ix["v"]], q_ref, qd_ref, [d.qpos[ix["tz"]], d.qvel[ix["vz"]]],
+                               [np.sin(2 * np.pi * pr), np.cos(2 * np.pi * pr)],
+                               [e._contact_state["srl"] / e.body_weight]]).astype(np.float64)
+
+    def step_kwargs(self, a_human: np.ndarray) -> dict[str, Any]:
+        return {"human_torque": torque_from_action(a_human, self.lower, self.upper)}
+
+    def tracking_action(self, lag_s: float = 0.0, ref_offset: np.ndarray | None = None) -> np.ndarray:
+        return action_from_torque(self.core.human_tracking_torque(lag_s, ref_offset), self.lower, self.upper)
+
+    def side_scale(self, side: str, factor: float) -> np.ndarray:
+        return np.array([factor] * 3 + [1.0] * 3 if side == "right" else [1.0] * 3 + [factor] * 3)
+
+    def progress(self, info: dict) -> float:
+        return 0.0 if info.get("fallen") else 1.0
+
+    def scripted_srl(self):
+        from agents.scripted import GaitReplayAgent
+
+        return GaitReplayAgent(self.core)
+
+
 def _make_sit_to_stand(**kwargs):
     from srl_gym.envs.sit_to_stand import SitToStandEnv
 
@@ -208,9 +256,16 @@ def _make_handover(**kwargs):
     return HandoverTask(HandoverEnv(**kwargs))
 
 
-#: task name -> factory(**core env kwargs) -> adapter. "gait" joins here once srl_gym/GaitFollow-v0 exists.
+def _make_gait(**kwargs):
+    from srl_gym.envs.gait_follow import GaitFollowEnv
+
+    return GaitTask(GaitFollowEnv(**kwargs))
+
+
+#: task name -> factory(**core env kwargs) -> adapter
 TASKS = {
     "sit_to_stand": _make_sit_to_stand,
+    "gait": _make_gait,
     "handover": _make_handover,
 }
 

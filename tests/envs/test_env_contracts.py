@@ -67,6 +67,7 @@ def test_reward_is_the_sum_of_its_terms_and_observations_stay_in_space(env_id):
               "srl_gym/SitToStand-v0": {"strength": 0.5},
               "srl_gym/GaitFollow-v0": {"strength": 0.5, "gait": "third_leg"},
               "srl_gym/HumanSRL-SitToStand-v0": {"human_policy": "noisy", "strength": 0.5},
+              "srl_gym/HumanSRL-Gait-v0": {"human_policy": "delayed", "gait": "third_leg"},
               "srl_gym/HumanSRL-Handover-v0": {"human_policy": "noisy", "randomize_design": True,
                                               "design_in_obs": True},
               }[env_id]  # the widest variety of each env

@@ -12,7 +12,8 @@ from srl_gym.multiagent import human_srl_v0
 from srl_gym.multiagent.tasks import TASKS
 
 TASK_NAMES = list(TASKS)
-VIEW_IDS = {"sit_to_stand": "srl_gym/HumanSRL-SitToStand-v0", "handover": "srl_gym/HumanSRL-Handover-v0"}
+VIEW_IDS = {"sit_to_stand": "srl_gym/HumanSRL-SitToStand-v0", "gait": "srl_gym/HumanSRL-Gait-v0",
+            "handover": "srl_gym/HumanSRL-Handover-v0"}
 #: api_test recommendations this env cannot follow by design: the issue names the agents "human" and "srl", their
 #: spaces are heterogeneous on purpose, and continuous MuJoCo observations are unbounded (as Gymnasium's are).
 AEC_RECOMMENDATIONS = ("We recommend agents to be named", "Agents have different observation space sizes",
@@ -58,7 +59,8 @@ def test_spaces_are_cached_heterogeneous_and_metadata_complete(task):
 
 
 def test_unknown_task_lists_the_valid_ones():
-    with pytest.raises(ValueError, match=r"unknown task 'handoff'; did you mean 'handover'\?.*sit_to_stand, handover"):
+    with pytest.raises(ValueError,
+                       match=r"unknown task 'handoff'; did you mean 'handover'\?.*sit_to_stand, gait, handover"):
         human_srl_v0.parallel_env(task="handoff")
     with pytest.raises(ValueError, match="valid tasks"):
         human_srl_v0.env(task="gait_follow_xyz")
@@ -158,6 +160,25 @@ def test_same_physics_as_the_sit_to_stand_env_with_its_built_in_human():
         np.testing.assert_allclose(obs["srl"], o1, atol=0.01)
     assert info["srl"]["is_success"] and info1["is_success"]
     np.testing.assert_allclose(list(info["srl"]["emg"].values()), list(info1["emg"].values()), atol=0.02)
+
+
+def test_same_physics_as_the_gait_env_with_its_built_in_human():
+    """The tracking human through the human agent's action is GaitFollow-v0's own human: same torques to round-off
+    (the action is the built-in torque divided by the strength limit and multiplied back)."""
+    from agents.scripted import GaitReplayAgent
+
+    env = human_srl_v0.parallel_env(task="gait", strength=0.6)
+    single = gym.make("srl_gym/GaitFollow-v0", strength=0.6).unwrapped
+    obs, _ = env.reset(seed=3)
+    o1, _ = single.reset(seed=3)
+    np.testing.assert_array_equal(obs["srl"], o1)
+    human, srl, srl1 = TrackingHuman(env), env.scripted_srl(), GaitReplayAgent(single)
+    for _ in range(300):
+        obs, _, _, _, info = env.step({"human": human.predict(obs["human"])[0], "srl": srl.predict(obs["srl"])[0]})
+        o1, r1, _, _, info1 = single.step(srl1.predict(o1)[0])
+        np.testing.assert_allclose(obs["srl"], o1, atol=1e-6)
+    assert info["srl"]["is_success"] and info1["is_success"]
+    assert info["srl"]["stance_overlap"] == pytest.approx(info1["stance_overlap"], abs=0.01)
 
 
 def test_same_physics_as_the_handover_env_with_its_built_in_human():

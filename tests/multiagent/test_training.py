@@ -34,8 +34,8 @@ def test_joint_training_repeats_with_the_seed(tmp_path):
 
 
 def test_joint_training_rejects_bad_options(tmp_path, capsys):
-    assert main(["--multiagent", "--task", "gait", "--total-timesteps", "100", "--out", str(tmp_path / "x")]) == 2
-    assert "valid tasks: sit_to_stand, handover" in capsys.readouterr().err
+    assert main(["--multiagent", "--task", "hop", "--total-timesteps", "100", "--out", str(tmp_path / "x")]) == 2
+    assert "valid tasks: sit_to_stand, gait, handover" in capsys.readouterr().err
     assert main(["--multiagent", "--human-start", "tired", "--total-timesteps", "100", "--out", str(tmp_path)]) == 2
     assert "healthy, weak, delayed, noisy, lazy" in capsys.readouterr().err
     assert main(["--multiagent", "--algo", "sac", "--total-timesteps", "100", "--out", str(tmp_path)]) == 2
