@@ -7,6 +7,14 @@ Tables:
   x, objectives (float64 bytes), cost, status, wall time;
 - ``iterations``: one row per completed iteration: best cost, best x, evaluations so far, wall time.
 
+- ``inner_evals`` (bi-level studies): one row per inner evaluation keyed by (design, task, mode, seeds,
+  budgets, policy hash): status and reason, learned score, metrics and provenance (policy path, model hash,
+  budgets, package versions) as JSON, attempts, wall time;
+- ``artifacts``: trained policies shared by many evaluations (the design-conditioned policy per task).
+
+The last two tables are additive: they are created when a store is opened, so stores of schema 1 written
+before them stay readable.
+
 Every ask/tell round is written in one transaction, so a study killed at any moment (even SIGKILL)
 holds only complete rounds. Resuming replays the optimiser with the same seed and feeds it the stored
 results instead of re-evaluating (deterministic optimisers ask for the same points), then continues:
@@ -49,6 +57,18 @@ CREATE TABLE iterations (
     run_id INTEGER NOT NULL REFERENCES runs(run_id), iteration INTEGER NOT NULL,
     best_cost REAL, best_x BLOB, n_evals INTEGER NOT NULL, wall_time REAL NOT NULL,
     PRIMARY KEY (run_id, iteration)
+) WITHOUT ROWID;
+"""
+
+_INNER_SCHEMA = """
+CREATE TABLE IF NOT EXISTS inner_evals (
+    key TEXT PRIMARY KEY, study TEXT NOT NULL, task TEXT NOT NULL, mode TEXT NOT NULL, x BLOB NOT NULL,
+    job TEXT NOT NULL, status TEXT NOT NULL, reason TEXT NOT NULL, score REAL, metrics TEXT NOT NULL,
+    provenance TEXT NOT NULL, attempts INTEGER NOT NULL, wall_time REAL NOT NULL, created REAL NOT NULL
+) WITHOUT ROWID;
+CREATE TABLE IF NOT EXISTS artifacts (
+    key TEXT PRIMARY KEY, kind TEXT NOT NULL, path TEXT NOT NULL, sha256 TEXT NOT NULL, info TEXT NOT NULL,
+    created REAL NOT NULL
 ) WITHOUT ROWID;
 """
 
@@ -108,6 +128,10 @@ class StudyStore:
             else:
                 self._create()
             self.conn.execute("PRAGMA journal_mode = WAL")
+            with self.transaction() as c:
+                for stmt in _INNER_SCHEMA.split(";"):
+                    if stmt.strip():
+                        c.execute(stmt)
             # WAL + NORMAL: a committed round survives a killed process (SIGKILL); only an OS crash or
             # power loss can drop the last rounds, which a resume then recomputes.
             self.conn.execute("PRAGMA synchronous = NORMAL")
@@ -240,7 +264,50 @@ class StudyStore:
         ).fetchall()
         return [(i, float("inf") if b is None else b, _loads(x), n, w) for i, b, x, n, w in rows]
 
+    # ------------------------------------------------------------------------------ bi-level inner evaluations
+    def get_inner(self, keys) -> dict[str, dict]:
+        """Stored inner results by key (only the keys present)."""
+        keys = list(keys)
+        out: dict[str, dict] = {}
+        for i in range(0, len(keys), 500):
+            part = keys[i : i + 500]
+            q = ("SELECT key, status, reason, score, metrics, provenance, attempts, wall_time FROM inner_evals "
+                 f"WHERE key IN ({','.join('?' * len(part))})")
+            for k, st, rs, sc, m, p, a, w in self.conn.execute(q, part).fetchall():
+                out[k] = {"key": k, "status": st, "reason": rs, "score": sc, "metrics": json.loads(m),
+                          "provenance": json.loads(p), "attempts": a, "wall_time": w}
+        return out
+
+    def put_inner(self, study: str, job: dict, result: dict, attempts: int = 1) -> bool:
+        """Store one inner result (its own transaction); returns False if the key was already stored."""
+        score = result.get("score")
+        with self.transaction() as c:
+            cur = c.execute(
+                "INSERT OR IGNORE INTO inner_evals VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (result["key"], study, job["task"], job["mode"], _dumps(job["x"]), json.dumps(job, sort_keys=True),
+                 result["status"], result.get("reason", ""), None if score is None else float(score),
+                 json.dumps(result.get("metrics", {})), json.dumps(result.get("provenance", {}), sort_keys=True),
+                 int(attempts), float(result.get("wall_time", 0.0)), time.time()))
+            return cur.rowcount == 1
+
+    def inner_rows(self, study: str | None = None) -> list[dict]:
+        q = ("SELECT key, study, task, mode, x, job, status, reason, score, metrics, provenance, attempts, wall_time "
+             "FROM inner_evals" + (" WHERE study=?" if study else "") + " ORDER BY created, key")
+        rows = self.conn.execute(q, (study,) if study else ()).fetchall()
+        return [{"key": k, "study": st, "task": t, "mode": m, "x": _loads(x), "job": json.loads(j), "status": s,
+                 "reason": r, "score": sc, "metrics": json.loads(me), "provenance": json.loads(p), "attempts": a,
+                 "wall_time": w} for k, st, t, m, x, j, s, r, sc, me, p, a, w in rows]
+
+    def get_artifact(self, key: str) -> dict | None:
+        row = self.conn.execute("SELECT kind, path, sha256, info FROM artifacts WHERE key=?", (key,)).fetchone()
+        return None if row is None else {"kind": row[0], "path": row[1], "sha256": row[2], "info": json.loads(row[3])}
+
+    def put_artifact(self, key: str, kind: str, path: str, sha256: str, info: dict) -> None:
+        with self.transaction() as c:
+            c.execute("INSERT OR REPLACE INTO artifacts VALUES (?, ?, ?, ?, ?, ?)",
+                      (key, kind, path, sha256, json.dumps(info, sort_keys=True), time.time()))
+
     def count(self, table: str) -> int:
-        if table not in ("runs", "evaluations", "iterations"):
+        if table not in ("runs", "evaluations", "iterations", "inner_evals", "artifacts"):
             raise ValueError(table)
         return int(self.conn.execute(f"SELECT COUNT(*) FROM {table}").fetchone()[0])

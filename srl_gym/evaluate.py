@@ -61,6 +61,7 @@ def run_episodes(env, policy, episodes: int, seed: int, frames: list | None = No
     """Roll out ``episodes`` with ``policy(obs) -> action`` (``vec``: a 1-env VecEnv for trained runs)."""
     returns, successes, emg_sum, ref_sum, steps, extra = [], [], {}, {}, 0, {"tau_h_sq": [], "distance": []}
     final: dict[str, list] = {}
+    diverged = 0
     for ep in range(episodes):
         if vec is not None:
             vec.seed(seed + ep)
@@ -86,6 +87,7 @@ def run_episodes(env, policy, episodes: int, seed: int, frames: list | None = No
             for k in extra:
                 if info.get(k) is not None:
                     extra[k].append(float(info[k]))
+            diverged += bool(info.get("physics_diverged", False))
             if frames is not None and ep == 0:
                 frames.append(env.unwrapped.render())
             if recorder is not None and ep == 0:
@@ -102,7 +104,8 @@ def run_episodes(env, policy, episodes: int, seed: int, frames: list | None = No
               for k in emg_sum}
     out = {"episodes": episodes, "success_rate": float(np.mean(successes)) if successes else None,
            "return_mean": float(np.mean(returns)),
-           "return_std": float(np.std(returns)), "returns": [float(r) for r in returns]}
+           "return_std": float(np.std(returns)), "returns": [float(r) for r in returns],
+           "diverged_episodes": diverged}
     if emg_sum:
         out["emg_change_pct"] = change
         out["emg_mean"] = {k: v / steps for k, v in emg_sum.items()}
@@ -195,9 +198,19 @@ def _design_kwargs(design: str | None) -> dict:
     return {"design": d.to_vector().tolist()}
 
 
-def evaluate_run(run_dir: str | Path, episodes: int = 10, design: str | None = None, seed: int = 1_000_000,
-                 video: str | Path | None = None, plot: str | Path | None = None) -> dict:
-    """Evaluate a run folder of ``srl_gym.train`` deterministically."""
+def run_env_kwargs(cfg: dict, design: str | None = None) -> dict:
+    """The env kwargs of a run's ``config.yaml`` with ``design`` applied: a run trained over randomised designs
+    (``randomize_design: true``, e.g. the design-conditioned policies of the design loop) is evaluated on that
+    one design, not on new random ones."""
+    env_kwargs = {**cfg.get("env_kwargs", {}), **_design_kwargs(design)}
+    if design is not None and env_kwargs.get("randomize_design"):
+        env_kwargs["randomize_design"] = False
+    return env_kwargs
+
+
+def open_run(run_dir: str | Path, design: str | None = None, render_mode: str | None = None):
+    """A run folder of ``srl_gym.train`` ready to roll out: ``(cfg, env, vec, policy)`` with ``vec`` the 1-env
+    (normalised) VecEnv over ``env`` and ``policy(obs)`` the deterministic action of the saved model."""
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     from srl_gym.train import algo_class
@@ -207,9 +220,8 @@ def evaluate_run(run_dir: str | Path, episodes: int = 10, design: str | None = N
     if not cfg_path.exists() or not (run / "model.zip").exists():
         raise ConfigError(f"{run} is not a run folder of srl_gym.train (needs config.yaml and model.zip)")
     cfg = yaml.safe_load(cfg_path.read_text())
-    env_kwargs = {**cfg.get("env_kwargs", {}), **_design_kwargs(design)}
-    render = {"render_mode": "rgb_array"} if video else {}
-    env = gym.make(cfg["env"], **env_kwargs, **render)
+    render = {"render_mode": render_mode} if render_mode else {}
+    env = gym.make(cfg["env"], **run_env_kwargs(cfg, design), **render)
     vec = DummyVecEnv([lambda: env])
     if (run / "vecnormalize.pkl").exists():
         vec = VecNormalize.load(str(run / "vecnormalize.pkl"), vec)
@@ -220,13 +232,20 @@ def evaluate_run(run_dir: str | Path, episodes: int = 10, design: str | None = N
     def policy(obs):
         return model.predict(obs, deterministic=True)[0]
 
+    return cfg, env, vec, policy
+
+
+def evaluate_run(run_dir: str | Path, episodes: int = 10, design: str | None = None, seed: int = 1_000_000,
+                 video: str | Path | None = None, plot: str | Path | None = None) -> dict:
+    """Evaluate a run folder of ``srl_gym.train`` deterministically."""
+    cfg, env, vec, policy = open_run(run_dir, design, "rgb_array" if video else None)
     frames = [] if video else None
     rec = _Recorder() if plot else None
     out = run_episodes(env, policy, episodes, seed, frames, rec, vec=vec)
     out = {"env": cfg["env"], "algo": cfg["algo"], "design": _env_design(env), **out}
     _write_media(env, frames, rec, video, plot)
     if env_kwargs_no_device(cfg["env"]):
-        out.update(compare_without_device(cfg["env"], out, episodes, seed, env_kwargs))
+        out.update(compare_without_device(cfg["env"], out, episodes, seed, run_env_kwargs(cfg, design)))
     return out
 
 

@@ -16,8 +16,16 @@ ENVS = {
     "srl_gym/WELiBotAssist-v0": ("srl_gym.envs.welibot:WELiBotAssistEnv", 250),
 }
 
+#: Wrappers over the task ids above (not tasks themselves, so not in ENVS and its contract tests).
+WRAPPER_ENVS = {
+    "srl_gym/DesignConditioned-v0": "srl_gym.wrappers:make_design_conditioned",  # limits from the wrapped id
+}
+
 
 def register_envs() -> None:
     for env_id, (entry, steps) in ENVS.items():
         if env_id not in gym.registry:
             gym.register(id=env_id, entry_point=entry, max_episode_steps=steps)
+    for env_id, entry in WRAPPER_ENVS.items():
+        if env_id not in gym.registry:
+            gym.register(id=env_id, entry_point=entry)

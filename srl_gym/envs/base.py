@@ -157,6 +157,11 @@ class SRLBaseEnv(gym.Env):
         self._root = (m.joint("human/root").qposadr[0], m.joint("human/root").dofadr[0]) if "human/root" in [
             m.joint(i).name for i in range(m.njnt)] else None
 
+    def set_design(self, design: SRLDesign | str | np.ndarray | list) -> None:
+        """Rebuild the model for ``design`` (takes effect at the next ``reset``; the spaces do not change)."""
+        self._base_design = SRLDesign.coerce(design)
+        self._build(self._base_design)
+
     @property
     def dt(self) -> float:
         return self.model.opt.timestep * self.frame_skip

@@ -1,0 +1,170 @@
+"""Where inner evaluations run: in-process (``serial``), a local process pool (``process``, the default) or Ray.
+
+``executor.map(fn, jobs, on_result)`` runs ``fn(job)`` for every job and calls ``on_result(i, result, attempts)``
+in the driver as each one finishes (the study writes it to the store at once, so a killed study loses at most
+the evaluations in flight). A job whose worker process dies (killed, out of memory) is run again, up to
+``max_retries`` times; after that it comes back as ``{"status": "failed", "reason": ...}`` and the study goes
+on. ``fn`` itself must not raise (``design_loop.inner.run_inner_job`` catches and reports its errors).
+
+The process pool uses the ``spawn`` start method (no forked torch / MuJoCo state) and keeps its workers, and
+their caches of loaded policies and envs, for the whole study. Ray (``pip install srl-gym[ray]``): a local
+instance with ``workers`` CPUs, or ``ray.init(address=...)`` for a cluster; tasks are submitted with
+``max_retries`` (Ray re-runs a task whose worker died) and one CPU each.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
+
+from srl_gym.errors import ConfigError
+
+OnResult = Callable[[int, dict, int], None]
+
+
+def _lost(job, reason: str) -> dict:
+    key = getattr(job, "key", None)
+    return {"key": key, "status": "failed", "reason": reason[:500], "score": None, "metrics": {}, "provenance": {},
+            "wall_time": 0.0}
+
+
+def _init_worker() -> None:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    try:
+        import torch
+
+        torch.set_num_threads(1)
+    except ImportError:  # pragma: no cover - torch is a dependency
+        pass
+
+
+class SerialExecutor:
+    """Everything in the calling process (debugging, and the reference the parallel backends must match)."""
+
+    name = "serial"
+    workers = 1
+
+    def map(self, fn, jobs: list, on_result: OnResult) -> None:
+        for i, job in enumerate(jobs):
+            on_result(i, fn(job), 1)
+
+    def close(self) -> None:
+        pass
+
+
+class ProcessExecutor:
+    """A local ``ProcessPoolExecutor`` (spawn) of ``workers`` processes; a broken pool is rebuilt and the jobs
+    that were in flight are resubmitted (at most ``max_retries`` times each)."""
+
+    name = "process"
+
+    def __init__(self, workers: int = 2, max_retries: int = 2):
+        self.workers, self.max_retries = int(workers), int(max_retries)
+        self._pool: ProcessPoolExecutor | None = None
+
+    def _get_pool(self) -> ProcessPoolExecutor:
+        if self._pool is None:
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("spawn"),
+                                             initializer=_init_worker)
+        return self._pool
+
+    def map(self, fn, jobs: list, on_result: OnResult) -> None:
+        attempts = [0] * len(jobs)
+        todo = list(range(len(jobs)))
+        while todo:
+            pool = self._get_pool()
+            futures = {}
+            for i in todo:
+                attempts[i] += 1
+                futures[pool.submit(fn, jobs[i])] = i
+            todo = []
+            pending = set(futures)
+            broken = False
+            while pending:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    i = futures[fut]
+                    try:
+                        res = fut.result()
+                    except BrokenProcessPool as exc:
+                        broken = True
+                        if attempts[i] <= self.max_retries:
+                            todo.append(i)
+                        else:
+                            on_result(i, _lost(jobs[i], f"worker died {attempts[i]} times: {exc}"), attempts[i])
+                        continue
+                    on_result(i, res, attempts[i])
+            if broken:
+                self._pool.shutdown(wait=False, cancel_futures=True)
+                self._pool = None
+            todo.sort()
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+
+class RayExecutor:
+    """Ray tasks (one CPU each, ``max_retries`` re-runs when a worker dies)."""
+
+    name = "ray"
+
+    def __init__(self, workers: int = 2, max_retries: int = 2, address: str | None = None):
+        try:
+            import ray
+        except ImportError as exc:
+            raise ConfigError("execution.executor: ray needs Ray: pip install 'srl-gym[ray]'") from exc
+        self.ray = ray
+        self.workers, self.max_retries = int(workers), int(max_retries)
+        self._owns = False
+        if not ray.is_initialized():
+            if address is None:
+                # local workers import the same srl-gym as the driver (a source checkout included)
+                root = str(Path(__file__).resolve().parents[1])
+                path = os.pathsep.join([root, *[p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]])
+                ray.init(num_cpus=self.workers, include_dashboard=False, log_to_driver=False,
+                         runtime_env={"env_vars": {"PYTHONPATH": path, "MUJOCO_GL": os.environ.get("MUJOCO_GL",
+                                                                                                  "egl")}})
+            else:
+                ray.init(address=address, log_to_driver=False)
+            self._owns = True
+        self._remote = {}
+
+    def map(self, fn, jobs: list, on_result: OnResult) -> None:
+        ray = self.ray
+        if fn not in self._remote:
+            self._remote[fn] = ray.remote(num_cpus=1, max_retries=self.max_retries)(fn)
+        remote = self._remote[fn]
+        refs = {remote.remote(job): i for i, job in enumerate(jobs)}
+        pending = list(refs)
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            for ref in done:
+                i = refs[ref]
+                try:
+                    res = ray.get(ref)
+                except Exception as exc:  # noqa: BLE001 - retries exhausted (worker crashed) or task error
+                    on_result(i, _lost(jobs[i], f"ray task failed after {self.max_retries} retries: "
+                                                f"{type(exc).__name__}: {exc}"), self.max_retries + 1)
+                    continue
+                on_result(i, res, 1)
+
+    def close(self) -> None:
+        if self._owns and self.ray.is_initialized():
+            self.ray.shutdown()
+        self._owns = False
+
+
+def make_executor(kind: str, workers: int = 2, max_retries: int = 2, address: str | None = None):
+    if kind == "serial":
+        return SerialExecutor()
+    if kind == "process":
+        return ProcessExecutor(workers, max_retries)
+    if kind == "ray":
+        return RayExecutor(workers, max_retries, address)
+    raise ConfigError(f"execution.executor = {kind!r} is not one of ['process', 'ray', 'serial']")

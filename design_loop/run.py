@@ -1,0 +1,286 @@
+"""``python -m design_loop.run``: a bi-level design study (optimiser over designs outside, policies inside).
+
+    python -m design_loop.run --config configs/design/bilevel_grasp_reach.yaml --out runs/bilevel_grasp
+    python -m design_loop.run --config bilevel_sit_to_stand --set inner.mode=scripted --set execution.workers=1
+    python -m design_loop.report runs/bilevel_grasp/study.sqlite
+
+The outer optimiser (``optimizer.name``, MSCFA by default) proposes designs x = (l1..l4, c); each gets the
+static Phi of Huo et al. (eqs. 1-4, ``SRLDesignProblem``) and a learned-performance score from the inner loop
+(``design_loop.inner``) on the configured task(s); the optimiser minimises -score (``objective: learned``), Phi
+(``static``) or both as objective vectors (``both``; the report draws the Pareto front). Everything is written to
+``OUT/study.sqlite`` as it is computed: running the same command again resumes a killed study without
+recomputing or duplicating any evaluation (inner results are keyed by design, task, mode, seeds, budgets and
+policy hash; the optimiser is replayed with its seed, ``design_loop.study.run_stored``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from design_loop.bilevel_config import BilevelConfig
+from design_loop.executor import make_executor
+from design_loop.inner import InnerJob, file_sha256, pretrain, run_inner_job
+from design_loop.problems.objectives import Objective
+from design_loop.store import StoreError, StudyStore, package_versions
+from design_loop.study import run_stored
+from srl_gym.config import resolve_config_path
+from srl_gym.design import DESIGN_LB, DESIGN_UB, SRLDesign
+from srl_gym.errors import ConfigError, SRLGymError
+
+STORE_NAME = "study.sqlite"
+
+
+def static_key(static_cfg_hash: str, x) -> str:
+    ident = {"static": static_cfg_hash, "x": [float(v).hex() for v in x]}
+    return hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:32]
+
+
+def loop_config(cfg: BilevelConfig) -> dict:
+    """The part of the configuration the outer loop's results depend on (stored with the run; a resume with a
+    different one is refused). Execution, shortlist and reference designs may change between resumes."""
+    d = cfg.as_dict()
+    return {k: d[k] for k in ("study", "tasks", "objective", "optimizer", "inner", "static")}
+
+
+@dataclass
+class StudyResult:
+    out: Path
+    store_path: Path
+    x_best: np.ndarray
+    f_best: float
+    n_designs: int
+    computed: int = 0
+    cached: int = 0
+    failed: int = 0
+    wall_time_s: float = 0.0
+    policies: dict = field(default_factory=dict)
+
+
+class BilevelStudy:
+    """One study folder: its store, the static problem, the policies and the executor."""
+
+    def __init__(self, cfg: BilevelConfig, out: str | Path, job_fn=run_inner_job, executor=None, log=print):
+        self.cfg, self.out, self.job_fn, self.log = cfg, Path(out), job_fn, log
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.store = StudyStore(self.out / STORE_NAME)
+        ex = cfg.execution
+        self.executor = executor or make_executor(ex.executor, ex.workers, ex.max_retries, ex.ray_address)
+        from design_loop.problems.srl_huo2025 import SRLDesignProblem
+
+        self.static_path = resolve_config_path(cfg.static, "design")
+        self.static_hash = hashlib.sha256(self.static_path.read_bytes()).hexdigest()[:16]
+        self.problem = SRLDesignProblem(cfg.static)
+        self.policies: dict[str, tuple[str, str]] = {}
+        self.computed = self.cached = self.failed = 0
+
+    # -------------------------------------------------------------------------------- policies
+    def ensure_policies(self) -> None:
+        """The design-conditioned policy of every task (trained once per study, or ``inner.pretrained``)."""
+        inner = self.cfg.inner
+        if inner.mode not in ("conditioned", "finetune"):
+            return
+        for t in self.cfg.tasks:
+            if inner.pretrained is not None:
+                if len(self.cfg.tasks) > 1:
+                    raise ConfigError("inner.pretrained names one run folder; it cannot serve several tasks")
+                path = Path(inner.pretrained)
+                if not (path / "model.zip").exists():
+                    raise ConfigError(f"inner.pretrained = {str(path)!r} is not a run folder (no model.zip)")
+                self.policies[t.task] = (str(path.resolve()), file_sha256(path / "model.zip"))
+                continue
+            ident = {"task": t.task, "algo": inner.algo, "seed": inner.train_seed,
+                     "timesteps": inner.pretrain_timesteps, "n_envs": inner.n_envs}
+            akey = "conditioned:" + hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:16]
+            art = self.store.get_artifact(akey)
+            path = self.out / "policies" / f"{t.task}_{inner.algo}_s{inner.train_seed}_{inner.pretrain_timesteps}"
+            if art is not None and (Path(art["path"]) / "model.zip").exists() \
+                    and file_sha256(Path(art["path"]) / "model.zip") == art["sha256"]:
+                self.policies[t.task] = (art["path"], art["sha256"])
+                continue
+            if art is not None:
+                raise StoreError(f"the design-conditioned policy of {t.task} in {art['path']} is missing or changed "
+                                 f"(sha256 {art['sha256'][:12]}...); its stored evaluations depend on it. Restore it "
+                                 f"or start a new study folder")
+            self.log(f"pretraining the design-conditioned {inner.algo} policy for {t.task} "
+                     f"({inner.pretrain_timesteps} steps) -> {path}")
+            info = pretrain(t.task, path, inner.algo, inner.train_seed, inner.pretrain_timesteps, inner.n_envs,
+                            inner.episodes)
+            self.store.put_artifact(akey, "conditioned_policy", str(path.resolve()), info["model_hash"], info)
+            self.policies[t.task] = (str(path.resolve()), info["model_hash"])
+
+    # -------------------------------------------------------------------------------- evaluations
+    def jobs(self, X: np.ndarray, mode: str) -> list[InnerJob]:
+        inner = self.cfg.inner
+        out = []
+        for x in np.atleast_2d(X):
+            for t in self.cfg.tasks:
+                pol, h = self.policies.get(t.task, (None, None)) if mode in ("conditioned", "finetune") else (
+                    None, None)
+                out.append(InnerJob(task=t.task, score=t.score_name, mode=mode, x=tuple(float(v) for v in x),
+                                    algo=inner.algo, train_seed=inner.train_seed, eval_seed=inner.eval_seed,
+                                    episodes=inner.episodes, budget=tuple(sorted(inner.budget(mode).items())),
+                                    policy=pol, policy_hash=h, out_dir=str((self.out / "runs").resolve()),
+                                    n_envs=inner.n_envs))
+        return out
+
+    def run_jobs(self, jobs: list[InnerJob]) -> dict[str, dict]:
+        """Results by key: stored ones read back, the others computed (each stored as soon as it is done)."""
+        unique = {j.key: j for j in jobs}
+        have = self.store.get_inner(unique)
+        missing = [j for k, j in unique.items() if k not in have]
+        self.cached += len(unique) - len(missing)
+
+        def on_result(i, res, attempts):
+            job = missing[i]
+            res = {**res, "key": job.key}
+            res.setdefault("provenance", {})
+            res["provenance"] = {**res["provenance"], "versions": package_versions()}
+            self.store.put_inner(self.cfg.study, job.to_dict(), res, attempts)
+            have[job.key] = res
+            self.computed += 1
+            if res["status"] != "ok":
+                self.failed += 1
+                self.log(f"  {job.mode} {job.task} x={np.round(job.x, 3).tolist()}: {res['status']}: {res['reason']}")
+
+        if missing:
+            self.executor.map(self.job_fn, missing, on_result)
+        return have
+
+    def learned(self, X: np.ndarray, mode: str | None = None) -> tuple[np.ndarray, list[str]]:
+        """Weighted learned score per design (penalty for failed / diverged parts) and a status per design."""
+        mode = mode or self.cfg.inner.mode
+        X = np.atleast_2d(X)
+        jobs = self.jobs(X, mode)
+        res = self.run_jobs(jobs)
+        n_t = len(self.cfg.tasks)
+        scores, status = np.zeros(len(X)), []
+        for d in range(len(X)):
+            bad = []
+            for j, t in zip(jobs[d * n_t : (d + 1) * n_t], self.cfg.tasks):
+                r = res[j.key]
+                ok = r["status"] == "ok" and r["score"] is not None
+                scores[d] += t.weight * (float(r["score"]) if ok else t.penalty_value)
+                if not ok:
+                    bad.append(f"{t.task} {r['status']}: {r['reason']}")
+            status.append("ok" if not bad else ("penalised: " + "; ".join(bad))[:500])
+        return scores, status
+
+    def static(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Phi (pop,) and the 11 sub-objectives (pop, 11) of Huo eq. (4), stored per design."""
+        from design_loop.problems.srl_huo2025 import OBJECTIVE_NAMES
+
+        X = np.atleast_2d(X)
+        keys = [static_key(self.static_hash, x) for x in X]
+        have = self.store.get_inner(keys)
+        miss = [i for i, k in enumerate(keys) if k not in have]
+        if miss:
+            ev = self.problem.evaluate(X[miss])
+            for n, i in enumerate(miss):
+                res = {"key": keys[i], "status": "ok", "reason": "", "score": float(ev.phi[n]),
+                       "metrics": {"phi": float(ev.phi[n]), "objectives": dict(zip(OBJECTIVE_NAMES, ev.F[n].tolist())),
+                                   "braced_force_N": float(ev.braced_force[n])},
+                       "provenance": {"static_config": str(self.static_path), "static_config_sha": self.static_hash}}
+                job = {"task": f"static:{self.cfg.static}", "mode": "static", "x": X[i].tolist()}
+                self.store.put_inner(self.cfg.study, job, res)
+                have[keys[i]] = res
+        phi = np.array([have[k]["score"] for k in keys])
+        F = np.array([[have[k]["metrics"]["objectives"][n] for n in OBJECTIVE_NAMES] for k in keys])
+        return phi, F
+
+    def objective(self) -> Objective:
+        kind = self.cfg.objective
+
+        def fn(X):
+            phi, F11 = self.static(X)
+            if kind == "static":
+                self.learned(X)  # the comparison needs the learned score of every proposed design too
+                return phi, F11
+            score, _ = self.learned(X)
+            if kind == "learned":
+                return -score, None
+            return -score, np.column_stack([phi, -score])
+
+        n_obj = {"static": 11, "learned": 1, "both": 2}[kind]
+        return Objective(f"bilevel_{kind}", 5, DESIGN_LB.copy(), DESIGN_UB.copy(), n_obj, fn)
+
+    # -------------------------------------------------------------------------------- the study
+    def run(self) -> StudyResult:
+        cfg = self.cfg
+        t0 = time.perf_counter()
+        (self.out / "config.yaml").write_text(yaml.safe_dump(cfg.as_dict(), sort_keys=False))
+        try:
+            self.ensure_policies()
+            o = cfg.optimizer
+
+            def on_iteration(it):
+                self.log(f"iteration {it}/{o.iterations}: {self.computed} evaluations computed, {self.cached} read "
+                         f"from the store, {self.failed} failed")
+
+            summ = run_stored(self.store, cfg.study, self.objective(), o.name, o.seed, o.pop, o.iterations,
+                              params=dict(o.params), config=loop_config(cfg), on_iteration=on_iteration)
+            refs = np.array([SRLDesign.preset(n).to_vector() for n in cfg.reference_designs]).reshape(-1, 5)
+            if len(refs):
+                self.static(refs)
+                self.learned(refs)
+            if cfg.shortlist.top_k:
+                self.shortlist(cfg.shortlist.top_k)
+        finally:
+            self.executor.close()
+        n = len({tuple(r["x"]) for r in self.store.inner_rows(cfg.study) if r["mode"] == "static"})
+        return StudyResult(self.out, self.out / STORE_NAME, summ.x_best, summ.f_best, n, self.computed, self.cached,
+                           self.failed, time.perf_counter() - t0, dict(self.policies))
+
+    def shortlist(self, k: int) -> None:
+        """Mode ``scratch`` for the ``k`` best designs (learned score of the main mode) the loop evaluated."""
+        rows = [r for r in self.store.inner_rows(self.cfg.study) if r["mode"] == self.cfg.inner.mode]
+        X = np.unique(np.array([r["x"] for r in rows]).reshape(-1, 5), axis=0)
+        if not len(X):
+            return
+        score, _ = self.learned(X)
+        top = X[np.argsort(-score, kind="stable")[:k]]
+        self.log(f"shortlist: training {len(top)} designs from scratch ({self.cfg.inner.scratch_timesteps} steps)")
+        self.learned(top, "scratch")
+
+
+def parse_sets(items: list[str]) -> dict:
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ConfigError(f"--set expects key=value (e.g. inner.mode=scripted), got {item!r}")
+        k, v = item.split("=", 1)
+        out[k.strip()] = yaml.safe_load(v)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m design_loop.run", description=__doc__.splitlines()[0])
+    ap.add_argument("--config", required=True, help="study YAML (configs/design/bilevel_<task>.yaml) or its name")
+    ap.add_argument("--out", default=None, help="study folder (default runs/<study>); rerun to resume")
+    ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
+                    help="override config values, e.g. inner.mode=scripted optimizer.pop=4")
+    args = ap.parse_args(argv)
+    try:
+        cfg = BilevelConfig.load(args.config, parse_sets(args.set))
+        out = Path(args.out or f"runs/{cfg.study}")
+        res = BilevelStudy(cfg, out).run()
+    except SRLGymError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(f"study {cfg.study}: {res.n_designs} designs, {res.computed} inner evaluations computed, {res.cached} read "
+          f"from the store, {res.failed} failed or diverged, {res.wall_time_s:.0f} s")
+    print(f"best design (objective {cfg.objective}): {np.round(res.x_best, 3).tolist()}, cost {res.f_best:.4g}")
+    print(f"store: {res.store_path}\nreport: python -m design_loop.report {res.store_path}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
