@@ -126,6 +126,16 @@ def _convert(tp: Any, value: Any, where: str, key: str) -> Any:
     if tp is float:
         return _as_float(value, where, key)
     if tp is int:
+        if isinstance(value, float) and value.is_integer():  # 2.0e5 (YAML needs the dot for an exponent)
+            return int(value)
+        if isinstance(value, str):
+            try:
+                float(value)
+            except ValueError:
+                pass
+            else:
+                _fail(where, key, f"expected an integer, got the string {value!r}; YAML reads exponents without a "
+                                  f"dot (e.g. 1e5) as strings: write 100000 or 1.0e5")
         if isinstance(value, bool) or not isinstance(value, int):
             _fail(where, key, f"expected an integer, got {type(value).__name__} {value!r}")
         return value
