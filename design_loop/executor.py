@@ -109,6 +109,11 @@ class ProcessExecutor:
             self._pool = None
 
 
+def _apply(fn, job):
+    """Ray task body: ``fn(job)`` (``ray.remote`` takes functions only, not partials)."""
+    return fn(job)
+
+
 class RayExecutor:
     """Ray tasks (one CPU each, ``max_retries`` re-runs when a worker dies)."""
 
@@ -133,14 +138,14 @@ class RayExecutor:
             else:
                 ray.init(address=address, log_to_driver=False)
             self._owns = True
-        self._remote = {}
+        self._remote = None
 
     def map(self, fn, jobs: list, on_result: OnResult) -> None:
         ray = self.ray
-        if fn not in self._remote:
-            self._remote[fn] = ray.remote(num_cpus=1, max_retries=self.max_retries)(fn)
-        remote = self._remote[fn]
-        refs = {remote.remote(job): i for i, job in enumerate(jobs)}
+        if self._remote is None:
+            self._remote = ray.remote(num_cpus=1, max_retries=self.max_retries)(_apply)
+        fn_ref = ray.put(fn)  # any picklable callable (functools.partial included), shipped once
+        refs = {self._remote.remote(fn_ref, job): i for i, job in enumerate(jobs)}
         pending = list(refs)
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
