@@ -111,7 +111,7 @@ def analyse(data: dict, top_k: int = 5, n_boot: int = 2000, seed: int = 0) -> di
         out["static_pick"] = ds[i_s]
         front = pareto_front(np.column_stack([phi, -y]))
         out["pareto_front"] = [ds[i] for i in front]
-        for name, ref in data["references"].items():
+        for ref in data["references"].values():  # where the paper's designs rank among the study's
             if ref["learned"] is not None:
                 ref["learned_percentile"] = float(100.0 * np.mean(y <= ref["learned"]))
             if ref["phi"] is not None:
@@ -160,9 +160,9 @@ def markdown(data: dict, an: dict) -> str:
               f"| lowest Phi | {np.round(sp['x'], 3).tolist()} | {_f(sp['phi'], '.4f')} | {_f(sp['learned'], '.4g')} |"]
         for name, ref in data["references"].items():
             pct = ref.get("learned_percentile")
+            where = "" if pct is None else f" (as good as or better than {pct:.0f} % of the study's designs)"
             L.append(f"| {name} (paper) | {np.round(ref['x'], 3).tolist()} | {_f(ref['phi'], '.4f')} | "
-                     f"{_f(ref['learned'], '.4g')}" + (f" (as good as or better than {pct:.0f} % of the study's designs)" if pct is not None
-                                                        else "") + " |")
+                     f"{_f(ref['learned'], '.4g')}{where} |")
         L += ["", "## Pareto front of (Phi, -learned score)", "", "| design | Phi | learned |", "|---|---|---|"]
         for d in an["pareto_front"]:
             L.append(f"| {np.round(d['x'], 3).tolist()} | {d['phi']:.4f} | {d['learned']:.4g} |")

@@ -17,7 +17,7 @@ import yaml
 
 from design_loop.bilevel_config import BilevelConfig
 from design_loop.inner import InnerJob, design_string, run_inner_job
-from design_loop.report import analyse, collect
+from design_loop.report import collect
 from design_loop.run import BilevelStudy
 from design_loop.store import StudyStore
 from srl_gym.errors import ConfigError
