@@ -165,7 +165,7 @@ def _opened(run_dir: str, x) -> tuple:
     if run_dir not in _RUNS:
         _RUNS[run_dir] = open_run(run_dir, design_string(x))
     cfg, env, vec, policy = _RUNS[run_dir]
-    if not np.array_equal(env.unwrapped.design.to_vector(), np.asarray(x, float)):
+    if not np.array_equal(env.unwrapped.design.to_vector(), np.asarray(x, float)):  # the task env's or the wrapper's
         _set_design(env, x)
     return cfg, env, vec, policy
 
@@ -200,7 +200,7 @@ def evaluate_scripted_on_design(job: InnerJob) -> dict:
         _SCRIPTED[env_id] = DesignConditioned(env_id, design=design)
     env = _SCRIPTED[env_id]
     env.set_design(design)
-    ctrl = _ControllerPolicy(scripted_controller(env))
+    ctrl = _ControllerPolicy(scripted_controller(env.env))  # the task env (its spec names the controller)
     return run_episodes(env, ctrl, job.episodes, job.eval_seed)
 
 

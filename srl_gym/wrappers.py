@@ -46,6 +46,7 @@ class DesignConditioned(gym.Wrapper):
         for key in ("randomize_design", "design_in_obs"):
             if key in env_kwargs:
                 raise ConfigError(f"{WRAPPER_ID}: {key} is handled by the wrapper; do not pass it to {env_id}")
+        self._spec = None
         self.env_id = env_id
         self.env_kwargs = dict(env_kwargs)
         self.randomize_design = bool(randomize_design)
@@ -56,14 +57,43 @@ class DesignConditioned(gym.Wrapper):
             raise ConfigError(f"{WRAPPER_ID}: {env_id} needs a flat Box observation, got {inner}")
         self.observation_space = spaces.Box(np.concatenate([inner.low, np.zeros(5)]),
                                             np.concatenate([inner.high, np.ones(5)]), dtype=np.float64)
+        # the wrapper's own space object: it stays the same (and keeps its seed) when the task env is re-created
+        self.action_space = self.env.action_space
         self._design_obs = normalized_design(self.design)
         self._rng = np.random.default_rng()
         self.spec_max_steps = None if self.env.spec is None else self.env.spec.max_episode_steps
 
+    # ``gym.make`` records the spec on ``env.unwrapped``: this wrapper is the registered env of its id, so it is its
+    # own ``unwrapped`` (the task env keeps its spec; reach it with ``.env``). ``dt`` and ``design`` are the task's.
+    @property
+    def unwrapped(self):
+        return self
+
+    @property
+    def spec(self):
+        return self._spec if self._spec is not None else self.env.spec
+
+    @spec.setter
+    def spec(self, value):
+        self._spec = value
+
+    @property
+    def _np_random(self):  # the task env's generator (Gymnasium's checker reads it from ``unwrapped``)
+        return self.task_env._np_random
+
+    @property
+    def dt(self) -> float:
+        return self.env.unwrapped.dt
+
+    @property
+    def task_env(self):
+        """The wrapped task env (its unwrapped instance)."""
+        return self.env.unwrapped
+
     def set_design(self, design) -> None:
         """Install ``design`` (SRLDesign, preset or 5-vector) for the next episodes."""
         design = SRLDesign.coerce(design)
-        hook = getattr(self.env.unwrapped, "set_design", None)
+        hook = getattr(self.task_env, "set_design", None)
         if hook is not None:
             hook(design)
         else:
@@ -82,7 +112,7 @@ class DesignConditioned(gym.Wrapper):
         if "design" in options:
             self.set_design(options.pop("design"))
         elif self.randomize_design:
-            rebuilt = getattr(self.env.unwrapped, "set_design", None) is None
+            rebuilt = getattr(self.task_env, "set_design", None) is None
             self.set_design(SRLDesign.from_vector(self._rng.uniform(DESIGN_LB, DESIGN_UB)))
             if rebuilt and seed is None:  # a new env has a fresh generator: seed it from ours
                 seed = int(self._rng.integers(2**31 - 1))
