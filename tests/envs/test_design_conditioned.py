@@ -9,7 +9,7 @@ import pytest
 import srl_gym  # noqa: F401
 from srl_gym.design import DESIGN_LB, DESIGN_UB, SRLDesign
 from srl_gym.errors import ConfigError
-from srl_gym.wrappers import WRAPPER_ID, DesignConditioned
+from srl_gym.wrappers import WRAPPER_ID
 
 TASKS = ["srl_gym/GraspReach-v0", "srl_gym/SitToStand-v0"]  # in-place rebuild hook / re-created env
 
