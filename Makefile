@@ -27,6 +27,7 @@ bench: $(STAMP)
 	$(PY) bench/static_metrics.py
 	$(PY) bench/optimizers.py
 	$(PY) bench/env_throughput.py
+	$(PY) bench/bilevel.py
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check srl_gym agents design_loop tests bench

@@ -198,10 +198,10 @@ def figures(data: dict, an: dict, out: Path) -> list[Path]:
     fig, axes = plt.subplots(3, 4, figsize=(15, 10))
     for ax, name in zip(axes.flat, names):
         v = np.array([d["phi"] if name == "Phi" else d["objectives"][name] for d in ds])
-        ax.scatter(v, y, s=18, c="C0", alpha=0.7)
+        ax.scatter(v, y, s=18, c="0.45", alpha=0.7)
         for i, (ref, d) in enumerate(data["references"].items()):
             if d["learned"] is not None and d["phi"] is not None and name == "Phi":
-                ax.scatter([d["phi"]], [d["learned"]], marker="*", s=160, c=f"C{i + 1}", label=ref, zorder=3)
+                ax.scatter([d["phi"]], [d["learned"]], marker="*", s=160, c=f"C{i}", label=ref, zorder=3)
         rho = an["correlations"][name]["spearman"]["value"]
         ax.set_title(f"{name}  (Spearman of -{name} vs score: {_f(rho, '+.2f')})", fontsize=9)
         ax.set_xlabel(f"{name} (lower is better)", fontsize=8)
