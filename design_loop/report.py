@@ -137,7 +137,8 @@ def markdown(data: dict, an: dict) -> str:
     cfg = data["config"]
     tasks = ", ".join(f"{t['task']} ({t.get('score') or 'default score'}, w {t['weight']})" for t in cfg["tasks"])
     L = [f"# Bi-level design study `{data['study']}`", "",
-         f"- tasks: {tasks}; inner mode **{data['mode']}** ({cfg['inner']['episodes']} episodes per design)",
+         f"- tasks: {tasks}; inner mode **{data['mode']}** ({cfg['inner']['episodes']} episodes per design; budgets "
+         f"{ {k: v for k, v in cfg['inner'].items() if k.endswith('timesteps')} or 'none'})",
          f"- objective: {cfg['objective']}; optimiser {cfg['optimizer']['name']} (pop {cfg['optimizer']['pop']}, "
          f"{cfg['optimizer']['iterations']} iterations, seed {cfg['optimizer']['seed']})",
          f"- {an['n_designs']} designs with both scores; {data['n_inner_evaluations']} inner evaluations, "

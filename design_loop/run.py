@@ -46,9 +46,14 @@ def static_key(static_cfg_hash: str, x) -> str:
 
 def loop_config(cfg: BilevelConfig) -> dict:
     """The part of the configuration the outer loop's results depend on (stored with the run; a resume with a
-    different one is refused). Execution, shortlist and reference designs may change between resumes."""
+    different one is refused). Execution, shortlist, reference designs and the budgets of other modes may change
+    between resumes."""
     d = cfg.as_dict()
-    return {k: d[k] for k in ("study", "tasks", "objective", "optimizer", "inner", "static")}
+    inner = cfg.inner
+    used = {"mode": inner.mode, "eval_seed": inner.eval_seed, "episodes": inner.episodes, **inner.budget()}
+    if inner.mode != "scripted":  # settings the main mode does not use (e.g. the shortlist's budget) may change
+        used.update(algo=inner.algo, train_seed=inner.train_seed, n_envs=inner.n_envs, pretrained=inner.pretrained)
+    return {**{k: d[k] for k in ("study", "tasks", "objective", "optimizer", "static")}, "inner": used}
 
 
 @dataclass

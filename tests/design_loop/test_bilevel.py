@@ -222,3 +222,64 @@ def test_shipped_study_configs_load():
     for name in ("bilevel_grasp_reach", "bilevel_sit_to_stand"):
         cfg = BilevelConfig.load(name)
         assert cfg.inner.mode == "conditioned" and cfg.optimizer.name == "mscfa"
+
+
+@pytest.mark.parametrize("mode", ["finetune", "scratch"])
+def test_finetune_and_scratch_train_save_and_evaluate_like_srl_gym_evaluate(studies, tmp_path, mode):
+    from srl_gym.evaluate import evaluate_run
+
+    _, res = studies["conditioned"]
+    policy, h = res.policies["sit_to_stand"]
+    budget = {"finetune": (("finetune_timesteps", 256), ("pretrain_timesteps", 2100)),
+              "scratch": (("scratch_timesteps", 256),)}[mode]
+    x = (0.2, 0.35, 0.3, 0.25, 0.1)
+    job = InnerJob("sit_to_stand", "emg_reduction_pct", mode, x, "ppo", 0, 1_000_000, 2, budget, policy, h,
+                   str(tmp_path), n_envs=2)
+    out = run_inner_job(job)
+    assert out["status"] == "ok", out["reason"]
+    run = Path(out["provenance"]["policy_path"])
+    assert (run / "model.zip").exists() and len(out["provenance"]["model_hash"]) == 64
+    if mode == "finetune":
+        assert out["provenance"]["pretrained_hash"] == h and out["provenance"]["model_hash"] != h
+    cli = evaluate_run(run, episodes=2, design=design_string(x), seed=1_000_000)
+    assert cli["design"] == list(x) and cli["returns"] == out["metrics"]["returns"]
+    assert run_inner_job(job)["metrics"]["returns"] == out["metrics"]["returns"]  # same seed, same training
+
+
+def test_shortlist_trains_the_top_k_designs_from_scratch(studies, tmp_path):
+    path, ref = studies["scripted"]
+    data = yaml.safe_load(path.read_text())
+    data["shortlist"] = {"top_k": 2}
+    data["inner"]["scratch_timesteps"] = 256
+    p = tmp_path / "short.yaml"
+    p.write_text(yaml.safe_dump(data))
+    import shutil
+
+    shutil.copytree(ref.out, tmp_path / "s", ignore=shutil.ignore_patterns("report"))
+    res = BilevelStudy(BilevelConfig.load(p), tmp_path / "s", log=lambda *_: None).run()
+    assert res.computed == 2  # the loop and the references were read back; only the two scratch trainings ran
+    d = collect(StudyStore(res.store_path, create=False))
+    top = sorted(d["designs"], key=lambda r: -r["learned"])[:2]
+    assert all(r["scratch"] is not None for r in top)
+    assert sum(r["scratch"] is not None for r in d["designs"]) == 2
+
+
+def test_stores_written_before_the_inner_tables_open_and_gain_them(tmp_path):
+    path = tmp_path / "old.sqlite"
+    with StudyStore(path) as s:
+        s.conn.execute("DROP TABLE inner_evals")
+        s.conn.execute("DROP TABLE artifacts")
+    with StudyStore(path, create=False) as s:
+        assert s.count("inner_evals") == 0 and s.count("artifacts") == 0
+
+
+def test_integer_budgets_accept_yaml_floats_with_a_dot(tmp_path):
+    data = yaml.safe_load(smoke_config(tmp_path, "scripted").read_text())
+    data["inner"]["pretrain_timesteps"] = 2.0e5
+    p = tmp_path / "f.yaml"
+    p.write_text(yaml.safe_dump(data))
+    assert BilevelConfig.load(p).inner.pretrain_timesteps == 200_000
+    data["inner"]["pretrain_timesteps"] = 2.5
+    p.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match="pretrain_timesteps: expected an integer, got float 2.5"):
+        BilevelConfig.load(p)
