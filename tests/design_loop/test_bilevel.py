@@ -283,3 +283,48 @@ def test_integer_budgets_accept_yaml_floats_with_a_dot(tmp_path):
     p.write_text(yaml.safe_dump(data))
     with pytest.raises(ConfigError, match="pretrain_timesteps: expected an integer, got float 2.5"):
         BilevelConfig.load(p)
+
+
+@pytest.mark.parametrize("objective, optimizer", [("static", "mscfa"), ("both", "nsga2")])
+def test_static_and_both_objectives_tell_the_optimiser_phi_and_the_score(tmp_path, objective, optimizer):
+    data = yaml.safe_load(smoke_config(tmp_path, "scripted", executor="serial").read_text())
+    data.update(objective=objective, optimizer={"name": optimizer, "pop": 4, "iterations": 1, "seed": 0},
+                reference_designs=[])
+    p = tmp_path / "obj.yaml"
+    p.write_text(yaml.safe_dump(data))
+    res = BilevelStudy(BilevelConfig.load(p), tmp_path / objective, log=lambda *_: None).run()
+    with StudyStore(res.store_path, create=False) as s:
+        evals = s.stored_evaluations(1)
+        rows = s.inner_rows()
+    static = {tuple(r["x"].tolist()): r["score"] for r in rows if r["mode"] == "static"}
+    learned = {tuple(r["x"].tolist()): r["score"] for r in rows if r["mode"] == "scripted"}
+    assert len(evals) >= 4 and set(static) == set(learned)
+    for e in evals:
+        x = tuple(e.x.tolist())
+        if objective == "static":
+            assert e.cost == static[x] and len(e.objectives) == 11
+        else:
+            np.testing.assert_array_equal(e.objectives, [static[x], -learned[x]])
+    data = collect(StudyStore(res.store_path, create=False))
+    from design_loop.report import analyse
+
+    front = analyse(data, n_boot=50)["pareto_front"]
+    pts = [(d["phi"], -d["learned"]) for d in data["designs"]]
+    for d in front:  # nothing evaluated dominates a point of the front
+        f = (d["phi"], -d["learned"])
+        assert not any(p[0] <= f[0] and p[1] <= f[1] and p != f for p in pts)
+
+
+def test_cli_errors_name_the_problem_and_create_nothing(tmp_path, capsys):
+    from design_loop.report import main as report_main
+    from design_loop.run import main as run_main
+
+    path = smoke_config(tmp_path, "scripted")
+    assert run_main(["--config", str(path), "--out", str(tmp_path / "o"), "--set", "inner.mode=bogus"]) == 2
+    assert "inner.mode" in capsys.readouterr().err and not (tmp_path / "o").exists()
+    assert report_main([str(tmp_path / "missing.sqlite")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    with StudyStore(tmp_path / "empty.sqlite"):
+        pass
+    assert report_main([str(tmp_path / "empty.sqlite")]) == 2
+    assert "holds no study" in capsys.readouterr().err
