@@ -14,7 +14,9 @@ any design (the bi-level design loop's *design-conditioned* inner mode). With a 
 A new design is installed with the env's ``set_design`` hook when it has one (`SRLBaseEnv`: rebuilds the
 MuJoCo model in place); otherwise the task env is created again with ``design=`` (e.g. SitToStand-v0, whose
 constructor builds its model). Designs are drawn from the wrapper's own generator, seeded by ``reset(seed=...)``,
-so the same seed gives the same sequence of designs and episodes.
+so the same seed gives the same sequence of designs and episodes. A random design the task env cannot build
+(it raises ``ValueError``) is redrawn (rejection sampling; the designs the policy trains on are those the task
+accepts).
 """
 
 from __future__ import annotations
@@ -24,9 +26,10 @@ import numpy as np
 from gymnasium import spaces
 
 from srl_gym.design import DESIGN_LB, DESIGN_UB, SRLDesign
-from srl_gym.errors import ConfigError
+from srl_gym.errors import ConfigError, SRLGymError
 
 WRAPPER_ID = "srl_gym/DesignConditioned-v0"
+MAX_DRAWS = 100  # random designs tried per reset before giving up
 
 
 def normalized_design(design: SRLDesign) -> np.ndarray:
@@ -96,9 +99,10 @@ class DesignConditioned(gym.Wrapper):
         hook = getattr(self.task_env, "set_design", None)
         if hook is not None:
             hook(design)
-        else:
+        else:  # build the new task env first: a design it rejects leaves the current one in place
+            new = gym.make(self.env_id, design=design.to_vector().tolist(), **self.env_kwargs)
             self.env.close()
-            self.env = gym.make(self.env_id, design=design.to_vector().tolist(), **self.env_kwargs)
+            self.env = new
         self.design = design
         self._design_obs = normalized_design(design)
 
@@ -113,12 +117,26 @@ class DesignConditioned(gym.Wrapper):
             self.set_design(options.pop("design"))
         elif self.randomize_design:
             rebuilt = getattr(self.task_env, "set_design", None) is None
-            self.set_design(SRLDesign.from_vector(self._rng.uniform(DESIGN_LB, DESIGN_UB)))
+            self._draw_design()
             if rebuilt and seed is None:  # a new env has a fresh generator: seed it from ours
                 seed = int(self._rng.integers(2**31 - 1))
         obs, info = self.env.reset(seed=seed, options=options or None)
         info = {**info, "design": self.design.to_vector()}
         return self._obs(obs), info
+
+    def _draw_design(self) -> None:
+        """A uniform random design the task env accepts: designs it cannot build (e.g. a leg that cannot reach the
+        floor raises ``ValueError``) are redrawn, at most ``MAX_DRAWS`` times."""
+        errors = []
+        for _ in range(MAX_DRAWS):
+            x = self._rng.uniform(DESIGN_LB, DESIGN_UB)
+            try:
+                self.set_design(SRLDesign.from_vector(x))
+                return
+            except (ValueError, SRLGymError) as exc:
+                errors.append(str(exc))
+        raise ConfigError(f"{WRAPPER_ID}: {self.env_id} rejected {MAX_DRAWS} random designs in a row (last: "
+                          f"{errors[-1]}); randomise a narrower design range or fix the task")
 
     def step(self, action):
         obs, r, term, trunc, info = self.env.step(action)

@@ -9,7 +9,7 @@ import pytest
 import srl_gym  # noqa: F401
 from srl_gym.design import DESIGN_LB, DESIGN_UB, SRLDesign
 from srl_gym.errors import ConfigError
-from srl_gym.wrappers import WRAPPER_ID
+from srl_gym.wrappers import WRAPPER_ID, DesignConditioned
 
 TASKS = ["srl_gym/GraspReach-v0", "srl_gym/SitToStand-v0"]  # in-place rebuild hook / re-created env
 
@@ -79,3 +79,21 @@ def test_bad_wrapper_arguments_are_named(kwargs, words):
     with pytest.raises(ConfigError) as err:
         gym.make(WRAPPER_ID, **kwargs)
     assert all(w in str(err.value) for w in words)
+
+
+def test_random_designs_the_task_rejects_are_redrawn(monkeypatch):
+    env = DesignConditioned("srl_gym/SitToStand-v0", randomize_design=True)
+    real = gym.make
+
+    def picky(env_id, design=None, **kw):  # a task that cannot build designs with l1 > 0.2
+        if design is not None and design[0] > 0.2:
+            raise ValueError(f"design {design} cannot reach the task")
+        return real(env_id, design=design, **kw)
+
+    monkeypatch.setattr(gym, "make", picky)
+    designs = [env.reset(seed=s)[1]["design"] for s in range(3)]
+    assert all(d[0] <= 0.2 for d in designs)
+    monkeypatch.setattr(gym, "make", lambda *a, **k: (_ for _ in ()).throw(ValueError("never")))
+    with pytest.raises(ConfigError, match="rejected 100 random designs"):
+        env.reset(seed=0)
+    assert env.design.to_vector()[0] <= 0.2  # the last accepted design (and its env) is still in place
