@@ -45,10 +45,10 @@ def rank_correlation(a, b, kind: str = "spearman", n_boot: int = 2000, level: fl
 
 
 def top_k_overlap(a, b, k: int) -> float:
-    """|top-k by a ∩ top-k by b| / k (ties broken by index, stable)."""
+    """|top-k by a ∩ top-k by b| / k (ties broken by index, stable); NaN when a side is constant (no ranking)."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     k = int(min(k, len(a)))
-    if k < 1:
+    if k < 1 or np.ptp(a) == 0 or np.ptp(b) == 0:
         return float("nan")
     ta = set(np.argsort(-a, kind="stable")[:k].tolist())
     tb = set(np.argsort(-b, kind="stable")[:k].tolist())

@@ -151,7 +151,7 @@ def markdown(data: dict, an: dict) -> str:
     if an["n_designs"]:
         r = an["regret"]
         lp, sp = an["learned_pick"], an["static_pick"]
-        L += ["", f"Top-{an['top_k']} overlap (Phi vs learned): {an['top_k_overlap']:.2f}", "",
+        L += ["", f"Top-{an['top_k']} overlap (Phi vs learned): {_f(an['top_k_overlap'], '.2f')}", "",
               f"Regret of choosing the static optimum: {r['regret']:.4g} "
               f"({100 * r['regret_fraction_of_range']:.0f} % of the learned-score range)", "",
               "## The learned loop's pick vs the static optimum", "",
