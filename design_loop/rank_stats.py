@@ -45,14 +45,15 @@ def rank_correlation(a, b, kind: str = "spearman", n_boot: int = 2000, level: fl
 
 
 def top_k_overlap(a, b, k: int) -> float:
-    """|top-k by a ∩ top-k by b| / k (ties broken by index, stable); NaN when a side is constant (no ranking)."""
+    """Fraction of the top-k by ``a`` that are in the top-k by ``b``; designs tied with b's k-th best value count as
+    top-k of b (a success rate has many ties), a's ties are broken by index. NaN when a side is constant."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     k = int(min(k, len(a)))
     if k < 1 or np.ptp(a) == 0 or np.ptp(b) == 0:
         return float("nan")
-    ta = set(np.argsort(-a, kind="stable")[:k].tolist())
-    tb = set(np.argsort(-b, kind="stable")[:k].tolist())
-    return len(ta & tb) / k
+    ta = np.argsort(-a, kind="stable")[:k]
+    kth = np.sort(b)[::-1][k - 1]
+    return float(np.mean(b[ta] >= kth))
 
 
 def regret(static_goodness, learned) -> dict:

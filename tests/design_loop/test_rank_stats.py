@@ -39,6 +39,7 @@ def test_top_k_overlap_regret_and_pareto_known_answers():
     static = np.array([5.0, 4.0, 3.0, 2.0, 1.0])  # higher is better
     learned = np.array([1.0, 9.0, 3.0, 4.0, 0.0])
     assert top_k_overlap(static, learned, 2) == 0.5  # {0, 1} vs {1, 3}
+    assert top_k_overlap(static, [1.0, 0.0, 1.0, 1.0, 0.0], 2) == 0.5  # ties: {0, 2, 3} all count as top-2
     r = regret(static, learned)
     assert r["regret"] == 8.0 and r["static_best_index"] == 0 and r["learned_best_index"] == 1
     assert r["regret_fraction_of_range"] == pytest.approx(8 / 9)
