@@ -21,8 +21,16 @@ ENVS = {
     "srl_gym/HumanSRL-Handover-v0": ("srl_gym.multiagent.single_agent:HumanSRLHandoverEnv", 500),
 }
 
+#: Wrappers over the task ids above (not tasks themselves, so not in ENVS and its contract tests).
+WRAPPER_ENVS = {
+    "srl_gym/DesignConditioned-v0": "srl_gym.wrappers:make_design_conditioned",  # limits from the wrapped id
+}
+
 
 def register_envs() -> None:
     for env_id, (entry, steps) in ENVS.items():
         if env_id not in gym.registry:
             gym.register(id=env_id, entry_point=entry, max_episode_steps=steps)
+    for env_id, entry in WRAPPER_ENVS.items():
+        if env_id not in gym.registry:
+            gym.register(id=env_id, entry_point=entry)
