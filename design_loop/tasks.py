@@ -3,7 +3,7 @@
 A *learned-performance score* is computed from the output of :func:`srl_gym.evaluate.run_episodes` over a
 few deterministic episodes of one design; higher is better. Each score declares the value a failed or
 diverged evaluation gets (its penalty) when one is natural; scores without one need ``penalty`` in the
-study config. Adding a task (e.g. gait once ``GaitFollow-v0`` exists) is one entry of :data:`TASKS`.
+study config. Adding a task is one entry of :data:`TASKS`.
 """
 
 from __future__ import annotations
@@ -27,18 +27,24 @@ def return_mean(rep: dict) -> float:
     return float(rep["return_mean"])
 
 
-def emg_reduction(prefix: str) -> Callable[[dict], float]:
-    """% reduction of the EMG proxy of the muscle groups named ``prefix*`` (mean over both sides) against the
-    unassisted reference of the same episodes (inverse dynamics of the human alone along the same motion)."""
+def emg_reduction(prefix: str | tuple[str, ...]) -> Callable[[dict], float]:
+    """% reduction of the EMG proxy of the muscle groups named ``prefix*`` (one prefix or several; mean over
+    both sides) against the unassisted reference of the same episodes (the human alone at the same states)."""
+    prefixes = (prefix,) if isinstance(prefix, str) else tuple(prefix)
 
     def score(rep: dict) -> float:
-        ch = [v for k, v in rep.get("emg_change_pct", {}).items() if k.startswith(prefix)]
+        ch = [v for k, v in rep.get("emg_change_pct", {}).items() if k.startswith(prefixes)]
         if not ch:
-            raise ValueError(f"the evaluation has no EMG proxy for muscle groups {prefix}*")
+            raise ValueError(f"the evaluation has no EMG proxy for muscle groups {'*, '.join(prefixes)}*")
         return -float(np.mean(ch))
 
-    score.__name__ = f"emg_reduction_{prefix}"
+    score.__name__ = "emg_reduction_" + "_".join(prefixes)
     return score
+
+
+def stance_overlap(rep: dict) -> float:
+    """Mean fraction of steps whose SRL foot contact matches the followed leg's (GaitFollow-v0)."""
+    return float(rep["stance_overlap"])
 
 
 @dataclass(frozen=True)
@@ -66,7 +72,12 @@ TASKS: MappingProxyType[str, Task] = MappingProxyType({
         "success_rate": Score(success_rate, 0.0, "fraction"),
         "return_mean": Score(return_mean, None, "reward"),
     }), "emg_reduction_pct", "sit-to-stand vastus lateralis EMG-proxy reduction vs unassisted"),
-    # "gait_follow": Task("srl_gym/GaitFollow-v0", {...: emg_reduction(...)}, ...),  # once the env exists
+    "gait": Task("srl_gym/GaitFollow-v0", MappingProxyType({
+        "calf_emg_reduction_pct": Score(emg_reduction(("soleus", "medial_gastrocnemius")), 0.0, "%"),
+        "stance_overlap": Score(stance_overlap, 0.0, "fraction"),
+        "success_rate": Score(success_rate, 0.0, "fraction"),
+        "return_mean": Score(return_mean, None, "reward"),
+    }), "calf_emg_reduction_pct", "treadmill gait: calf (soleus, medial gastrocnemius) EMG-proxy reduction"),
 })
 
 

@@ -175,6 +175,17 @@ def test_a_worker_killed_mid_task_is_retried_on_the_process_pool(tmp_path):
     assert [got[i][0]["score"] for i in range(3)] == [run_inner_job(j)["score"] for j in jobs]
 
 
+def test_gait_task_scores_the_scripted_replay_like_srl_gym_evaluate():
+    from srl_gym.evaluate import evaluate_controller
+
+    x = (0.1, 0.4, 0.29, 0.21, 0.19)
+    res = run_inner_job(InnerJob("gait", "calf_emg_reduction_pct", "scripted", x, "ppo", 0, 1_000_000, 1, ()))
+    assert res["status"] == "ok", res["reason"]
+    rep = evaluate_controller("srl_gym/GaitFollow-v0", 1, "0.1,0.4,0.29,0.21,0.19", seed=1_000_000)
+    calf = [v for k, v in rep["emg_change_pct"].items() if k.startswith(("soleus", "medial_gastrocnemius"))]
+    assert res["score"] == pytest.approx(-np.mean(calf)) and res["score"] > 5.0  # the replay SRL helps the calves
+
+
 def test_inner_job_failure_comes_back_with_its_reason():
     job = InnerJob("sit_to_stand", "emg_reduction_pct", "conditioned", (0.1, 0.4, 0.29, 0.21, 0.19), "ppo", 0, 0, 1,
                    (("pretrain_timesteps", 10),), policy="/nonexistent/run")
@@ -201,7 +212,7 @@ def test_key_identifies_design_mode_seed_and_budget():
     ({"optimizer": {"name": "hho"}, "objective": "both"}, ["both", "nsga2", "'hho'"]),
     ({"execution": {"executor": "dask"}}, ["execution.executor", "'dask'", "ray"]),
     ({"execution": {"workers": 0}}, ["execution.workers", ">= 1"]),
-    ({"tasks": [{"task": "gait"}]}, ["'gait'", "grasp_reach"]),
+    ({"tasks": [{"task": "gaits"}]}, ["'gaits'", "did you mean 'gait'", "grasp_reach"]),
     ({"tasks": [{"task": "grasp_reach", "score": "return_mean"}]}, ["return_mean", "penalty"]),
     ({"inner": {"episode": 3}}, ["episode", "did you mean 'episodes'"]),
 ])
@@ -219,7 +230,7 @@ def test_bad_config_values_are_named_with_the_allowed_range(tmp_path, override, 
 
 
 def test_shipped_study_configs_load():
-    for name in ("bilevel_grasp_reach", "bilevel_sit_to_stand"):
+    for name in ("bilevel_grasp_reach", "bilevel_sit_to_stand", "bilevel_gait"):
         cfg = BilevelConfig.load(name)
         assert cfg.inner.mode == "conditioned" and cfg.optimizer.name == "mscfa"
 
