@@ -394,7 +394,11 @@ class STSSupportAgent(ScriptedPolicy):
         X = np.tile(e.design.to_vector(), (len(cs), 1))
         X[:, 4] = cs
         f = sts_braced_force(X, e.structure, e.human, e.motion).force
-        return float(cs[int(np.argmax(f))])
+        # the static metric's posture differs from the seated start: take the best c the leg can reach from it
+        reachable = np.array([e.contact_ik(c) is not None for c in cs]) if e.with_srl else np.ones(len(cs), bool)
+        if not reachable.any():
+            return float(cs[int(np.argmax(f))])
+        return float(cs[int(np.argmax(np.where(reachable, f, -np.inf)))])
 
     def _profile(self) -> float:
         e = self.env

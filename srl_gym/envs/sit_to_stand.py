@@ -158,20 +158,26 @@ class SitToStandEnv(OffscreenRenderMixin, gym.Env):
     def com_x(self) -> float:
         return float(self.data.subtree_com[self._shin][0])
 
-    def _place_srl(self, c: float) -> bool:
-        """Put the SRL foot on the floor at x = c by inverse kinematics in the pelvis (HAT) frame and pin it."""
-        d, m = self.data, self.model
+    def contact_ik(self, c: float) -> np.ndarray | None:
+        """(q2, q3) putting the SRL foot on the floor at x = c from the current posture (IK in the pelvis (HAT)
+        frame), None if no branch reaches it. Changes nothing."""
+        d = self.data
         ee = self.structure.end_effectors[self.structure.mode("lower").end_effector]
         target_w = np.array([c, 0.0, ee.contact_offset])
         R = d.xmat[self._hat].reshape(3, 3)
         local = R.T @ (target_w - d.xpos[self._hat])
-        mount = self.structure.mount_position(self.human)
-        local[1] = mount[1]
+        local[1] = self.structure.mount_position(self.human)[1]
         for branch in (-1, 1):
             q = srl_lower_ik(self.design, self.structure, self.human, local, branch=branch)[0]
             if np.isfinite(q).all():
-                break
-        else:
+                return q
+        return None
+
+    def _place_srl(self, c: float) -> bool:
+        """Put the SRL foot on the floor at x = c (``contact_ik``) and pin it; False if unreachable."""
+        d, m = self.data, self.model
+        q = self.contact_ik(c)
+        if q is None:
             return False
         d.qpos[self._sq] = q
         d.qvel[self._sv] = 0.0
