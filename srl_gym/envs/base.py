@@ -38,6 +38,18 @@ def checked_action(env_id: str, space: spaces.Box, action) -> np.ndarray:
     return a
 
 
+def check_env_options(env, render_mode: str | None, frame_skip: int = 1, strength: float | None = None) -> None:
+    """ValueError naming the env and the value for options every env shares: ``render_mode`` (one of the env's
+    ``metadata["render_modes"]``), ``frame_skip`` (>= 1) and ``strength`` of the impaired side (in (0, 1])."""
+    modes = env.metadata["render_modes"]
+    if render_mode is not None and render_mode not in modes:
+        raise ValueError(f"{env.env_id}: render_mode {render_mode!r} is not one of {modes}")
+    if int(frame_skip) < 1:
+        raise ValueError(f"{env.env_id}: frame_skip must be >= 1, got {frame_skip}")
+    if strength is not None and not (np.isfinite(strength) and 0.0 < strength <= 1.0):
+        raise ValueError(f"{env.env_id}: strength must be in (0, 1], got {strength!r}")
+
+
 def physics_diverged(data: mujoco.MjData, reset_warnings: bool = True) -> bool:
     """MuJoCo's divergence warnings fired or the state is not finite (DESIGN.md decision 5)."""
     bad = any(data.warning[w].number > 0 for w in DIVERGENCE_WARNINGS)
@@ -96,11 +108,7 @@ class SRLBaseEnv(gym.Env):
         human_bandwidth_hz: float = 2.0,
         human_damping_ratio: float = 1.0,
     ):
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            modes = self.metadata["render_modes"]
-            raise ValueError(f"{self.env_id}: render_mode {render_mode!r} is not one of {modes}")
-        if int(frame_skip) < 1:
-            raise ValueError(f"{self.env_id}: frame_skip must be >= 1, got {frame_skip}")
+        check_env_options(self, render_mode, frame_skip)
         self.frame_skip = int(frame_skip)
         self.render_mode = render_mode
         self.width, self.height, self.camera_name = int(width), int(height), camera_name

@@ -8,7 +8,13 @@ import numpy as np
 from gymnasium import spaces
 
 from srl_gym.emg import EMGProxy
-from srl_gym.envs.base import DIVERGENCE_REWARD, OffscreenRenderMixin, checked_action, physics_diverged
+from srl_gym.envs.base import (
+    DIVERGENCE_REWARD,
+    OffscreenRenderMixin,
+    check_env_options,
+    checked_action,
+    physics_diverged,
+)
 from srl_gym.human import make_human
 from srl_gym.models.bracing import build_bracing_scene, profile_segments
 from srl_gym.statics import ParietiModel, external_load, load_bearing_efficiency, planar_jacobian, srl_ik_to_point
@@ -69,9 +75,7 @@ class BracingEnv(OffscreenRenderMixin, gym.Env):
                  randomize_profile: bool = False, n_candidates: int = 16, frame_skip: int = 5,
                  human_weight: float = 1.0, robot_weight: float = 0.1, emg_weight: float = 0.5,
                  render_mode: str | None = None, width: int = 480, height: int = 360, robot: str = "srl_parietti2014"):
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            modes = self.metadata["render_modes"]
-            raise ValueError(f"{self.env_id}: render_mode {render_mode!r} is not one of {modes}")
+        check_env_options(self, render_mode)
         if n_candidates < 2:
             raise ValueError(f"{self.env_id}: n_candidates must be >= 2, got {n_candidates}")
         self.pm = ParietiModel.load(robot)

@@ -9,7 +9,13 @@ from gymnasium import spaces
 
 from srl_gym.design import SRLDesign
 from srl_gym.emg import EMGProxy
-from srl_gym.envs.base import DIVERGENCE_REWARD, OffscreenRenderMixin, checked_action, physics_diverged
+from srl_gym.envs.base import (
+    DIVERGENCE_REWARD,
+    OffscreenRenderMixin,
+    check_env_options,
+    checked_action,
+    physics_diverged,
+)
 from srl_gym.human import SIDE_SUFFIX, SIDES, make_human
 from srl_gym.human_motion import seated_on, split_sides, sts_motion, sts_reference
 from srl_gym.kinematics import srl_lower_ik
@@ -71,19 +77,13 @@ class SitToStandEnv(OffscreenRenderMixin, gym.Env):
                  success_weight: float = 1.0, human_bandwidth_hz: float = 3.0, frame_skip: int = 5,
                  render_mode: str | None = None, width: int = 480, height: int = 360, robot: str = "srl_huo2025",
                  with_srl: bool = True):
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            modes = self.metadata["render_modes"]
-            raise ValueError(f"{self.env_id}: render_mode {render_mode!r} is not one of {modes}")
-        if strength is not None and not (np.isfinite(strength) and 0.0 < strength <= 1.0):
-            raise ValueError(f"{self.env_id}: strength must be in (0, 1], got {strength!r}")
+        check_env_options(self, render_mode, frame_skip, strength)
         if not (0.5 <= duration <= 10.0):
             raise ValueError(f"{self.env_id}: duration must be in [0.5, 10] s, got {duration!r}")
         lo, hi = contact_range
         if not (-1.0 <= lo < hi <= 1.0):
             raise ValueError(f"{self.env_id}: contact_range must satisfy -1 <= low < high <= 1 m, "
                              f"got {contact_range!r}")
-        if int(frame_skip) < 1:
-            raise ValueError(f"{self.env_id}: frame_skip must be >= 1, got {frame_skip}")
         self.design = SRLDesign.coerce(design)
         overrides = {} if strength is None else {"strength_impaired": float(strength)}
         self.human = make_human(human, **overrides)

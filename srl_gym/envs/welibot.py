@@ -12,7 +12,13 @@ from gymnasium import spaces
 
 from srl_gym.devices.welibot import WELiBot, WELiBotParams
 from srl_gym.emg import EMGProxy
-from srl_gym.envs.base import DIVERGENCE_REWARD, OffscreenRenderMixin, checked_action, physics_diverged
+from srl_gym.envs.base import (
+    DIVERGENCE_REWARD,
+    OffscreenRenderMixin,
+    check_env_options,
+    checked_action,
+    physics_diverged,
+)
 from srl_gym.human import SIDE_SUFFIX, Human, make_human
 from srl_gym.models.welibot import (
     ACTIVE,
@@ -148,9 +154,7 @@ class WELiBotAssistEnv(OffscreenRenderMixin, gym.Env):
                  width: int = 480, height: int = 480, camera_name: str = "side"):
         if motion not in (*MOTIONS, "random"):
             raise ValueError(f"{self.env_id}: motion must be one of {[*MOTIONS, 'random']}, got {motion!r}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            modes = self.metadata["render_modes"]
-            raise ValueError(f"{self.env_id}: render_mode {render_mode!r} is not one of {modes}")
+        check_env_options(self, render_mode)
         for name, v, lo, hi in (("human_effort", human_effort, 0.0, 1.0), ("start_noise", start_noise, 0.0, 0.02),
                                 ("torque_noise", torque_noise, 0.0, 0.5), ("hold_time", hold_time, 0.0, 5.0),
                                 ("human_bandwidth_hz", human_bandwidth_hz, 0.1, 20.0)):
@@ -158,8 +162,7 @@ class WELiBotAssistEnv(OffscreenRenderMixin, gym.Env):
                 raise ValueError(f"{self.env_id}: {name} must be in [{lo}, {hi}], got {v!r}")
         if side not in SIDE_SUFFIX:
             raise ValueError(f"{self.env_id}: side must be 'right' or 'left', got {side!r}")
-        if int(frame_skip) < 1:
-            raise ValueError(f"{self.env_id}: frame_skip must be >= 1, got {frame_skip}")
+        check_env_options(self, None, frame_skip)
         self.motion, self.frame_skip = motion, int(frame_skip)
         self.bot = WELiBot(robot)
         self.human = make_human(human)
