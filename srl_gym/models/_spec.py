@@ -14,6 +14,16 @@ SRL_CONTYPE, SRL_CONAFFINITY = 4, 1
 GEOM = mujoco.mjtGeom
 
 
+def new_spec(name: str, timestep: float) -> mujoco.MjSpec:
+    """An empty spec with the suite's conventions: radians, ``timestep`` [s], the implicit-fast integrator."""
+    spec = mujoco.MjSpec()
+    spec.modelname = name
+    spec.compiler.degree = False
+    spec.option.timestep = timestep
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    return spec
+
+
 def set_inertial(body: mujoco.MjsBody, mass: float, com: np.ndarray, inertia: np.ndarray) -> None:
     """Give ``body`` an explicit inertial: mass [kg], CoM [m] and 3x3 (or diagonal) inertia about the CoM."""
     I = np.asarray(inertia, dtype=float)

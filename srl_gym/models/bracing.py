@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from srl_gym.models._spec import GEOM, WORLD_CONAFFINITY, WORLD_CONTYPE, add_visual_geom, set_inertial
+from srl_gym.models._spec import GEOM, WORLD_CONAFFINITY, WORLD_CONTYPE, add_visual_geom, new_spec, set_inertial
 from srl_gym.statics import ParietiModel
 
 AXIS = [0.0, -1.0, 0.0]
@@ -45,11 +45,7 @@ def profile_segments(kind: str, wall_x: float = 0.7, beam_z: float = 1.05) -> li
 def build_bracing_scene(pm: ParietiModel, segments: list[Segment2D]) -> mujoco.MjModel:
     """Compiled planar model; joint names ``human/ankle|knee|hip``, ``srl/shoulder|elbow|wrist``,
     equality ``srl/brace`` (hand welded to the world, inactive until a contact is chosen)."""
-    spec = mujoco.MjSpec()
-    spec.modelname = "srl_gym_bracing"
-    spec.option.timestep = 0.002
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.compiler.degree = False
+    spec = new_spec("srl_gym_bracing", 0.002)
     wb = spec.worldbody
     wb.add_light(name="key", pos=[0.5, -3, 3], dir=[-0.1, 1, -1], diffuse=[0.8, 0.8, 0.8])
     for s in segments:

@@ -27,6 +27,7 @@ from srl_gym.models._spec import (
     WORLD_CONAFFINITY,
     WORLD_CONTYPE,
     add_visual_geom,
+    new_spec,
     set_inertial,
 )
 from srl_gym.models.sts import HUMAN_RGBA, _add_srl, _lump
@@ -54,11 +55,7 @@ def build_gait_scene(human: Human, design: SRLDesign | None, structure: SRLStruc
     (harness slide, velocity actuator ``human/treadmill``), ``human/tz``, the six leg hinges of
     :func:`leg_joint_names` with motors ``<joint>_motor`` (+ ``srl/q2``, ``srl/q3`` and their motors). Geoms
     ``human/foot_r_geom``, ``human/foot_l_geom``, ``srl/foot_geom`` touch the ``floor`` (the belt)."""
-    spec = mujoco.MjSpec()
-    spec.modelname = "srl_gym_gait" + ("" if design else "_human")
-    spec.compiler.degree = False
-    spec.option.timestep = timestep
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec = new_spec("srl_gym_gait" + ("" if design else "_human"), timestep)
     wb = spec.worldbody
     wb.add_light(name="key", pos=[0, -3, 3], dir=[0, 1, -1], diffuse=[0.8, 0.8, 0.8],
                  mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM)

@@ -13,7 +13,7 @@ import numpy as np
 from srl_gym.design import SRLDesign
 from srl_gym.errors import InvalidDesignError
 from srl_gym.human import Human, HumanConfig, make_human
-from srl_gym.models._spec import GEOM, WORLD_CONAFFINITY, WORLD_CONTYPE, add_visual_geom
+from srl_gym.models._spec import GEOM, WORLD_CONAFFINITY, WORLD_CONTYPE, add_visual_geom, new_spec
 from srl_gym.models.human_model import RootType, _limb_radius, add_human
 from srl_gym.models.srl_model import add_srl
 from srl_gym.robot import Mode, SRLStructure, srl_total_mass
@@ -144,11 +144,7 @@ def make_scene(
     tspec = TASKS[task]
     root = root or tspec.root
 
-    spec = mujoco.MjSpec()
-    spec.modelname = f"srl_gym_{task}"
-    spec.option.timestep = TIMESTEP
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.compiler.degree = False
+    spec = new_spec(f"srl_gym_{task}", TIMESTEP)
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960
 

@@ -26,6 +26,7 @@ from srl_gym.models._spec import (
     WORLD_CONAFFINITY,
     WORLD_CONTYPE,
     add_visual_geom,
+    new_spec,
     set_inertial,
 )
 from srl_gym.robot import SRLStructure, srl_parts
@@ -66,11 +67,7 @@ def build_sts_scene(human: Human, design: SRLDesign | None, structure: SRLStruct
     (the SRL foot pinned to the floor, inactive until a contact is chosen). The seat (top at ``chair_height``)
     ends ``seat_front`` [m] in x: under the buttocks, not the knees."""
     pend = sts_pendulum(human, structure)
-    spec = mujoco.MjSpec()
-    spec.modelname = "srl_gym_sit_to_stand" + ("" if design else "_human")
-    spec.compiler.degree = False
-    spec.option.timestep = timestep
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec = new_spec("srl_gym_sit_to_stand" + ("" if design else "_human"), timestep)
     wb = spec.worldbody
     wb.add_light(name="key", pos=[0.5, -3, 3], dir=[-0.1, 1, -1], diffuse=[0.8, 0.8, 0.8])
     add_visual_geom(wb, "floor", WORLD_CONTYPE, WORLD_CONAFFINITY, type=GEOM.mjGEOM_PLANE, size=[3, 3, 0.1],
