@@ -245,8 +245,11 @@ class BilevelStudy:
                            self.failed, time.perf_counter() - t0, dict(self.policies))
 
     def shortlist(self, k: int) -> None:
-        """Mode ``scratch`` for the ``k`` best designs (learned score of the main mode) the loop evaluated."""
-        rows = [r for r in self.store.inner_rows(self.cfg.study) if r["mode"] == self.cfg.inner.mode]
+        """Mode ``scratch`` for the ``k`` best designs (learned score of the main mode) the loop evaluated; the
+        reference designs (scored after the loop, outside the optimiser's search) are not candidates."""
+        refs = {tuple(SRLDesign.preset(n).to_vector()) for n in self.cfg.reference_designs}
+        rows = [r for r in self.store.inner_rows(self.cfg.study)
+                if r["mode"] == self.cfg.inner.mode and tuple(r["x"]) not in refs]
         X = np.unique(np.array([r["x"] for r in rows]).reshape(-1, 5), axis=0)
         if not len(X):
             return
