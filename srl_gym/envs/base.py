@@ -50,6 +50,14 @@ def check_env_options(env, render_mode: str | None, frame_skip: int = 1, strengt
         raise ValueError(f"{env.env_id}: strength must be in (0, 1], got {strength!r}")
 
 
+def sum_terms(terms: dict[str, float]) -> float:
+    """The step reward: the ``reward_*`` terms added in their order (so ``r == sum of info's terms`` exactly)."""
+    total = 0.0
+    for v in terms.values():
+        total += v
+    return float(total)
+
+
 def physics_diverged(data: mujoco.MjData, reset_warnings: bool = True) -> bool:
     """MuJoCo's divergence warnings fired or the state is not finite (DESIGN.md decision 5)."""
     bad = any(data.warning[w].number > 0 for w in DIVERGENCE_WARNINGS)

@@ -14,6 +14,7 @@ from srl_gym.envs.base import (
     check_env_options,
     checked_action,
     physics_diverged,
+    sum_terms,
 )
 from srl_gym.human import make_human
 from srl_gym.models.bracing import build_bracing_scene, profile_segments
@@ -267,9 +268,7 @@ class BracingEnv(OffscreenRenderMixin, gym.Env):
             "reward_robot": -self.w["robot"] * float(self.tau_r @ self.tau_r) / 1e4,
             "reward_emg": -self.w["emg"] * float(np.mean(act[self._leg_muscles])),
         }
-        reward = 0.0
-        for v in terms.values():
-            reward += v
+        reward = sum_terms(terms)
         if self.contact is not None and self._eta is None:
             self._eta = load_bearing_efficiency(self.J_R, self.pm.J_H(self.posture))
         info = {**terms, "physics_diverged": False, "tau_h": self.tau_h.copy(), "tau_r": self.tau_r.copy(),

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from srl_gym.envs.base import SRLBaseEnv
+from srl_gym.envs.base import SRLBaseEnv, sum_terms
 from srl_gym.models.scene import GRASP_OBJECTS, SHELF_TOP_FRACTION, TABLE_TOP_FRACTION, grasp_object_park
 
 #: Placement regions (x, y ranges in the world [m]; the human stands at the origin facing +x, the SRL
@@ -203,9 +203,7 @@ class GraspReachEnv(SRLBaseEnv):
             "reward_lift": self.w["lift"] * min(max(lift, 0.0) / self.lift_height, 1.0) * float(touch),
             "reward_ctrl": -self.w["ctrl"] * float(np.sum(np.square(np.clip(a[:4], -1, 1)))),
         }
-        total = 0.0
-        for v in terms.values():
-            total += v
+        total = sum_terms(terms)
         return total, terms
 
     def _terminated(self) -> bool:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from srl_gym.envs.base import sum_terms
 from srl_gym.envs.grasp_reach import GraspReachEnv
 from srl_gym.models.scene import TABLE_TOP_FRACTION
 
@@ -173,9 +174,7 @@ class HandoverEnv(GraspReachEnv):
             "reward_release": wh["release"] * float(free),
             "reward_ctrl": -w["ctrl"] * float(np.sum(np.square(np.clip(a[:4], -1, 1)))),
         }
-        total = 0.0
-        for v in terms.values():
-            total += v
+        total = sum_terms(terms)
         return total, terms
 
     def _task_info(self) -> dict:

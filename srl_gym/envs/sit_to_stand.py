@@ -15,6 +15,7 @@ from srl_gym.envs.base import (
     check_env_options,
     checked_action,
     physics_diverged,
+    sum_terms,
 )
 from srl_gym.human import SIDE_SUFFIX, SIDES, make_human
 from srl_gym.human_motion import seated_on, split_sides, sts_motion, sts_reference
@@ -298,9 +299,7 @@ class SitToStandEnv(OffscreenRenderMixin, gym.Env):
         terms = {"reward_emg": -self.w["emg"] * float(act[self._vastus].mean()),
                  "reward_power": -self.w["power"] * power / 100.0,
                  "reward_success": self.w["success"] * float(standing)}
-        reward = 0.0
-        for v in terms.values():
-            reward += v
+        reward = sum_terms(terms)
         names = self._muscle_names
         info = {**terms, "physics_diverged": False, "emg": dict(zip(names, map(float, act))),
                 "emg_unassisted": dict(zip(names, map(float, act_u))),

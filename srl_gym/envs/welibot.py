@@ -18,6 +18,7 @@ from srl_gym.envs.base import (
     check_env_options,
     checked_action,
     physics_diverged,
+    sum_terms,
 )
 from srl_gym.human import SIDE_SUFFIX, Human, make_human
 from srl_gym.models.welibot import (
@@ -371,9 +372,7 @@ class WELiBotAssistEnv(OffscreenRenderMixin, gym.Env):
         terms = {"reward_tracking": -self.w["tracking"] * min(err / 0.01, 10.0),
                  "reward_emg": -self.w["emg"] * float(act.sum()),
                  "reward_ctrl": -self.w["ctrl"] * float(a @ a)}
-        reward = 0.0
-        for v in terms.values():
-            reward += v
+        reward = sum_terms(terms)
         self._recent.append((act, act_ref))
         recent = np.array(self._recent)  # (n <= 300 ms, 2, muscles)
         rms, rms_ref = np.sqrt((recent**2).mean(axis=0))  # eq. 45 online: trailing window
