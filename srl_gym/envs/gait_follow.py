@@ -15,6 +15,7 @@ from srl_gym.envs.base import (
     check_env_options,
     checked_action,
     physics_diverged,
+    sum_terms,
 )
 from srl_gym.human import SIDE_SUFFIX, SIDES, make_human
 from srl_gym.human_motion import FourierSeries, GaitLeg, gait_reference
@@ -193,8 +194,9 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
         self._muscles = np.array([self.emg.index(n) for n in self._muscle_names])
         self.w_h = 2 * np.pi * float(human_bandwidth_hz)
         self.w_z = 2 * np.pi * 2.0
-        self.body_weight = float(sum(self.model.body_mass) * 9.81)
-        self.human_weight = float(sum(self.ref_model.body_mass) * 9.81)
+        self._mass, self._ref_mass = float(sum(self.model.body_mass)), float(sum(self.ref_model.body_mass))
+        self.body_weight = self._mass * 9.81
+        self.human_weight = self._ref_mass * 9.81
         self._fall_z = float(self.ref.pelvis_z(np.linspace(0, 1, 200)).min()) - FALL_DROP
         fi = SIDES.index(self.follow)
         self._follow_cols = np.arange(3 * fi, 3 * fi + 3)
@@ -291,8 +293,11 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
 
     def estimated_phase(self) -> float:
         """The followed leg's phase from its hip angle's phase portrait (what an SRL's sensors could give)."""
-        c = self._follow_cols[:2]
-        return self.phase_estimator(self.data.qpos[self._idx["q"][c]], self.data.qvel[self._idx["v"][c]])
+        if self._phase_cache[0] != self.k:  # one estimate per step (observation, reward and agents share it)
+            c = self._follow_cols[:2]
+            p = self.phase_estimator(self.data.qpos[self._idx["q"][c]], self.data.qvel[self._idx["v"][c]])
+            self._phase_cache = (self.k, p)
+        return self._phase_cache[1]
 
     def target_phase(self) -> float:
         return float(np.mod(self.estimated_phase() + self.offset, 1.0))
@@ -381,7 +386,7 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
         that drive ``step(..., human_torque=...)``)."""
         c = self._contact_state
         tau = self._human_torque(self.model, self.data, self._idx, self._fullM, self._jac, c, c["srl"],
-                                 sum(self.model.body_mass), lag_s, ref_offset)
+                                 self._mass, lag_s, ref_offset)
         return np.clip(tau, self._limits[:, 0], self._limits[:, 1])
 
     def _activations(self, proxy: EMGProxy, tau: np.ndarray) -> np.ndarray:
@@ -400,6 +405,7 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
             raise ValueError(f"{self.env_id}: options['phase'] must be in [0, 1), got {p0!r}")
         self._p0 = float(self.np_random.uniform(0.0, 1.0) if p0 is None else p0)
         self.k = 0
+        self._phase_cache = (-1, 0.0)
         ix = self._idx
         pr, pl = self.clock_phase("right"), self.clock_phase("left")
         noise = self.np_random.normal(0.0, np.deg2rad(0.5), 6)
@@ -464,7 +470,7 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
         rd.qvel[[rx["vx"], rx["vz"]]] = d.qvel[[ix["vx"], ix["vz"]]]
         mujoco.mj_forward(rm, rd)
         tau_u = self._human_torque(rm, rd, rx, self._fullM_ref, self._jac_ref, self._contacts(rm, rd, rx), 0.0,
-                                   sum(rm.body_mass))
+                                   self._ref_mass)
         tau_u = np.clip(tau_u, self._limits[:, 0], self._limits[:, 1])
         mujoco.mj_step(m, d, nstep=self.frame_skip)
         self.k += 1
@@ -513,9 +519,7 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
             success = not self.fallen
             tau_r = np.zeros(2)
         terms["reward_emg"] = -self.w["emg"] * float(act.mean())
-        reward = 0.0
-        for v in terms.values():
-            reward += v
+        reward = sum_terms(terms)
         names = self._muscle_names
         info = {**terms, "physics_diverged": False, "emg": dict(zip(names, map(float, act))),
                 "emg_unassisted": dict(zip(names, map(float, act_u))),
