@@ -388,7 +388,7 @@ class STSSupportAgent(ScriptedPolicy):
         e = self.env
         if self.contact == "design":
             return float(e.design.c)
-        from srl_gym.statics import sts_braced_force
+        from srl_gym.statics.sts import sts_braced_force
 
         cs = np.linspace(*e.contact_range, 21)
         X = np.tile(e.design.to_vector(), (len(cs), 1))

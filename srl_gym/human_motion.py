@@ -1,5 +1,6 @@
 """Generated reference motions of the scripted human (DESIGN.md decision 3): sit-to-stand in Huo's four
-stages, as joint-angle trajectories for the sagittal triple pendulum of `srl_gym.statics`.
+stages, as joint-angle trajectories for the sagittal triple pendulum (:class:`TriplePendulum`, Huo §II-B-2), whose
+key postures (:class:`STSMotion`) the static metric of `srl_gym.statics.sts` also uses.
 
 The keyframes are ``configs/envs/sit_to_stand.yaml`` (upright sitting, trunk lean with seat support, rise,
 full stance - Huo §IV-C-4; see that file for why they differ from the static metric's). In time they
@@ -14,7 +15,101 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from srl_gym.config import load_yaml, resolve_config_path
-from srl_gym.statics import STSMotion, TriplePendulum
+from srl_gym.human import Human
+
+#: Standard gravity [m/s^2] of the analytic (non-MuJoCo) models; the MuJoCo scenes use the same value
+#: (``mjModel.opt.gravity``) and the envs read it from their model.
+G = 9.81
+
+
+@dataclass(frozen=True)
+class STSMotion:
+    """Sit-to-stand key postures (Huo §IV-C-4: upright sitting, trunk lean with seat support, rise,
+    full stance) as functions of the phase s in [0, 1], piecewise linear between keyframes [rad]."""
+
+    stages: tuple[float, ...]
+    shank: tuple[float, ...]  # shank (ankle->knee) from vertical, forward +
+    knee: tuple[float, ...]  # knee flexion
+    trunk_lean: tuple[float, ...]  # HAT (hip->shoulder) from vertical, forward +
+    seat_off: float  # phase at which the thighs leave the seat
+
+    def __post_init__(self) -> None:
+        n = len(self.stages)
+        if not (len(self.shank) == len(self.knee) == len(self.trunk_lean) == n) or n < 2:
+            raise ValueError("STS keyframes must all have the same length >= 2")
+        if any(b <= a for a, b in zip(self.stages, self.stages[1:])) or self.stages[0] != 0 or self.stages[-1] != 1:
+            raise ValueError(f"STS stages must increase from 0 to 1, got {list(self.stages)}")
+        if not 0.0 <= self.seat_off < 1.0:
+            raise ValueError(f"seat_off must be in [0, 1), got {self.seat_off}")
+
+    def angles(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        s = np.asarray(s, float)
+        return (np.interp(s, self.stages, self.shank), np.interp(s, self.stages, self.knee),
+                np.interp(s, self.stages, self.trunk_lean))
+
+
+@dataclass(frozen=True)
+class TriplePendulum:
+    """Shin (shank + foot), thigh and HAT of both legs, from the human body model (Huo §II-B-2)."""
+
+    shank_length: float
+    thigh_length: float
+    ankle_height: float
+    m_shin: float
+    m_thigh: float
+    m_hat: float
+    shin_com: float  # from the ankle along the shank [m]
+    thigh_com: float  # from the knee along the thigh [m]
+    hat_com: float  # from the hip along the trunk [m]
+    hip_to_pivot: np.ndarray  # (x, z) of the SRL q1 pivot in the pelvis frame [m]
+
+    @classmethod
+    def from_human(cls, human: Human, pivot_xz: np.ndarray) -> TriplePendulum:
+        seg = human.segments
+        ls, lt = seg["shank_r"].length, seg["thigh_r"].length
+        m_shank, m_foot, m_thigh = seg["shank_r"].mass, seg["foot_r"].mass, seg["thigh_r"].mass
+        # shin = shank + foot (the foot lumped at the ankle: it rests on the floor)
+        shin_com = (m_shank * (ls + seg["shank_r"].com[2])) / (m_shank + m_foot)
+        thigh_com = lt + seg["thigh_r"].com[2]  # com z is negative (below the hip)
+        legs = {"thigh_r", "thigh_l", "shank_r", "shank_l", "foot_r", "foot_l"}
+        hat = [(n, s) for n, s in seg.items() if n not in legs]
+        m_hat = sum(s.mass for _, s in hat)
+        z_hat = sum(s.mass * (human.segment_origin(n) + s.com)[2] for n, s in hat) / m_hat
+        return cls(ls, lt, human.dims["ankle_height"], 2 * (m_shank + m_foot), 2 * m_thigh, m_hat,
+                   shin_com, lt - thigh_com, z_hat, np.asarray(pivot_xz, float))
+
+    def joints(self, shank: np.ndarray, knee: np.ndarray, lean: np.ndarray) -> dict[str, np.ndarray]:
+        """Joint and CoM positions (..., 2) in the sagittal plane for the given segment angles."""
+        u = lambda a: np.stack([np.sin(a), np.cos(a)], axis=-1)  # noqa: E731
+        ankle = np.broadcast_to(np.array([0.0, self.ankle_height]), np.shape(shank) + (2,))
+        knee_p = ankle + self.shank_length * u(shank)
+        thigh_dir = shank - knee  # knee -> hip
+        hip = knee_p + self.thigh_length * u(thigh_dir)
+        return {
+            "ankle": ankle, "knee": knee_p, "hip": hip,
+            "shin_com": ankle + self.shin_com * u(shank),
+            "thigh_com": knee_p + self.thigh_com * u(thigh_dir),
+            "hat_com": hip + self.hat_com * u(lean),
+        }
+
+    def gravity_torques(self, shank: np.ndarray, knee: np.ndarray, lean: np.ndarray) -> dict[str, np.ndarray]:
+        """Static joint torques [N m] the human must produce to hold the posture without support.
+
+        Sign: positive = the weight above the joint lies in front of it (tends to rotate it forward).
+        """
+        p = self.joints(shank, knee, lean)
+        w_hat, w_thigh, w_shin = self.m_hat * G, self.m_thigh * G, self.m_shin * G
+        hip = w_hat * (p["hat_com"][..., 0] - p["hip"][..., 0])
+        knee_t = hip + w_hat * (p["hip"][..., 0] - p["knee"][..., 0]) \
+            + w_thigh * (p["thigh_com"][..., 0] - p["knee"][..., 0])
+        ankle = (w_hat * (p["hat_com"][..., 0] - p["ankle"][..., 0])
+                 + w_thigh * (p["thigh_com"][..., 0] - p["ankle"][..., 0])
+                 + w_shin * (p["shin_com"][..., 0] - p["ankle"][..., 0]))
+        return {"ankle": ankle, "knee": knee_t, "hip": hip}
+
+    def body_weight(self) -> float:
+        return (self.m_hat + self.m_thigh + self.m_shin) * G
+
 
 
 def seated_on(motion: STSMotion, pend: TriplePendulum, seat_height: float, thigh_radius: float) -> STSMotion:

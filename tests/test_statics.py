@@ -2,15 +2,9 @@ import numpy as np
 import pytest
 
 from srl_gym.human import make_human
+from srl_gym.human_motion import G, STSMotion, TriplePendulum
 from srl_gym.robot import SRLStructure
-from srl_gym.statics import (
-    G,
-    STSMotion,
-    TriplePendulum,
-    max_vertical_support,
-    most_demanding_phase,
-    sts_braced_force,
-)
+from srl_gym.statics.sts import max_vertical_support, most_demanding_phase, sts_braced_force
 
 HUMAN = make_human()
 STRUCT = SRLStructure.load()
@@ -74,7 +68,7 @@ def test_motion_validation():
 
 
 # ------------------------------------------------------------------------------ Parietti 2014
-from srl_gym.statics import (  # noqa: E402
+from srl_gym.statics.bracing import (  # noqa: E402
     ParietiModel,
     floor_contacts,
     load_bearing_efficiency,
@@ -135,9 +129,9 @@ def test_floor_contacts_within_reach():
 def test_statics_cli_json(capsys):
     import json
 
-    from srl_gym import statics
+    from srl_gym.statics import __main__ as statics_cli
 
-    assert statics.main(["parietti2014", "--json"]) == 0
+    assert statics_cli.main(["parietti2014", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert set(out) >= {"human_only", "exoskeleton", "srl"}
     for k in ("human_only", "exoskeleton", "srl"):

@@ -18,8 +18,9 @@ from srl_gym.design import DESIGN_FIELDS, DESIGN_LB, DESIGN_UB, validate_design_
 from srl_gym.ellipsoid import Ellipsoid, mvee, mvee_batch, similarity_indices
 from srl_gym.errors import ConfigError
 from srl_gym.human import Human, make_human
+from srl_gym.human_motion import G, STSMotion, TriplePendulum
 from srl_gym.robot import SRLStructure
-from srl_gym.statics import G, STSMotion, TriplePendulum, most_demanding_phase, sts_braced_force
+from srl_gym.statics.sts import most_demanding_phase, sts_braced_force
 from srl_gym.workspace import CaneModel, cane_workspace, human_hand_workspace, sagittal, srl_workspace
 
 #: The 11 objectives of Huo eq. (4), named as in Fig. 7.

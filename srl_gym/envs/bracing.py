@@ -18,7 +18,14 @@ from srl_gym.envs.base import (
 )
 from srl_gym.human import make_human
 from srl_gym.models.bracing import build_bracing_scene, profile_segments
-from srl_gym.statics import ParietiModel, external_load, load_bearing_efficiency, planar_jacobian, srl_ik_to_point
+from srl_gym.statics.bracing import (
+    ParietiModel,
+    external_load,
+    load_bearing_efficiency,
+    optimal_srl_torques,
+    planar_jacobian,
+    srl_ik_to_point,
+)
 
 
 def profile_candidates(segments, hip: np.ndarray, reach: float, k: int) -> np.ndarray:
@@ -183,8 +190,6 @@ class BracingEnv(OffscreenRenderMixin, gym.Env):
 
     def _solve(self, J_R, tau_r=None):
         """(tau_R, tau_H): tau_H = J_H^T (F_ext - J_R^-T tau_R); tau_R optimal if not given."""
-        from srl_gym.statics import optimal_srl_torques
-
         J_H = self.pm.J_H(self.posture)
         F = external_load(self.pm.mass_total, self.pm.d_w, self.posture[2], self.pm.g)
         if tau_r is None:

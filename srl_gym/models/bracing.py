@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 
 from srl_gym.models._spec import GEOM, WORLD_CONAFFINITY, WORLD_CONTYPE, add_visual_geom, new_spec, set_inertial
-from srl_gym.statics import ParietiModel
+from srl_gym.statics.bracing import ParietiModel
 
 AXIS = [0.0, -1.0, 0.0]
 LIGHT_LINK_KG = 0.05  # the paper's links are massless; a small mass keeps the dynamics regular

@@ -1,6 +1,6 @@
 """MjSpec builder of the sagittal sit-to-stand scene (checked against mujoco 4.0.1).
 
-The human is Huo's triple inverted pendulum (§II-B-2; `srl_gym.statics.TriplePendulum`): both feet on the
+The human is Huo's triple inverted pendulum (§II-B-2; `srl_gym.human_motion.TriplePendulum`): both feet on the
 floor (the ankle hinge fixed above the origin), a shin (both shanks and feet), a thigh (both thighs) and the
 HAT, hinges about the mediolateral axis with the anatomical signs (ankle + = dorsiflexion, knee + = flexion,
 hip + = flexion). The thighs rest on a chair seat (a contact). The SRL in lower-limb mode (q1, q4 locked,
@@ -16,6 +16,7 @@ import numpy as np
 
 from srl_gym.design import SRLDesign
 from srl_gym.human import Human
+from srl_gym.human_motion import TriplePendulum
 from srl_gym.kinematics import srl_chain
 from srl_gym.models._spec import (
     GEOM,
@@ -30,7 +31,6 @@ from srl_gym.models._spec import (
     set_inertial,
 )
 from srl_gym.robot import SRLStructure, srl_parts
-from srl_gym.statics import TriplePendulum
 
 THIGH_RADIUS = 0.07  # drawn / seat-contact radius of the lumped thighs [m]
 #: Joint ranges of the lumped sagittal human [deg]: knee as joints.yaml; the ankle to 30 deg dorsiflexion and

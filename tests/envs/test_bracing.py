@@ -53,7 +53,7 @@ def test_tau_h_follows_parietti_eq12():
     env.step(np.zeros(4, dtype=np.float32))
     tau_r = np.array([0.3, -0.2, 0.5]) * u.tau_max
     _, _, _, _, info = env.step(np.concatenate([[0.0], tau_r / u.tau_max]).astype(np.float32))
-    from srl_gym.statics import external_load
+    from srl_gym.statics.bracing import external_load
 
     F = external_load(u.pm.mass_total, u.pm.d_w, u.posture[2], u.pm.g)
     expected = u.pm.J_H(u.posture).T @ (F - np.linalg.solve(u.J_R.T, tau_r))
