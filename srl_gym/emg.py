@@ -32,10 +32,27 @@ from srl_gym.human import SIDE_SUFFIX, SIDES, TRUNK_JOINTS, Human
 _MIRRORED_MIDLINE = ("lumbar_bend", "lumbar_rot")  # a left-side muscle acts in the opposite direction
 
 
-class EMGProxy:
-    """Muscle-group activations from the joint torques of one :class:`Human`."""
+def muscle_component(M: np.ndarray, joints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(joint indices, muscle indices) of the joints and muscles coupled to ``joints`` through M's sparsity: the
+    connected component of the joint-muscle graph. The static optimisation separates over components, so solving a
+    component alone gives exactly the full problem's activations when the other joints' torques are zero."""
+    J = set(int(j) for j in joints)
+    while True:
+        mus = np.flatnonzero((M[sorted(J)] != 0).any(axis=0))
+        grown = set(np.flatnonzero((M[:, mus] != 0).any(axis=1)).tolist()) | J
+        if grown == J:
+            return np.array(sorted(J)), mus
+        J = grown
 
-    def __init__(self, human: Human, table: str | os.PathLike = "muscles"):
+
+class EMGProxy:
+    """Muscle-group activations from the joint torques of one :class:`Human`.
+
+    ``joints`` (names of ``human.joints``) restricts the proxy to those joints and every muscle coupled to them
+    (:func:`muscle_component`): ``joint_names`` / ``muscle_names`` are then that component's, ``activations`` takes
+    its torques, and the activations equal the full proxy's for the same torques (zero elsewhere)."""
+
+    def __init__(self, human: Human, table: str | os.PathLike = "muscles", joints: tuple[str, ...] | None = None):
         data = load_yaml(resolve_config_path(table, "human"))
         self.joint_names = tuple(human.joints)
         jidx = {n: i for i, n in enumerate(self.joint_names)}
@@ -70,16 +87,41 @@ class EMGProxy:
         for j, jn in enumerate(self.joint_names):
             if not (self.M[j] > 0).any() or not (self.M[j] < 0).any():
                 raise ConfigError(f"{table}: joint {jn} needs muscles acting in both directions")
-        self._lam = np.zeros(len(self.joint_names))
         # a small ridge on the dual Hessian (the soft-equality form of the problem: the torque residual
-        # stays below 1e-6 of the torque) keeps Newton steps well conditioned when few groups are active
+        # stays below 1e-6 of the torque) keeps Newton steps well conditioned when few groups are active; it is the
+        # whole body's, also for a restricted proxy, so that both solve the same problem
         self._ridge = 1e-7 * float(np.trace(self.M @ self.M.T)) / len(self.M)
+        if joints is not None:
+            unknown = [j for j in joints if j not in jidx]
+            if unknown or not joints:
+                raise ValueError(f"EMGProxy: joints must be a non-empty subset of the human's joints "
+                                 f"{list(self.joint_names)}, got unknown {unknown or list(joints)}")
+            rows, mus = muscle_component(self.M, np.array([jidx[j] for j in joints]))
+            self.joint_names = tuple(self.joint_names[i] for i in rows)
+            self.muscle_names = tuple(self.muscle_names[m] for m in mus)
+            self.M = self.M[np.ix_(rows, mus)]
+        self._lam = np.zeros(len(self.joint_names))
+        self._active_cache: dict[bytes, np.ndarray] = {}
+        self._last_active: bytes | None = None
         self._outer = np.einsum("jm,km->mjk", self.M, self.M).reshape(self.M.shape[1], -1)
         self._ridge_eye = self._ridge * np.eye(len(self.M))
         self._mean_diag = float(np.einsum("jm,jm->", self.M, self.M)) / len(self.M)
 
     def index(self, name: str) -> int:
         return self.muscle_names.index(name)
+
+    def reset(self) -> None:
+        """Forget the warm start (call at an episode start: the next single solve starts cold, so a reseeded episode
+        repeats bit for bit)."""
+        self._lam = np.zeros(len(self.joint_names))
+        self._last_active = None
+
+    def torque_vector(self, torques: dict[str, float]) -> np.ndarray:
+        """The proxy's joint-torque vector with ``torques`` (joint name -> N m) filled in and zero elsewhere."""
+        tau = np.zeros(len(self.joint_names))
+        for k, v in torques.items():
+            tau[self.joint_names.index(k)] = v
+        return tau
 
     def activations(self, tau: np.ndarray, tol: float = 1e-8, max_iter: int = 50) -> np.ndarray:
         """Activations (..., n_muscles) in [0, 1] for joint torques tau (..., n_joints) [N m].
@@ -93,12 +135,47 @@ class EMGProxy:
         if not np.isfinite(tau).all():
             raise ValueError("joint torques contain NaN or inf")
         if tau.ndim == 1:
-            self._lam = self._solve_one(tau, self._lam, tol, max_iter)
-            return np.minimum(np.maximum(self._lam @ self.M, 0.0), 1.0)
+            lam = self._solve_active_set(tau, tol)
+            if lam is None:
+                lam = self._solve_one(tau, self._lam, tol, max_iter)
+                self._remember_active(lam)
+            self._lam = lam
+            return np.minimum(np.maximum(lam @ self.M, 0.0), 1.0)
         T = tau.reshape(-1, tau.shape[-1])
         lam = self._solve(T, np.zeros_like(T), tol, max_iter)
         a = np.minimum(np.maximum(lam @ self.M, 0.0), 1.0)
         return a.reshape(tau.shape[:-1] + (len(self.muscle_names),))
+
+    def _active_matrix(self, key: bytes) -> np.ndarray:
+        """(M_S M_S^T + rho I)^-1 for the active set S coded by ``key`` (cached)."""
+        inv = self._active_cache.get(key)
+        if inv is None:
+            S = np.frombuffer(key, dtype=bool)
+            Ms = self.M[:, S]
+            inv = np.linalg.inv(Ms @ Ms.T + self._ridge_eye)
+            if len(self._active_cache) > 256:
+                self._active_cache.clear()
+            self._active_cache[key] = inv
+        return inv
+
+    def _remember_active(self, lam: np.ndarray) -> None:
+        self._last_active = ((lam @ self.M) >= 0).tobytes()
+
+    def _solve_active_set(self, tau: np.ndarray, tol: float) -> np.ndarray | None:
+        """The warm start as an active set: on the dual optimum, lam = (M_S M_S^T + rho I)^-1 tau for the set S of
+        muscles with M^T lam >= 0. If the previous step's S is still optimal for ``tau`` (same KKT residual test as
+        the Newton iteration), that closed form is the solution (one matrix-vector product); else None."""
+        key = self._last_active
+        if key is None:
+            return None
+        lam = self._active_matrix(key) @ tau
+        z = lam @ self.M
+        if (z >= 0).tobytes() != key:
+            return None
+        g = tau - self.M @ np.maximum(z, 0.0) - self._ridge * lam
+        if np.abs(g).max() > tol * max(float(np.abs(tau).max()), 1.0):
+            return None
+        return lam
 
     def _solve_one(self, tau: np.ndarray, lam: np.ndarray, tol: float, max_iter: int) -> np.ndarray:
         """The same iteration as :meth:`_solve` for one torque vector, with as few array operations as

@@ -1,13 +1,26 @@
-"""Base class of the srl-gym MuJoCo environments (Gymnasium v5 conventions, DESIGN.md decision 4).
+"""The one base class of every srl-gym MuJoCo env (Gymnasium ``MujocoEnv``'s role, DESIGN.md decisions 4, 5, 10-12).
 
-Subclasses choose the scene task, the SRL action channels, the observation and the reward; the base
-class builds the model in memory, scales actions in [-1, 1] to the motors, drives the human with a
-strength-limited posture controller, checks the physics after every step, computes the EMG proxy
-(with and without the SRL) and renders.
+A task env builds its scene (a :class:`~srl_gym.envs.physics.Physics` object: model, data and named accessors) and
+says what the SRL's action channels are; the base class
+
+- checks the options every env shares (``render_mode``, ``frame_skip``, ``width``/``height``, ``action_mode``, finite
+  kwargs) with one-line errors naming the value and the allowed range,
+- turns actions in [-1, 1] into motor commands in the chosen action mode (:mod:`srl_gym.envs.actuation`: ``torque``,
+  ``joint_pd``, ``ee_delta``), always within the motors' peak torques,
+- steps the physics ``frame_skip`` times and treats a diverged simulation as an outcome (``info["physics_diverged"]``,
+  a finite penalty, termination; ``mjWARN_BADCTRL`` counts as divergence too),
+- owns the EMG pair (:class:`EMGPair`: the proxy of the human with the device, the unassisted reference computed from
+  the unassisted torques of the physics) with a public ``reset``,
+- assembles ``info`` (every ``reward_*`` term from ``_get_rew``, the EMG proxy, the task's ``_get_info``),
+- renders (``rgb_array``/``depth_array`` offscreen, ``human`` in MuJoCo's passive viewer) and seeds.
+
+Task envs implement ``_reset_task``, ``_control`` (the human's torques and any task channel), ``_get_obs``,
+``_get_rew`` -> ``(reward, terms)``, ``_get_info``, ``_terminated`` and ``episode_metrics``.
 """
 
 from __future__ import annotations
 
+import numbers
 import os
 from typing import Any
 
@@ -16,16 +29,18 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from srl_gym.design import DESIGN_LB, DESIGN_UB, SRLDesign
 from srl_gym.emg import EMGProxy
-from srl_gym.human import Human, HumanConfig, make_human
-from srl_gym.models import make_scene
+from srl_gym.human import Human
 
-#: MuJoCo warnings that mean the simulation can no longer be trusted.
+#: MuJoCo warnings that mean the simulation can no longer be trusted (a NaN/inf control, too).
 DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
-                       mujoco.mjtWarning.mjWARN_BADQVEL)
+                       mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL)
 #: Reward given on the step a simulation diverges (finite, so learning code does not break).
 DIVERGENCE_REWARD = -10.0
+#: How the unassisted EMG reference is delivered: "episode" = the unassisted torques every step
+#: (``info["tau_unassisted"]``) and their activations in ``episode_metrics`` (one batched solve), "step" = also the
+#: activations in every ``info["emg_unassisted"]`` (one more EMG solve per step).
+UNASSISTED_EMG = ("episode", "step")
 
 
 def checked_action(env_id: str, space: spaces.Box, action) -> np.ndarray:
@@ -38,16 +53,33 @@ def checked_action(env_id: str, space: spaces.Box, action) -> np.ndarray:
     return a
 
 
+def check_number(env_id: str, name: str, value, low: float = -np.inf, high: float = np.inf, *,
+                 integer: bool = False, low_open: bool = False) -> float | int:
+    """``value`` as a float (or int with ``integer=True``), or ValueError naming the env, the option, the value and
+    the allowed range: finite, within [low, high] (``low_open``: (low, high]), integral where asked."""
+    ok = isinstance(value, numbers.Real) and not isinstance(value, bool)
+    if ok and integer:
+        ok = float(value).is_integer()
+    if ok:
+        v = float(value)
+        ok = np.isfinite(v) and (v > low if low_open else v >= low) and v <= high
+    if not ok:
+        lo = "(" if low_open else "["
+        kind = "an integer" if integer else "a finite number"
+        raise ValueError(f"{env_id}: {name} must be {kind} in {lo}{low:g}, {high:g}], got {value!r}")
+    return int(value) if integer else float(value)
+
+
 def check_env_options(env, render_mode: str | None, frame_skip: int = 1, strength: float | None = None) -> None:
     """ValueError naming the env and the value for options every env shares: ``render_mode`` (one of the env's
-    ``metadata["render_modes"]``), ``frame_skip`` (>= 1) and ``strength`` of the impaired side (in (0, 1])."""
+    ``metadata["render_modes"]``), ``frame_skip`` (an integer >= 1) and ``strength`` of the impaired side (in
+    (0, 1])."""
     modes = env.metadata["render_modes"]
     if render_mode is not None and render_mode not in modes:
         raise ValueError(f"{env.env_id}: render_mode {render_mode!r} is not one of {modes}")
-    if int(frame_skip) < 1:
-        raise ValueError(f"{env.env_id}: frame_skip must be >= 1, got {frame_skip}")
-    if strength is not None and not (np.isfinite(strength) and 0.0 < strength <= 1.0):
-        raise ValueError(f"{env.env_id}: strength must be in (0, 1], got {strength!r}")
+    check_number(env.env_id, "frame_skip", frame_skip, 1, 1000, integer=True)
+    if strength is not None:
+        check_number(env.env_id, "strength", strength, 0.0, 1.0, low_open=True)
 
 
 def sum_terms(terms: dict[str, float]) -> float:
@@ -60,247 +92,239 @@ def sum_terms(terms: dict[str, float]) -> float:
 
 def physics_diverged(data: mujoco.MjData, reset_warnings: bool = True) -> bool:
     """MuJoCo's divergence warnings fired or the state is not finite (DESIGN.md decision 5)."""
-    bad = any(data.warning[w].number > 0 for w in DIVERGENCE_WARNINGS)
+    w = data.warning
+    bad = w[_WARN_IDX[0]].number > 0 or w[_WARN_IDX[1]].number > 0 or w[_WARN_IDX[2]].number > 0 \
+        or w[_WARN_IDX[3]].number > 0
     bad = bad or not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all())
     if bad and reset_warnings:
-        for w in DIVERGENCE_WARNINGS:
-            data.warning[w].number = 0
+        for i in _WARN_IDX:
+            w[i].number = 0
     return bad
 
 
-def offscreen_frame(env, camera: str) -> np.ndarray | None:
-    """One ``rgb_array`` / ``depth_array`` frame of ``env.model``/``env.data`` from ``camera`` (the renderer is
-    created on first use and kept in ``env._renderer``); warns and returns None without a render mode."""
-    if env.render_mode is None:
-        gym.logger.warn(f"{env.env_id}: render() called without a render_mode")
-        return None
-    if env._renderer is None:
-        env._renderer = mujoco.Renderer(env.model, height=env.height, width=env.width)
-        if env.render_mode == "depth_array":
-            env._renderer.enable_depth_rendering()
-    env._renderer.update_scene(env.data, camera=camera)
-    return env._renderer.render().copy()
+_WARN_IDX = tuple(int(x) for x in DIVERGENCE_WARNINGS)
 
 
-class OffscreenRenderMixin:
-    """``render()`` (rgb/depth frames from ``self.camera_name``, default ``"side"``) and ``close()`` for the envs that
-    build their own model (Bracing, SitToStand, WELiBot)."""
-
-    def render(self):
-        return offscreen_frame(self, getattr(self, "camera_name", "side"))
-
-    def close(self):
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+def check_reset_options(env_id: str, options: dict | None, allowed: tuple[str, ...]) -> dict:
+    """``options`` as a dict, or ValueError naming an unknown key and the keys this env accepts."""
+    options = dict(options or {})
+    unknown = [k for k in options if k not in allowed]
+    if unknown:
+        raise ValueError(f"{env_id}: unknown reset option(s) {unknown}; this env accepts {list(allowed) or 'none'}")
+    return options
 
 
-class SRLBaseEnv(gym.Env):
-    """Common machinery; see the subclasses for the spec sheet of each task."""
+class EMGPair:
+    """The EMG proxy of one human on one set of joints, with the device and unassisted (DESIGN.md decision 12).
 
-    metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 50}
-    task: str = "grasp_reach"
-    env_id: str = "srl_gym/SRLBase"
+    ``joints`` are names of ``human.joints`` (the joints whose torques the env knows); ``muscles`` the muscle groups
+    the env reports (default: every group acting on those joints). Both proxies solve the same restricted static
+    optimisation (`srl_gym.emg.EMGProxy` with ``joints``); each keeps its own warm start, and :meth:`reset` clears
+    both (an env calls it at every reset, so a reseeded episode repeats bit for bit).
+    """
 
-    def __init__(
-        self,
-        design: SRLDesign | str | np.ndarray | list | None = None,
-        human: Human | HumanConfig | str | None = None,
-        frame_skip: int = 10,
-        render_mode: str | None = None,
-        width: int = 480,
-        height: int = 480,
-        camera_name: str = "track",
-        randomize_design: bool = False,
-        design_in_obs: bool = False,
-        human_bandwidth_hz: float = 2.0,
-        human_damping_ratio: float = 1.0,
-    ):
-        check_env_options(self, render_mode, frame_skip)
-        self.frame_skip = int(frame_skip)
+    def __init__(self, human: Human, joints: tuple[str, ...], muscles: tuple[str, ...] | None = None):
+        self.assisted = EMGProxy(human, joints=joints)
+        self.unassisted = EMGProxy(human, joints=joints)
+        p = self.assisted
+        self._cols = np.array([p.joint_names.index(j) for j in joints])
+        self.joints = tuple(joints)
+        self.muscles = tuple(muscles) if muscles is not None else tuple(
+            m for m, col in zip(p.muscle_names, p.M.T) if (col[self._cols] != 0).any())
+        self._mus = np.array([p.index(m) for m in self.muscles])
+        self._full = np.zeros(len(p.joint_names))
+
+    def reset(self) -> None:
+        self.assisted.reset()
+        self.unassisted.reset()
+
+    def _vector(self, tau: np.ndarray) -> np.ndarray:
+        self._full[self._cols] = tau
+        return self._full
+
+    def activations(self, tau: np.ndarray) -> np.ndarray:
+        """Activations of ``muscles`` for the human's torques ``tau`` on ``joints`` [N m] (warm-started)."""
+        return self.assisted.activations(self._vector(tau))[self._mus]
+
+    def unassisted_activations(self, tau: np.ndarray) -> np.ndarray:
+        """The same for the unassisted torques (its own warm start)."""
+        return self.unassisted.activations(self._vector(tau))[self._mus]
+
+    def batch(self, T: np.ndarray) -> np.ndarray:
+        """Activations (n, muscles) of a torque series (n, joints) in one batched solve (no warm start)."""
+        T = np.asarray(T, float).reshape(-1, len(self.joints))
+        full = np.zeros((len(T), len(self._full)))
+        full[:, self._cols] = T
+        return self.assisted.activations(full)[:, self._mus]
+
+    def as_dict(self, a: np.ndarray) -> dict[str, float]:
+        return dict(zip(self.muscles, a.tolist()))
+
+
+def emg_episode_summary(pair: EMGPair, infos: list[dict]) -> dict:
+    """EMG-proxy means of an episode from its per-step ``info`` dicts: ``emg_mean`` (with the device),
+    ``emg_unassisted_mean`` (the activations of the episode's ``tau_unassisted`` series, one batched solve) and
+    ``emg_change_pct`` = 100 (with - unassisted) / unassisted per muscle ("% vs unassisted", DESIGN.md decision 12)."""
+    rows = [i for i in infos if "emg" in i]
+    if not rows:
+        return {}
+    names = list(rows[0]["emg"])
+    A = np.array([[i["emg"][k] for k in names] for i in rows])
+    if "emg_unassisted" in rows[0]:
+        U = np.array([[i["emg_unassisted"][k] for k in names] for i in rows])
+    else:
+        U = pair.batch(np.array([i["tau_unassisted"] for i in rows]))
+        U = U[:, [pair.muscles.index(k) for k in names]]
+    a, u = A.mean(axis=0), U.mean(axis=0)
+    change = np.where(u > 1e-9, 100.0 * (a - u) / np.maximum(u, 1e-300), 0.0)
+    return {"emg_mean": dict(zip(names, a.tolist())), "emg_unassisted_mean": dict(zip(names, u.tolist())),
+            "emg_change_pct": dict(zip(names, change.tolist())), "emg_steps": len(rows),
+            "emg_series": A, "emg_unassisted_series": U}
+
+
+class SRLEnv(gym.Env):
+    """Common machinery of every srl-gym env; see the subclasses for their spec sheets.
+
+    Subclasses call :meth:`_setup` from their ``__init__`` once their physics is built, with the SRL's actuation
+    (or None for an env without a device, e.g. ``with_srl=False``) and the observation size.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 100}
+    env_id: str = "srl_gym/SRLEnv"
+    #: action modes this env supports (DESIGN.md decision 11)
+    ACTION_MODES: tuple[str, ...] = ("torque", "joint_pd", "ee_delta")
+    #: kwargs giving the same human without the device (the "vs no device" comparison of `srl_gym.evaluate`)
+    NO_DEVICE_KWARGS: dict = {}
+    #: keys ``reset(options=...)`` accepts
+    RESET_OPTIONS: tuple[str, ...] = ()
+    #: labels of ``info["tau_h"]`` for plots
+    TAU_H_LABELS: tuple[str, ...] | None = None
+
+    physics: Any
+    emg: EMGPair | None = None
+
+    # ------------------------------------------------------------------------------ construction
+    def _check_common(self, *, render_mode: str | None, frame_skip: int, width: int = 480, height: int = 480,
+                      camera_name: str | None = None, action_mode: str = "torque",
+                      unassisted_emg: str = "episode", strength: float | None = None) -> None:
+        """Validate and store the options every env shares (before anything is built)."""
+        check_env_options(self, render_mode, frame_skip, strength)
+        check_number(self.env_id, "width", width, 16, 8192, integer=True)
+        check_number(self.env_id, "height", height, 16, 8192, integer=True)
+        if action_mode not in self.ACTION_MODES:
+            raise ValueError(f"{self.env_id}: action_mode must be one of {list(self.ACTION_MODES)}, "
+                             f"got {action_mode!r}")
+        if unassisted_emg not in UNASSISTED_EMG:
+            raise ValueError(f"{self.env_id}: unassisted_emg must be one of {list(UNASSISTED_EMG)}, "
+                             f"got {unassisted_emg!r}")
         self.render_mode = render_mode
-        self.width, self.height, self.camera_name = int(width), int(height), camera_name
-        self.randomize_design = bool(randomize_design)
-        self.design_in_obs = bool(design_in_obs)
-        self.human_bandwidth = 2.0 * np.pi * float(human_bandwidth_hz)
-        self.human_zeta = float(human_damping_ratio)
-        self.human: Human = make_human(human)
-        self._base_design = SRLDesign.coerce(design)
+        self.frame_skip = int(frame_skip)
+        self.width, self.height = int(width), int(height)
+        if camera_name is not None:
+            self.camera_name = camera_name
+        self.action_mode = action_mode
+        self.unassisted_emg = unassisted_emg
         self._renderer = None
         self._viewer = None
-        self._build(self._base_design)
-        self.emg_proxy = EMGProxy(self.human)
-        self._emg_ref_proxy = EMGProxy(self.human)  # its own warm start for the unassisted torques
-        self._build_reference_model()
+
+    def _setup(self, obs_size: int, n_actions: int) -> None:
+        """Spaces and render rate once the physics exists (spaces are the same for every design)."""
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(n_actions,), dtype=np.float32)
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(obs_size,), dtype=np.float64)
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
 
-    # ---------------------------------------------------------------------------------- model
-    def _build(self, design: SRLDesign) -> None:
-        self.scene = make_scene(design, self.human, self.task)
-        self.design = design
-        self.model = self.scene.model
-        self.data = mujoco.MjData(self.model)
-        m = self.model
-        names = [m.joint(i).name for i in range(m.njnt)]
-        self._human_joints = [n for n in names if n.startswith("human/") and n != "human/root"]
-        self._human_qadr = np.array([m.joint(n).qposadr[0] for n in self._human_joints])
-        self._human_vadr = np.array([m.joint(n).dofadr[0] for n in self._human_joints])
-        self._human_act = np.array([m.actuator(n + "_motor").id for n in self._human_joints])
-        self._human_lim = m.actuator_ctrlrange[self._human_act].copy()
-        self._srl_joints = [n for n in names if n.startswith("srl/")]
-        self._srl_qadr = np.array([m.joint(n).qposadr[0] for n in self._srl_joints])
-        self._srl_vadr = np.array([m.joint(n).dofadr[0] for n in self._srl_joints])
-        self._srl_act = np.array([m.actuator(n + "_motor").id for n in self._srl_joints])
-        self._srl_peak = m.actuator_ctrlrange[self._srl_act, 1].copy()
-        self._human_ref = m.key_qpos[0][self._human_qadr].copy()
-        self._setup_task()
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+    @property
+    def model(self) -> mujoco.MjModel:
+        return self.physics.model
 
-    def _build_reference_model(self) -> None:
-        """The same human without the SRL, for the unassisted EMG reference (inverse dynamics)."""
-        from srl_gym.models.scene import make_human_scene
-
-        self._ref_model = make_human_scene(self.human, self.task)
-        self._ref_data = mujoco.MjData(self._ref_model)
-        rm = self._ref_model
-        self._ref_qadr = np.array([rm.joint(n).qposadr[0] for n in self._human_joints])
-        self._ref_vadr = np.array([rm.joint(n).dofadr[0] for n in self._human_joints])
-        root = [i for i in range(rm.njnt) if rm.joint(i).name == "human/root"]
-        self._ref_root = (rm.joint(root[0]).qposadr[0], rm.joint(root[0]).dofadr[0]) if root else None
-        m = self.model
-        self._root = (m.joint("human/root").qposadr[0], m.joint("human/root").dofadr[0]) if "human/root" in [
-            m.joint(i).name for i in range(m.njnt)] else None
-
-    def set_design(self, design: SRLDesign | str | np.ndarray | list) -> None:
-        """Rebuild the model for ``design`` (takes effect at the next ``reset``; the spaces do not change)."""
-        self._base_design = SRLDesign.coerce(design)
-        self._build(self._base_design)
+    @property
+    def data(self) -> mujoco.MjData:
+        return self.physics.data
 
     @property
     def dt(self) -> float:
-        return self.model.opt.timestep * self.frame_skip
+        """Seconds per env step (``frame_skip`` physics steps)."""
+        return self.physics.model.opt.timestep * self.frame_skip
 
-    # ---------------------------------------------------------------------------------- to implement
-    def _setup_task(self) -> None:
-        """Task-specific indices after a (re)build."""
+    @property
+    def gravity(self) -> float:
+        """|g| of the model [m/s^2] (every weight the envs compute uses it)."""
+        return self.physics.gravity
 
-    def _reset_task(self) -> None:
-        """Task-specific initial state (uses ``self.np_random``)."""
+    # ------------------------------------------------------------------------------ to implement
+    def _reset_task(self, options: dict) -> dict:
+        """Task-specific initial state (uses ``self.np_random``); returns the reset info."""
+        return {}
 
-    def _apply_action(self, action: np.ndarray) -> None:
+    def _control(self, a: np.ndarray, **step_kwargs) -> None:
+        """Set every control of this step (the human's torques, the SRL through ``self.actuation``, task channels)."""
         raise NotImplementedError
 
     def _get_obs(self) -> np.ndarray:
         raise NotImplementedError
 
-    def _get_rew(self, action: np.ndarray) -> tuple[float, dict[str, float]]:
+    def _get_rew(self, a: np.ndarray) -> tuple[float, dict[str, float]]:
         raise NotImplementedError
+
+    def _get_info(self) -> dict[str, Any]:
+        """Task entries of ``info`` (also the reset info)."""
+        return {}
+
+    def _emg_info(self) -> dict[str, Any]:
+        """The EMG entries of a step's ``info``: ``emg`` (with the device), ``tau_unassisted`` and, with
+        ``unassisted_emg="step"``, ``emg_unassisted``."""
+        return {}
 
     def _terminated(self) -> bool:
         return False
 
-    def _task_info(self) -> dict[str, Any]:
-        return {}
+    def _after_step(self) -> None:
+        """Task bookkeeping after the physics step, before reward and observation (counters, filters)."""
 
-    # ---------------------------------------------------------------------------------- helpers
-    def _design_obs(self) -> np.ndarray:
-        return ((self.design.to_vector() - DESIGN_LB) / (DESIGN_UB - DESIGN_LB)).astype(np.float64)
+    def episode_metrics(self, infos: list[dict]) -> dict:
+        """End-of-episode metrics from the episode's per-step ``info`` dicts (what `srl_gym.evaluate` reports)."""
+        out = {}
+        last = infos[-1] if infos else {}
+        if "is_success" in last:
+            out["is_success"] = bool(last["is_success"])
+        if self.emg is not None:
+            out.update(emg_episode_summary(self.emg, infos))
+        return out
 
-    def _observation_space(self, n: int) -> spaces.Box:
-        n = n + (5 if self.design_in_obs else 0)
-        return spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float64)
-
-    def _srl_torques(self, a: np.ndarray) -> np.ndarray:
-        """Normalised actions in [-1, 1] -> joint torques within the motors' peak torques."""
-        return np.clip(a, -1.0, 1.0) * self._srl_peak
-
-    def _human_gains(self) -> None:
-        """Gains of the posture controller: a critically damped second-order response of bandwidth w."""
-        self._kp = self.human_bandwidth**2
-        self._kd = 2.0 * self.human_zeta * self.human_bandwidth
-        self._fullM = np.zeros((self.model.nv, self.model.nv))
-        self._hh = np.ix_(self._human_vadr, self._human_vadr)
-
-    def _human_control(self, ref: np.ndarray | None = None) -> np.ndarray:
-        """Posture-holding human: computed-torque PD to the reference, tau = M_hh (kp e - kd de) + bias,
-        with the human block of the joint-space inertia M (the joints are coupled; a per-joint gain
-        holding for frame_skip steps made the light wrist and shoulder chain oscillate), then clipped to
-        the strength limits (MVC torque x strength factor per direction). ``ref`` replaces the reference
-        posture ``self._human_ref`` (the scripted humans of `agents.human` track a delayed or noisy one)."""
-        d = self.data
-        q = d.qpos[self._human_qadr]
-        qd = d.qvel[self._human_vadr]
-        mujoco.mj_fullM(self.model, d, self._fullM)
-        acc = self._kp * ((self._human_ref if ref is None else ref) - q) - self._kd * qd
-        tau = self._fullM[self._hh] @ acc + d.qfrc_bias[self._human_vadr]
-        return np.clip(tau, self._human_lim[:, 0], self._human_lim[:, 1])
-
-    def _emg(self) -> tuple[np.ndarray, np.ndarray]:
-        """EMG proxy from the human's actual actuator torques, and from the torques the same motion
-        needs without the SRL (inverse dynamics of the human-only model)."""
-        d = self.data
-        tau = d.actuator_force[self._human_act]
-        a = self.emg_proxy.activations(tau)
-        rd = self._ref_data
-        rd.qpos[self._ref_qadr] = d.qpos[self._human_qadr]
-        rd.qvel[self._ref_vadr] = d.qvel[self._human_vadr]
-        rd.qacc[self._ref_vadr] = d.qacc[self._human_vadr]
-        if self._root is not None and self._ref_root is not None:
-            qa, va = self._root
-            rqa, rva = self._ref_root
-            rd.qpos[rqa : rqa + 7] = d.qpos[qa : qa + 7]
-            rd.qvel[rva : rva + 6] = d.qvel[va : va + 6]
-            rd.qacc[rva : rva + 6] = d.qacc[va : va + 6]
-        mujoco.mj_inverse(self._ref_model, rd)
-        passive = rd.qfrc_passive[self._ref_vadr]
-        tau_ref = np.clip(rd.qfrc_inverse[self._ref_vadr] - passive, self._human_lim[:, 0], self._human_lim[:, 1])
-        a_ref = self._emg_ref_proxy.activations(tau_ref)
-        return a, a_ref
-
-    # ---------------------------------------------------------------------------------- gym API
+    # ------------------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        if self.randomize_design:
-            x = self.np_random.uniform(DESIGN_LB, DESIGN_UB)
-            self._build(SRLDesign.from_vector(x))
-        mujoco.mj_resetDataKeyframe(self.model, self.data, 0)
-        self._reset_task()
-        self._human_gains()
-        mujoco.mj_forward(self.model, self.data)
-        self.emg_proxy._lam[:] = 0.0
-        self._emg_ref_proxy._lam[:] = 0.0
-        obs = self._get_obs()
+        options = check_reset_options(self.env_id, options, self.RESET_OPTIONS)
+        info = self._reset_task(options)
+        if self.emg is not None:
+            self.emg.reset()
         if self.render_mode == "human":
             self.render()
-        return obs, {"design": self.design.to_vector(), **self._task_info()}
+        return self._get_obs(), info
 
-    def step(self, action, human_torque: np.ndarray | None = None):
-        """Gymnasium step. ``human_torque`` (one torque per joint of ``self._human_joints`` [N m], already within
-        the strength limits) replaces the built-in posture controller for this step: the human agent of
-        `srl_gym.multiagent` drives the same env this way."""
+    def step(self, action, **step_kwargs):
+        """Gymnasium step. Task envs document extra keyword arguments (e.g. ``human_torque=`` of the envs the
+        multi-agent human drives)."""
         a = checked_action(self.env_id, self.action_space, action)
-        d = self.data
-        d.ctrl[self._human_act] = self._human_control() if human_torque is None else human_torque
-        self._apply_action(a)
-        mujoco.mj_step(self.model, d, nstep=self.frame_skip)
+        self._control(a, **step_kwargs)
+        d = self.physics.data
+        mujoco.mj_step(self.physics.model, d, nstep=self.frame_skip)
         if physics_diverged(d):
             obs = np.nan_to_num(self._get_obs(), nan=0.0, posinf=0.0, neginf=0.0)
-            info = {"physics_diverged": True, "reward_diverged": DIVERGENCE_REWARD}
-            return obs, float(DIVERGENCE_REWARD), True, False, info
+            return obs, DIVERGENCE_REWARD, True, False, {"physics_diverged": True,
+                                                         "reward_diverged": DIVERGENCE_REWARD}
+        self._after_step()
         reward, terms = self._get_rew(a)
-        emg, emg_ref = self._emg()
-        info = {
-            **terms,
-            "physics_diverged": False,
-            "emg": self.emg_proxy.as_dict(emg),
-            "emg_unassisted": self.emg_proxy.as_dict(emg_ref),
-            **self._task_info(),
-        }
+        info = terms
+        info["physics_diverged"] = False
+        info.update(self._get_info())
+        info.update(self._emg_info())
         if self.render_mode == "human":
             self.render()
-        return self._get_obs(), float(reward), bool(self._terminated()), False, info
+        return self._get_obs(), reward, self._terminated(), False, info
+
+    # ------------------------------------------------------------------------------ rendering
+    camera_name: str = "side"
 
     def render(self):
         if self.render_mode is None:
@@ -309,18 +333,28 @@ class SRLBaseEnv(gym.Env):
         if self.render_mode == "human":
             if self._viewer is None:
                 if not os.environ.get("DISPLAY") and os.environ.get("MUJOCO_GL", "") in ("egl", "osmesa"):
-                    raise RuntimeError(f"{self.env_id}: render_mode='human' needs a display; use 'rgb_array'")
+                    raise RuntimeError(f"{self.env_id}: render_mode='human' needs a display (DISPLAY is not set); "
+                                       f"use render_mode='rgb_array' for offscreen frames")
                 from mujoco import viewer as mj_viewer
 
                 self._viewer = mj_viewer.launch_passive(self.model, self.data)
             self._viewer.sync()
             return None
-        return offscreen_frame(self, self.camera_name)
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.model, height=self.height, width=self.width)
+            if self.render_mode == "depth_array":
+                self._renderer.enable_depth_rendering()
+        self._renderer.update_scene(self.data, camera=self.camera_name)
+        return self._renderer.render().copy()
 
-    def close(self):
+    def _drop_renderer(self) -> None:
+        """Close the renderer and viewer (after a model rebuild they would show the old model)."""
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
         if self._viewer is not None:
             self._viewer.close()
             self._viewer = None
+
+    def close(self):
+        self._drop_renderer()

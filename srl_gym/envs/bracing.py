@@ -2,20 +2,11 @@
 
 from __future__ import annotations
 
-import gymnasium as gym
 import mujoco
 import numpy as np
-from gymnasium import spaces
 
-from srl_gym.emg import EMGProxy
-from srl_gym.envs.base import (
-    DIVERGENCE_REWARD,
-    OffscreenRenderMixin,
-    check_env_options,
-    checked_action,
-    physics_diverged,
-    sum_terms,
-)
+from srl_gym.envs.base import EMGPair, SRLEnv, check_number, sum_terms
+from srl_gym.envs.physics import JointGroup, Physics
 from srl_gym.human import make_human
 from srl_gym.models.bracing import build_bracing_scene, profile_segments
 from srl_gym.statics.bracing import (
@@ -45,7 +36,20 @@ def profile_candidates(segments, hip: np.ndarray, reach: float, k: int) -> np.nd
     return out
 
 
-class BracingEnv(OffscreenRenderMixin, gym.Env):
+class BracingPhysics(Physics):
+    """Parietti's planar half-body scene (`srl_gym.models.bracing`): the worker's ankle, knee, hip and the SRL's
+    wrist, elbow, shoulder (in that order, the order of their torques tau_R), the hand's brace weld."""
+
+    def __init__(self, model: mujoco.MjModel):
+        super().__init__(model)
+        m, d = self.model, self.data
+        self.human = JointGroup(m, d, ("human/ankle", "human/knee", "human/hip"))
+        self.srl = JointGroup(m, d, ("srl/wrist", "srl/elbow", "srl/shoulder"))
+        self.brace = m.equality("srl/brace").id
+        self.hand = m.body("srl/hand").id
+
+
+class BracingEnv(SRLEnv):
     """Parietti & Asada (2014): a worker holds a crouch; the SRL chooses where to brace, then shares the load.
 
     Planar sagittal model of half the human-machine system (`srl_gym.models.bracing`): foot fixed, ankle,
@@ -66,81 +70,123 @@ class BracingEnv(OffscreenRenderMixin, gym.Env):
     human joint angles and velocities, SRL joint angles and velocities, braced flag, chosen contact
     relative to the hip (x, z), and per candidate (x, z relative to the hip, valid flag).
 
+    ## Action (4, in [-1, 1])
+    ``action[0]``: the contact (first step only); ``action[1:4]``: wrist, elbow, shoulder torques as fractions of
+    their limits. Only ``action_mode="torque"``: the braced arm is a static closed chain (its torques, not its
+    positions, set the load share; Parietti's analysis is static), so position modes have nothing to track.
+
     ## Reward
-    ``reward_human`` = -w_human ||tau_H||^2 / 10^4, ``reward_robot`` = -w_robot ||tau_R||^2 / 10^4,
-    ``reward_emg`` = -w_emg x mean activation of the leg muscles (EMG proxy of the right leg).
+    ``reward_human`` = -w_human ||tau_H||^2 / ``torque_scale``, ``reward_robot`` = -w_robot ||tau_R||^2 /
+    ``torque_scale`` (default 10^4 N^2 m^2), ``reward_emg`` = -w_emg x mean activation of the leg muscles (EMG proxy
+    of the right leg).
+
+    ## Starting state
+    The crouch ``posture_deg`` (Parietti's alpha_1H, alpha_2H, beta), the SRL hanging (shoulder at -90 deg from the
+    torso + U(-0.05, 0.05) rad), unbraced; with ``randomize_profile`` a new wall (x in [0.4, 0.9] m) and beam
+    (z in [0.9, 1.3] m).
 
     ## Episode end
     Truncation at the registered limit (100 steps = 1 s); termination if the physics diverges.
     ``info``: ``tau_h``, ``tau_r`` [N m], ``contact``, ``eta`` (load-bearing efficiency, eqs. 6-8),
-    ``tau_h_sq``, the EMG proxy and its unassisted reference.
+    ``tau_h_sq``, ``emg`` (the right leg's muscles) and ``tau_unassisted`` (the leg torques the same human needs in
+    the crouch without the SRL: its own weight, J_H^T F_ext(mass_human), Parietti's first Table I column; the static
+    model is this env's inverse dynamics).
+
+    ## Arguments
+    | argument | default | meaning |
+    |---|---|---|
+    | ``posture_deg`` | config (150, 60, 45) | alpha_1H, alpha_2H, beta_torso [deg] |
+    | ``profile`` | ``"floor"`` | ``"floor"`` or ``"aircraft"`` |
+    | ``randomize_profile`` | False | move the wall and beam at every reset |
+    | ``n_candidates`` | 16 | K contact candidates, [2, 256] |
+    | ``human_weight``, ``robot_weight``, ``emg_weight`` | 1, 0.1, 0.5 | reward weights |
+    | ``torque_scale`` | 1e4 | squared-torque normaliser [N^2 m^2] |
+    | ``hold_stiffness``, ``hold_damping`` | 2000, 100 | the worker's posture hold [N m/rad, N m s/rad] |
+    | ``frame_skip`` | 5 | physics steps (2 ms) per env step |
+    | ``action_mode`` | ``"torque"`` | only ``"torque"`` (see Action) |
+    | ``robot`` | ``"srl_parietti2014"`` | Parietti's model config |
+    | ``unassisted_emg`` | ``"episode"`` | ``"episode"`` or ``"step"`` |
+    | ``render_mode``, ``width``, ``height``, ``camera_name`` | None, 480, 360, ``"side"`` | rendering |
+
+    ## Version history
+    - v0: initial version; the env-layer release changed the unassisted reference from the braced worker's load
+      without help (the SRL's weight included) to the worker alone (its own weight), reset the EMG warm start at
+      every reset (reseeding is now bit-exact) and kept the trajectories.
     """
 
-    metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 100}
+    metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 100}
     env_id = "srl_gym/Bracing-v0"
+    ACTION_MODES = ("torque",)
+    TAU_H_LABELS = ("tau_1H (ankle)", "tau_2H (knee)", "tau_3H (hip)")
 
     def __init__(self, posture_deg: tuple[float, float, float] | None = None, profile: str = "floor",
                  randomize_profile: bool = False, n_candidates: int = 16, frame_skip: int = 5,
                  human_weight: float = 1.0, robot_weight: float = 0.1, emg_weight: float = 0.5,
-                 render_mode: str | None = None, width: int = 480, height: int = 360, robot: str = "srl_parietti2014"):
-        check_env_options(self, render_mode)
-        if n_candidates < 2:
-            raise ValueError(f"{self.env_id}: n_candidates must be >= 2, got {n_candidates}")
+                 torque_scale: float = 1e4, hold_stiffness: float = 2000.0, hold_damping: float = 100.0,
+                 render_mode: str | None = None, width: int = 480, height: int = 360, camera_name: str = "side",
+                 robot: str = "srl_parietti2014", action_mode: str = "torque", unassisted_emg: str = "episode"):
+        eid = self.env_id
+        self._check_common(render_mode=render_mode, frame_skip=frame_skip, width=width, height=height,
+                           camera_name=camera_name, action_mode=action_mode, unassisted_emg=unassisted_emg)
+        self.K = check_number(eid, "n_candidates", n_candidates, 2, 256, integer=True)
+        if profile not in ("floor", "aircraft"):
+            raise ValueError(f"{eid}: profile must be 'floor' or 'aircraft', got {profile!r}")
+        self.w = {k: check_number(eid, f"{k}_weight", v, 0.0, 1e6)
+                  for k, v in (("human", human_weight), ("robot", robot_weight), ("emg", emg_weight))}
+        self.torque_scale = check_number(eid, "torque_scale", torque_scale, 0.0, 1e12, low_open=True)
+        self.hold = (check_number(eid, "hold_stiffness", hold_stiffness, 0.0, 1e6, low_open=True),
+                     check_number(eid, "hold_damping", hold_damping, 0.0, 1e5))
         self.pm = ParietiModel.load(robot)
+        if posture_deg is not None:
+            try:
+                angles = [float(v) for v in posture_deg]
+            except (TypeError, ValueError):
+                raise ValueError(f"{eid}: posture_deg must be three angles (alpha_1H, alpha_2H, beta) [deg], "
+                                 f"got {posture_deg!r}") from None
+            if len(angles) != 3:
+                raise ValueError(f"{eid}: posture_deg must be three angles [deg], got {posture_deg!r}")
+            for name, v, lo, hi in zip(("alpha_1H", "alpha_2H", "beta_torso"), angles, (0, 0, 0), (180, 180, 90)):
+                check_number(eid, f"posture_deg {name}", v, lo, hi)
+            posture_deg = angles
         self.posture = self.pm.posture(*(posture_deg or (None, None, None)))
+        J_H = self.pm.J_H(self.posture)
+        if abs(np.linalg.det(J_H)) < 1e-6:
+            raise ValueError(f"{eid}: posture_deg {np.rad2deg(self.posture).round(1).tolist()} puts the human leg at a "
+                             f"singular configuration (straight knee, det J_H = {np.linalg.det(J_H):.2e}); bend the "
+                             f"knee (alpha_2H in (0, 180) deg)")
         self.profile, self.randomize_profile = profile, bool(randomize_profile)
-        self.K, self.frame_skip = int(n_candidates), int(frame_skip)
-        self.w = {"human": human_weight, "robot": robot_weight, "emg": emg_weight}
-        self.render_mode, self.width, self.height = render_mode, width, height
-        self._renderer = None
         self.tau_max = np.asarray(self.pm.srl_tau_max, float)  # wrist, elbow, shoulder
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(15 + 3 * self.K,), dtype=np.float64)
-        self.emg = EMGProxy(make_human())
-        self._emg_ref = EMGProxy(make_human())  # its own warm start
-        self._legs = [self.emg.joint_names.index(n) for n in ("ankle_flex_r", "knee_flex_r", "hip_flex_r")]
-        legs = ("soleus", "medial_gastrocnemius", "tibialis_anterior", "vastus_lateralis", "rectus_femoris",
-                "hamstrings", "gluteus_maximus", "iliopsoas")
-        self._leg_muscles = [self.emg.index(m + "_r") for m in legs]
+        human = make_human()
+        self.emg = EMGPair(human, ("ankle_flex_r", "knee_flex_r", "hip_flex_r"),
+                           tuple(m + "_r" for m in ("soleus", "medial_gastrocnemius", "tibialis_anterior",
+                                                   "vastus_lateralis", "rectus_femoris", "hamstrings",
+                                                   "gluteus_maximus", "iliopsoas")))
         self._build(profile_segments(profile))
-
-    @property
-    def dt(self) -> float:
-        return self.model.opt.timestep * self.frame_skip
+        self._setup(15 + 3 * self.K, 4)
 
     def _build(self, segments) -> None:
         self.segments = segments
-        self.model = build_bracing_scene(self.pm, segments)
-        self.data = mujoco.MjData(self.model)
-        m = self.model
-        self._q = {n: m.joint(n).qposadr[0] for n in ("human/ankle", "human/knee", "human/hip", "srl/shoulder",
-                                                      "srl/elbow", "srl/wrist")}
-        self._v = {n: m.joint(n).dofadr[0] for n in self._q}
-        self._act = {n: m.actuator(n + "_motor").id for n in self._q}
-        self._eq = m.equality("srl/brace").id
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        self.physics = BracingPhysics(build_bracing_scene(self.pm, segments))
+        self.actuation = None  # torques go straight to the motors (see Action)
+        self._drop_renderer()
 
     # ------------------------------------------------------------------------------ helpers
     def hip(self) -> np.ndarray:
         return self.pm.hip(self.posture)
 
-    def _set_human_posture(self) -> None:
+    def human_joint_posture(self) -> np.ndarray:
+        """The crouch as the model's ankle, knee, hip angles [rad]."""
         a1, a2, beta = self.posture
-        d = self.data
-        d.qpos[self._q["human/ankle"]] = a1
-        d.qpos[self._q["human/knee"]] = a2
-        d.qpos[self._q["human/hip"]] = beta - a1 - a2
+        return np.array([a1, a2, beta - a1 - a2])
 
     def _srl_jacobian(self):
         """J_R from the SRL's current angles, as a chain grounded at the contact (Parietti App. A)."""
         if self.contact is None:
             return None
-        d = self.data
+        q = self.physics.srl.q  # wrist, elbow, shoulder
         beta = self.posture[2]
-        phi_u = beta + d.qpos[self._q["srl/shoulder"]]  # hip -> elbow, absolute
-        phi_l = phi_u + d.qpos[self._q["srl/elbow"]]  # elbow -> hand, absolute
+        phi_u = beta + q[2]  # hip -> elbow, absolute
+        phi_l = phi_u + q[1]  # elbow -> hand, absolute
         a1 = phi_l + np.pi  # contact -> elbow
         a2 = (phi_u + np.pi) - a1  # elbow -> hip, relative
         return planar_jacobian(self.pm.srl_links, a1, a2)
@@ -158,15 +204,16 @@ class BracingEnv(OffscreenRenderMixin, gym.Env):
             phi_l = np.arctan2(*(contact - elbow)[::-1])
             cand = (phi_u - beta, phi_l - phi_u)
             J = planar_jacobian(self.pm.srl_links, a1, a2)
-            _, th = self._solve(J)
+            _, th = self.solve_torques(J)
             if best is None or th @ th < best[0]:
                 best = (th @ th, cand)
-        d = self.data
-        d.qpos[self._q["srl/shoulder"]], d.qpos[self._q["srl/elbow"]] = best[1]
-        d.qpos[self._q["srl/wrist"]] = 0.0
+        p = self.physics
+        d = p.data
+        d.qpos[p.srl.qadr[2]], d.qpos[p.srl.qadr[1]] = best[1]
+        d.qpos[p.srl.qadr[0]] = 0.0
         mujoco.mj_forward(self.model, d)
-        hand = self.model.body("srl/hand").id
-        eqd = self.model.eq_data[self._eq]
+        hand = p.hand
+        eqd = self.model.eq_data[p.brace]
         # weld data (checked against mujoco 4.0.1): anchor in body2 (= world) coordinates (3), relpos in
         # body1's frame (3), relquat (4), torquescale (1). The weld holds xpos1 + R1 relpos = anchor and
         # q1 * relquat = q2, so anchor = the hand's position and relquat = conj(the hand's orientation).
@@ -175,7 +222,7 @@ class BracingEnv(OffscreenRenderMixin, gym.Env):
         eqd[0:3] = d.xpos[hand]
         eqd[6:10] = [q[0], -q[1], -q[2], -q[3]]
         eqd[10] = 1.0
-        d.eq_active[self._eq] = 1
+        d.eq_active[p.brace] = 1
         return True
 
     @staticmethod
@@ -188,8 +235,9 @@ class BracingEnv(OffscreenRenderMixin, gym.Env):
         """
         return np.array([tau[0], -tau[1], tau[2]])
 
-    def _solve(self, J_R, tau_r=None):
-        """(tau_R, tau_H): tau_H = J_H^T (F_ext - J_R^-T tau_R); tau_R optimal if not given."""
+    def solve_torques(self, J_R, tau_r=None):
+        """(tau_R, tau_H): tau_H = J_H^T (F_ext - J_R^-T tau_R) (Parietti eq. 12); tau_R optimal under the torque
+        limits (eqs. 12-14) if not given."""
         J_H = self.pm.J_H(self.posture)
         F = external_load(self.pm.mass_total, self.pm.d_w, self.posture[2], self.pm.g)
         if tau_r is None:
@@ -197,87 +245,93 @@ class BracingEnv(OffscreenRenderMixin, gym.Env):
         return tau_r, J_H.T @ (F - np.linalg.solve(J_R.T, tau_r))
 
     # ------------------------------------------------------------------------------ gym API
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
+    def _reset_task(self, options: dict) -> dict:
         if self.randomize_profile:
             self._build(profile_segments("aircraft", wall_x=float(self.np_random.uniform(0.4, 0.9)),
                                          beam_z=float(self.np_random.uniform(0.9, 1.3))))
-        mujoco.mj_resetData(self.model, self.data)
-        self._set_human_posture()
-        self.data.qpos[self._q["srl/shoulder"]] = -np.pi / 2 - self.posture[2] + self.np_random.uniform(-0.05, 0.05)
-        self.data.eq_active[self._eq] = 0
-        mujoco.mj_forward(self.model, self.data)
+        p = self.physics
+        mujoco.mj_resetData(p.model, p.data)
+        p.data.qpos[p.human.qadr] = self.human_joint_posture()
+        p.data.qpos[p.srl.qadr[2]] = -np.pi / 2 - self.posture[2] + self.np_random.uniform(-0.05, 0.05)
+        p.data.eq_active[p.brace] = 0
+        mujoco.mj_forward(p.model, p.data)
         self.candidates = profile_candidates(self.segments, self.hip(), sum(self.pm.srl_links), self.K)
         self.contact = None
         self.J_R = None
         self._eta = None
-        self._emg_unassisted = None
         self.tau_r = np.zeros(3)
-        J_H = self.pm.J_H(self.posture)
-        self.tau_h = J_H.T @ external_load(self.pm.mass_total, self.pm.d_w, self.posture[2], self.pm.g)
-        return self._obs(), {"candidates": self.candidates.copy()}
+        self.tau_h = self.pm.J_H(self.posture).T @ external_load(self.pm.mass_total, self.pm.d_w, self.posture[2],
+                                                                 self.pm.g)
+        return {"candidates": self.candidates.copy()}
 
-    def _obs(self) -> np.ndarray:
-        d = self.data
-        q = [d.qpos[self._q[n]] for n in self._q]
-        v = [d.qvel[self._v[n]] for n in self._v]
+    def _get_obs(self) -> np.ndarray:
+        p = self.physics
+        q, v = p.human.q, p.human.qd
+        # shoulder, elbow, wrist as the observation has always listed the SRL joints
+        sq, sv = p.srl.q[::-1], p.srl.qd[::-1]
         hip = self.hip()
         chosen = np.zeros(2) if self.contact is None else self.contact - hip
         cand = np.nan_to_num(self.candidates - hip, nan=0.0)
         valid = np.isfinite(self.candidates[:, 0]).astype(float)
-        return np.concatenate([q[:3], v[:3], q[3:], v[3:], [float(self.contact is not None)], chosen,
+        return np.concatenate([q, v, sq, sv, [float(self.contact is not None)], chosen,
                                np.column_stack([cand, valid]).ravel()]).astype(np.float64)
 
-    def step(self, action):
-        a = checked_action(self.env_id, self.action_space, action)
-        d = self.data
+    def candidate_index(self, a0: float) -> int:
+        """The candidate ``action[0]`` picks: round((a0 + 1) / 2 (K - 1)), moved to the nearest valid one."""
+        valid = np.flatnonzero(np.isfinite(self.candidates[:, 0]))
+        k = int(np.clip(np.round((a0 + 1) / 2 * (self.K - 1)), 0, self.K - 1))
+        return int(valid[np.argmin(np.abs(valid - k))]) if valid.size else -1
+
+    def _control(self, a: np.ndarray) -> None:
+        p = self.physics
+        d = p.data
         if self.contact is None:
-            valid = np.flatnonzero(np.isfinite(self.candidates[:, 0]))
-            if valid.size:
-                k = int(np.clip(np.round((a[0] + 1) / 2 * (self.K - 1)), 0, self.K - 1))
-                k = int(valid[np.argmin(np.abs(valid - k))])
-                if self._place_arm(self.candidates[k]):
-                    self.contact = self.candidates[k].copy()
-                    self.J_R = self._srl_jacobian()
+            k = self.candidate_index(a[0])
+            if k >= 0 and self._place_arm(self.candidates[k]):
+                self.contact = self.candidates[k].copy()
+                self.J_R = self._srl_jacobian()
         tau_r = np.clip(a[1:4], -1, 1) * self.tau_max if self.contact is not None else np.zeros(3)
         if self.contact is not None:
-            self.tau_r, self.tau_h = self._solve(self.J_R, tau_r)
+            self.tau_r, self.tau_h = self.solve_torques(self.J_R, tau_r)
         # The worker holds the crouch (a stiff posture controller: the kinematic abstraction of Parietti's
         # static analysis); the SRL applies tau_R through the welded, closed chain. tau_H is the static
         # torque the worker needs given tau_R (eq. 12), at the braced configuration.
-        hq = np.array([d.qpos[self._q[n]] for n in ("human/ankle", "human/knee", "human/hip")])
-        hv = np.array([d.qvel[self._v[n]] for n in ("human/ankle", "human/knee", "human/hip")])
-        a1, a2, beta = self.posture
-        ref = np.array([a1, a2, beta - a1 - a2])
-        bias = np.array([d.qfrc_bias[self._v[n]] for n in ("human/ankle", "human/knee", "human/hip")])
-        hold = 2000.0 * (ref - hq) - 100.0 * hv + bias
-        for n, t in zip(("human/ankle", "human/knee", "human/hip"), hold):
-            d.ctrl[self._act[n]] = t
-        for n, t in zip(("srl/wrist", "srl/elbow", "srl/shoulder"), self.tau_r):
-            d.ctrl[self._act[n]] = t
-        mujoco.mj_step(self.model, d, nstep=self.frame_skip)
-        if physics_diverged(d):
-            return (np.nan_to_num(self._obs()), float(DIVERGENCE_REWARD), True, False,
-                    {"physics_diverged": True, "reward_diverged": DIVERGENCE_REWARD})
-        full = np.zeros(len(self.emg.joint_names))
-        full[self._legs] = self._to_anatomical(self.tau_h)
-        act = self.emg.activations(full)
-        if self._emg_unassisted is None:  # the unbraced load is the same all episode
-            unassisted = self.pm.J_H(self.posture).T @ external_load(self.pm.mass_total, self.pm.d_w,
-                                                                     self.posture[2], self.pm.g)
-            full_u = np.zeros_like(full)
-            full_u[self._legs] = self._to_anatomical(unassisted)
-            self._emg_unassisted = self.emg.as_dict(EMGProxy.activations(self._emg_ref, full_u))
+        kp, kd = self.hold
+        d.ctrl[p.human.act] = kp * (self.human_joint_posture() - p.human.q) - kd * p.human.qd + p.human.bias
+        d.ctrl[p.srl.act] = self.tau_r  # wrist, elbow, shoulder
+
+    def _get_rew(self, a: np.ndarray) -> tuple[float, dict[str, float]]:
+        self._act = act = self.emg.activations(self._to_anatomical(self.tau_h))
         terms = {
-            "reward_human": -self.w["human"] * float(self.tau_h @ self.tau_h) / 1e4,
-            "reward_robot": -self.w["robot"] * float(self.tau_r @ self.tau_r) / 1e4,
-            "reward_emg": -self.w["emg"] * float(np.mean(act[self._leg_muscles])),
+            "reward_human": -self.w["human"] * float(self.tau_h @ self.tau_h) / self.torque_scale,
+            "reward_robot": -self.w["robot"] * float(self.tau_r @ self.tau_r) / self.torque_scale,
+            "reward_emg": -self.w["emg"] * float(np.mean(act)),
         }
-        reward = sum_terms(terms)
         if self.contact is not None and self._eta is None:
             self._eta = load_bearing_efficiency(self.J_R, self.pm.J_H(self.posture))
-        info = {**terms, "physics_diverged": False, "tau_h": self.tau_h.copy(), "tau_r": self.tau_r.copy(),
-                "tau_h_sq": float(self.tau_h @ self.tau_h),
-                "contact": None if self.contact is None else self.contact.copy(),
-                "eta": self._eta, "emg": self.emg.as_dict(act), "emg_unassisted": dict(self._emg_unassisted)}
-        return self._obs(), float(reward), False, False, info
+        return sum_terms(terms), terms
+
+    def unassisted_torque(self) -> np.ndarray:
+        """The worker alone holding the crouch (its own weight): J_H^T F_ext(mass_human), anatomical signs [N m]."""
+        return self._to_anatomical(self.pm.human_only(self.posture))
+
+    def _get_info(self) -> dict:
+        return {"tau_h": self.tau_h.copy(), "tau_r": self.tau_r.copy(), "tau_h_sq": float(self.tau_h @ self.tau_h),
+                "contact": None if self.contact is None else self.contact.copy(), "eta": self._eta}
+
+    def _emg_info(self) -> dict:
+        tau_u = self.unassisted_torque()
+        out = {"emg": self.emg.as_dict(self._act), "tau_unassisted": tau_u}
+        if self.unassisted_emg == "step":
+            out["emg_unassisted"] = self.emg.as_dict(self.emg.unassisted_activations(tau_u))
+        return out
+
+    def episode_metrics(self, infos: list[dict]) -> dict:
+        out = super().episode_metrics(infos)
+        sq = [i["tau_h_sq"] for i in infos if "tau_h_sq" in i]
+        if sq:
+            out["tau_h_sq_mean"] = float(np.mean(sq))
+        last = infos[-1] if infos else {}
+        if last.get("eta") is not None:
+            out["eta"] = float(last["eta"])
+        return out

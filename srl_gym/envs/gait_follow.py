@@ -2,21 +2,14 @@
 
 from __future__ import annotations
 
-import gymnasium as gym
 import mujoco
 import numpy as np
-from gymnasium import spaces
 
 from srl_gym.design import SRLDesign
-from srl_gym.emg import EMGProxy
-from srl_gym.envs.base import (
-    DIVERGENCE_REWARD,
-    OffscreenRenderMixin,
-    check_env_options,
-    checked_action,
-    physics_diverged,
-    sum_terms,
-)
+from srl_gym.envs.actuation import SRLActuation
+from srl_gym.envs.base import EMGPair, SRLEnv, check_number, sum_terms
+from srl_gym.envs.physics import JointGroup, Physics
+from srl_gym.envs.sit_to_stand import LowerLimbFoot
 from srl_gym.human import SIDE_SUFFIX, SIDES, make_human
 from srl_gym.human_motion import FourierSeries, GaitLeg, gait_reference
 from srl_gym.kinematics import srl_chain, srl_lower_ik
@@ -108,7 +101,116 @@ def wrap_phase(d) -> np.ndarray:
     return np.mod(np.asarray(d, float) + 0.5, 1.0) - 0.5
 
 
-class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
+
+
+class GaitPhysics(Physics):
+    """The treadmill scene (`srl_gym.models.gait`): the harnessed human (walking direction driven at the belt speed,
+    vertical free) with two 3-DoF legs, the lower-limb SRL beside it (None without it), and the same scene without the
+    SRL for the unassisted reference."""
+
+    def __init__(self, model: mujoco.MjModel, ref_model: mujoco.MjModel, with_srl: bool, leg: GaitLeg):
+        super().__init__(model)
+        m, d = self.model, self.data
+        self.human = JointGroup(m, d, HUMAN_JOINTS)
+        self.srl = JointGroup(m, d, SRL_JOINTS) if with_srl else None
+        self.ix = self._indices(m, with_srl)
+        self.ref_model, self.ref_data = ref_model, mujoco.MjData(ref_model)
+        self.ref_ix = self._indices(ref_model, False)
+        self.leg = leg
+        self._fullM = np.zeros((m.nv, m.nv))
+        self._hh = np.ix_(self.human.vadr, self.human.vadr)
+        self._jac = np.zeros((3, m.nv))
+        self._jac_ref = np.zeros((3, ref_model.nv))
+        self._f6 = np.zeros(6)
+
+    @staticmethod
+    def _indices(m, with_srl: bool) -> dict:
+        ix = {"q": np.array([m.joint(n).qposadr[0] for n in HUMAN_JOINTS]),
+              "v": np.array([m.joint(n).dofadr[0] for n in HUMAN_JOINTS]),
+              "tx": m.joint("human/tx").qposadr[0], "tz": m.joint("human/tz").qposadr[0],
+              "vx": m.joint("human/tx").dofadr[0], "vz": m.joint("human/tz").dofadr[0],
+              "tread": m.actuator("human/treadmill").id, "hip": m.site("human/hip").id,
+              "feet": [m.geom(f"human/foot{SIDE_SUFFIX[s]}_geom").id for s in SIDES],
+              "foot_bodies": [m.body(f"human/foot{SIDE_SUFFIX[s]}").id for s in SIDES],
+              "floor": m.geom("floor").id}
+        if with_srl:
+            ix.update(sfoot=m.geom("srl/foot_geom").id, ssite=m.site("srl/foot").id)
+        return ix
+
+    def hip_xz(self) -> np.ndarray:
+        """The human's hip joint (x, z) [m] (world)."""
+        return self.data.site_xpos[self.ix["hip"]][[0, 2]]
+
+    def pelvis_height(self) -> tuple[float, float]:
+        """Pelvis height [m] and vertical velocity [m/s]."""
+        return float(self.data.qpos[self.ix["tz"]]), float(self.data.qvel[self.ix["vz"]])
+
+    def srl_foot(self) -> np.ndarray:
+        """The SRL foot's site [m] (world)."""
+        return self.data.site_xpos[self.ix["ssite"]].copy()
+
+    def srl_foot_body(self) -> int:
+        return int(self.model.site_bodyid[self.ix["ssite"]])
+
+    def point_jacobian(self, point: np.ndarray, body: int) -> np.ndarray:
+        """(3, nv) translational Jacobian of a point attached to ``body`` (``mj_jac``)."""
+        mujoco.mj_jac(self.model, self.data, self._jac, None, point, body)
+        return self._jac.copy()
+
+    def human_inertia(self) -> np.ndarray:
+        mujoco.mj_fullM(self.model, self.data, self._fullM)
+        return self._fullM[self._hh]
+
+    def contacts(self, model=None, data=None, ix=None) -> dict:
+        """Vertical contact force and centre of pressure of each human foot and of the SRL foot."""
+        m, d, ix = model or self.model, data or self.data, ix or self.ix
+        feet = {g: i for i, g in enumerate(ix["feet"])}
+        force = np.zeros(2)
+        moment = np.zeros((2, 2))
+        srl = 0.0
+        for i in range(d.ncon):
+            c = d.contact[i]
+            g = c.geom1 if c.geom2 == ix["floor"] else (c.geom2 if c.geom1 == ix["floor"] else -1)
+            if g < 0:
+                continue
+            mujoco.mj_contactForce(m, d, i, self._f6)
+            fz = abs(float(self._f6[0] * c.frame[2]))
+            if g in feet:
+                k = feet[g]
+                force[k] += fz
+                moment[k] += fz * c.pos[:2]
+            elif ix.get("sfoot") == g:
+                srl += fz
+        cop = np.where(force[:, None] > 0, moment / np.maximum(force[:, None], 1e-12), np.nan)
+        return {"force": force, "cop": cop, "srl": srl}
+
+    def unassisted_torque(self) -> np.ndarray:
+        """The six leg torques the same human needs for the same motion without the SRL [N m]: inverse dynamics of
+        the human-only scene along the actual motion (legs, pelvis height and belt), where the vertical force the
+        unactuated pelvis height then lacks is carried by the stance feet, shared by their measured ground
+        reactions, through the feet's translational Jacobians (the belt takes the horizontal)."""
+        d, rm, rd, ix, rx = self.data, self.ref_model, self.ref_data, self.ix, self.ref_ix
+        rd.qpos[rx["q"]], rd.qvel[rx["v"]], rd.qacc[rx["v"]] = d.qpos[ix["q"]], d.qvel[ix["v"]], d.qacc[ix["v"]]
+        for a, b in (("tx", "vx"), ("tz", "vz")):
+            rd.qpos[rx[a]], rd.qvel[rx[b]], rd.qacc[rx[b]] = d.qpos[ix[a]], d.qvel[ix[b]], d.qacc[ix[b]]
+        mujoco.mj_inverse(rm, rd)
+        qf = rd.qfrc_inverse - rd.qfrc_passive
+        tau = qf[rx["v"]].copy()
+        residual = float(qf[rx["vz"]])  # vertical force on the pelvis the human-only model lacks [N]
+        force = self.contacts()["force"]
+        if residual > 0 and force.sum() > 0:
+            share = force / force.sum()
+            for k in range(2):
+                if share[k] == 0:
+                    continue
+                body = rx["foot_bodies"][k]
+                mujoco.mj_jac(rm, rd, self._jac_ref, None, rd.xipos[body], body)
+                cols = rx["v"][3 * k : 3 * k + 3]
+                tau[3 * k : 3 * k + 3] -= self._jac_ref[2, cols] * residual * share[k]
+        return tau
+
+
+class GaitFollowEnv(SRLEnv):
     """Treadmill walking (Huo §IV-D, WFL) with the SRL in lower-limb mode following one of the human's legs.
 
     Sagittal model (`srl_gym.models.gait`): the human's upright HAT rides the treadmill harness (walking
@@ -121,7 +223,9 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
 
     The SRL (design l1..l4, Table II motors) follows ``follow`` (default: the leg opposite its mount, a
     two-point pattern) in phase (``gait="two_point"``, Huo's WFL) or half a cycle behind (``"third_leg"``).
-    ``action`` = q2, q3 torques as fractions of the motors' peak torques.
+    ``action`` drives q2, q3 in the ``action_mode`` (`srl_gym.envs.actuation`): torques as fractions of the motors'
+    peak torques (``"torque"``, default), joint set points inside the joint ranges (``"joint_pd"``) or moves of the
+    foot's goal in the pelvis frame's (x, z) (``"ee_delta"``).
 
     ## Observation (float64, 25)
     human leg angles (hip, knee, ankle; right then left) and velocities; pelvis height and vertical velocity;
@@ -129,10 +233,15 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
     SRL foot (x, z) and the followed leg's sole point (x, z) relative to the hip joint [m]; SRL foot contact.
 
     ## Reward
-    ``reward_track`` = -w x |SRL foot - its replay path at the followed leg's estimated phase (+ offset)| / 0.1 m;
-    ``reward_phase`` = w cos(2 pi phase error); ``reward_contact`` = w when the SRL foot is in contact exactly in
-    the target's stance; ``reward_support`` = w min(SRL vertical GRF / 0.2 body weight, 1) in stance;
-    ``reward_emg`` = -w x mean EMG proxy of soleus and medial gastrocnemius (both legs).
+    ``reward_track`` = -w x |SRL foot - its replay path at the followed leg's estimated phase (+ offset)| /
+    ``track_scale``; ``reward_phase`` = w cos(2 pi phase error); ``reward_contact`` = w when the SRL foot is in
+    contact exactly in the target's stance; ``reward_support`` = w min(SRL vertical GRF / (``support_bw`` x body
+    weight), 1) in stance; ``reward_emg`` = -w x mean EMG proxy of soleus and medial gastrocnemius (both legs).
+
+    ## Starting state
+    A uniform random phase of the right leg's gait clock (``reset(options={"phase": p})`` sets it), the legs on the
+    reference there + N(0, 0.5 deg), the pelvis 3 mm above its reference height, moving with the belt; the SRL on its
+    replay trajectory at the target phase.
 
     ## Episode end
     Truncation at the registered limit (1000 steps = 10 s, about 7 strides); termination on a fall or if the
@@ -143,27 +252,73 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
     samples), ``phase`` (followed leg,
     estimated), ``phase_error``, ``stance_overlap`` (fraction of steps whose SRL contact matches the followed
     foot's contact, shifted by the offset), ``fallen``, ``is_success`` (not fallen and overlap >= 0.8; without
-    the SRL: not fallen), ``tau_h`` (six leg torques), ``tau_r``.
+    the SRL: not fallen), ``tau_h`` (six leg torques), ``tau_r``, ``tau_unassisted`` (the six leg torques the same
+    human needs without the SRL: inverse dynamics of the human-only model along the actual motion, the vertical
+    support the model's root then lacks carried by the stance feet in proportion to their ground reactions;
+    activations in ``episode_metrics`` or, with ``unassisted_emg="step"``, ``emg_unassisted``).
+
+    ## Arguments
+    | argument | default | meaning |
+    |---|---|---|
+    | ``design``, ``human``, ``strength`` | optimum, healthy male, config | as SitToStand-v0 |
+    | ``follow`` | the leg opposite the mount | ``"right"`` or ``"left"`` |
+    | ``gait`` | ``"two_point"`` | ``"two_point"`` (in phase) or ``"third_leg"`` (half a cycle behind) |
+    | ``speed_kmh``, ``stride_time`` | 2.0, config | belt speed [km/h], stride time [s] |
+    | ``track_weight``, ``phase_weight``, ``contact_weight``, ``support_weight``, ``emg_weight`` | 1, .5, .5, .5, 1 | reward weights |
+    | ``track_scale`` | 0.1 | tracking error normaliser [m] |
+    | ``support_bw`` | 0.2 | SRL load (fraction of body weight) for the full support reward |
+    | ``human_bandwidth_hz`` | 3 | the human's tracking bandwidth |
+    | ``frame_skip`` | 5 | physics steps (2 ms) per env step |
+    | ``action_mode`` | ``"torque"`` | ``"torque"``, ``"joint_pd"``, ``"ee_delta"`` |
+    | ``pd_bandwidth_hz``, ``pd_damping_ratio``, ``ee_step`` | 4, 1, 0.02 | position modes |
+    | ``robot`` | ``"srl_huo2025"`` | SRL structure config |
+    | ``with_srl`` | True | False: the same human without the SRL |
+    | ``unassisted_emg`` | ``"episode"`` | ``"episode"`` or ``"step"`` |
+    | ``render_mode``, ``width``, ``height``, ``camera_name`` | None, 480, 360, ``"side"`` | rendering |
+
+    ## Version history
+    - v0: initial version; the env-layer release changed ``info["emg_unassisted"]`` to inverse dynamics of the human
+      alone (it was the built-in controller run on a human-only model) and kept the trajectories.
     """
 
-    metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 100}
+
+    metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 100}
     env_id = "srl_gym/GaitFollow-v0"
     TAU_H_LABELS = tuple(f"{j.split('_')[0]} {s}" for s in ("right", "left") for j in LEG_DOFS)
     NO_DEVICE_KWARGS = {"with_srl": False}
+    RESET_OPTIONS = ("phase",)
     SUCCESS_OVERLAP = 0.8
 
     def __init__(self, design: SRLDesign | str | np.ndarray | list | None = None, human: str | None = None,
                  strength: float | None = None, follow: str | None = None, gait: str = "two_point",
                  speed_kmh: float | None = None, stride_time: float | None = None, track_weight: float = 1.0,
                  phase_weight: float = 0.5, contact_weight: float = 0.5, support_weight: float = 0.5,
-                 emg_weight: float = 1.0, human_bandwidth_hz: float = 3.0, frame_skip: int = 5,
-                 render_mode: str | None = None, width: int = 480, height: int = 360, robot: str = "srl_huo2025",
-                 with_srl: bool = True):
-        check_env_options(self, render_mode, frame_skip, strength)
+                 emg_weight: float = 1.0, track_scale: float = 0.1, support_bw: float = 0.2,
+                 human_bandwidth_hz: float = 3.0, frame_skip: int = 5, render_mode: str | None = None,
+                 width: int = 480, height: int = 360, camera_name: str = "side", robot: str = "srl_huo2025",
+                 with_srl: bool = True, action_mode: str = "torque", pd_bandwidth_hz: float = 4.0,
+                 pd_damping_ratio: float = 1.0, ee_step: float = 0.02, unassisted_emg: str = "episode"):
+        eid = self.env_id
+        self._check_common(render_mode=render_mode, frame_skip=frame_skip, width=width, height=height,
+                           camera_name=camera_name, action_mode=action_mode, unassisted_emg=unassisted_emg,
+                           strength=strength)
         if gait not in GAITS:
-            raise ValueError(f"{self.env_id}: gait must be one of {list(GAITS)}, got {gait!r}")
+            raise ValueError(f"{eid}: gait must be one of {list(GAITS)}, got {gait!r}")
         if follow is not None and follow not in SIDES:
-            raise ValueError(f"{self.env_id}: follow must be one of {list(SIDES)} or None, got {follow!r}")
+            raise ValueError(f"{eid}: follow must be one of {list(SIDES)} or None, got {follow!r}")
+        if speed_kmh is not None:
+            check_number(eid, "speed_kmh", speed_kmh, 0.0, 10.0, low_open=True)
+        if stride_time is not None:
+            check_number(eid, "stride_time", stride_time, 0.3, 5.0)
+        self.w = {k: check_number(eid, f"{k}_weight", v, 0.0, 1e6)
+                  for k, v in (("track", track_weight), ("phase", phase_weight), ("contact", contact_weight),
+                               ("support", support_weight), ("emg", emg_weight))}
+        self.track_scale = check_number(eid, "track_scale", track_scale, 0.0, 10.0, low_open=True)
+        self.support_bw = check_number(eid, "support_bw", support_bw, 0.0, 5.0, low_open=True)
+        self.w_h = 2 * np.pi * check_number(eid, "human_bandwidth_hz", human_bandwidth_hz, 0.0, 50.0, low_open=True)
+        pd = (check_number(eid, "pd_bandwidth_hz", pd_bandwidth_hz, 0.0, 50.0, low_open=True),
+              check_number(eid, "pd_damping_ratio", pd_damping_ratio, 0.0, 10.0, low_open=True),
+              check_number(eid, "ee_step", ee_step, 0.0, 0.5, low_open=True))
         self.design = SRLDesign.coerce(design)
         overrides = {} if strength is None else {"strength_impaired": float(strength)}
         self.human = make_human(human, **overrides)
@@ -172,68 +327,42 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
         mount = self.human.config.impaired_side
         self.follow = follow or ("left" if mount == "right" else "right")
         self.gait, self.offset = gait, GAITS[gait]
-        self.frame_skip = int(frame_skip)
-        self.w = {"track": track_weight, "phase": phase_weight, "contact": contact_weight, "support": support_weight,
-                  "emg": emg_weight}
-        self.render_mode, self.width, self.height = render_mode, width, height
-        self._renderer = None
         self.leg = GaitLeg.of(self.human)
         self.ref = gait_reference(self.leg, speed_kmh=speed_kmh, stride_time=stride_time)
-        self.model = build_gait_scene(self.human, self.design if self.with_srl else None, self.structure)
-        self.data = mujoco.MjData(self.model)
-        self.ref_model = build_gait_scene(self.human, None, self.structure)
-        self.ref_data = mujoco.MjData(self.ref_model)
-        self._idx = self._indices(self.model, self.with_srl)
-        self._ridx = self._indices(self.ref_model, False)
+        model = build_gait_scene(self.human, self.design if self.with_srl else None, self.structure)
+        ref_model = build_gait_scene(self.human, None, self.structure)
+        self.physics = GaitPhysics(model, ref_model, self.with_srl, self.leg)
+        p = self.physics
         self._limits = np.array([[-self.human.joints[n.split("/")[1]].torque_limits[0],
                                   self.human.joints[n.split("/")[1]].torque_limits[1]] for n in HUMAN_JOINTS])
-        self.emg = EMGProxy(self.human)
-        self._emg_ref = EMGProxy(self.human)
-        self._emg_idx = np.array([self.emg.joint_names.index(n.split("/")[1]) for n in HUMAN_JOINTS])
-        self._muscle_names = tuple(mu + SIDE_SUFFIX[s] for mu in MUSCLES for s in SIDES)
-        self._muscles = np.array([self.emg.index(n) for n in self._muscle_names])
-        self.w_h = 2 * np.pi * float(human_bandwidth_hz)
+        self.emg = EMGPair(self.human, tuple(n.split("/")[1] for n in HUMAN_JOINTS),
+                           tuple(mu + SIDE_SUFFIX[s] for mu in MUSCLES for s in SIDES))
         self.w_z = 2 * np.pi * 2.0
-        self._mass, self._ref_mass = float(sum(self.model.body_mass)), float(sum(self.ref_model.body_mass))
-        self.body_weight = self._mass * 9.81
-        self.human_weight = self._ref_mass * 9.81
+        self._mass, self._ref_mass = p.mass, float(ref_model.body_mass.sum())
+        self.body_weight = p.weight
+        self.human_weight = self._ref_mass * p.gravity
         self._fall_z = float(self.ref.pelvis_z(np.linspace(0, 1, 200)).min()) - FALL_DROP
         fi = SIDES.index(self.follow)
         self._follow_cols = np.arange(3 * fi, 3 * fi + 3)
         self.phase_estimator = PhaseEstimator(self.ref.joints[0], self.ref.joints[1], self.ref.stride_time)
         if self.with_srl:
             self._build_replay()
-        self._fullM = np.zeros((self.model.nv, self.model.nv))
-        self._fullM_ref = np.zeros((self.ref_model.nv, self.ref_model.nv))
-        self._jac = np.zeros((3, self.model.nv))
-        self._jac_ref = np.zeros((3, self.ref_model.nv))
-        self._f6 = np.zeros(6)
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(25,), dtype=np.float64)
-        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
+            foot = LowerLimbFoot(self.design, self.structure, self.human, p.srl) if action_mode == "ee_delta" else None
+            self.actuation = SRLActuation(model, p.data, p.srl, action_mode, end_effector=foot, bandwidth_hz=pd[0],
+                                          damping_ratio=pd[1], ee_step=pd[2])
+        else:
+            self.actuation = None
+        self._setup(25, 2)
 
-    # ---------------------------------------------------------------------------- model bookkeeping
-    @staticmethod
-    def _indices(m, with_srl: bool) -> dict:
-        ix = {"q": np.array([m.joint(n).qposadr[0] for n in HUMAN_JOINTS]),
-              "v": np.array([m.joint(n).dofadr[0] for n in HUMAN_JOINTS]),
-              "a": np.array([m.actuator(n + "_motor").id for n in HUMAN_JOINTS]),
-              "tx": m.joint("human/tx").qposadr[0], "tz": m.joint("human/tz").qposadr[0],
-              "vx": m.joint("human/tx").dofadr[0], "vz": m.joint("human/tz").dofadr[0],
-              "tread": m.actuator("human/treadmill").id, "hip": m.site("human/hip").id,
-              "feet": [m.geom(f"human/foot{SIDE_SUFFIX[s]}_geom").id for s in SIDES],
-              "foot_bodies": [m.body(f"human/foot{SIDE_SUFFIX[s]}").id for s in SIDES],
-              "floor": m.geom("floor").id}
-        if with_srl:
-            ix.update(sq=np.array([m.joint(n).qposadr[0] for n in SRL_JOINTS]),
-                      sv=np.array([m.joint(n).dofadr[0] for n in SRL_JOINTS]),
-                      sa=np.array([m.actuator(n + "_motor").id for n in SRL_JOINTS]),
-                      sfoot=m.geom("srl/foot_geom").id, ssite=m.site("srl/foot").id)
-        return ix
+    # ---------------------------------------------------------------------------- accessors
+    def strength_limits(self) -> np.ndarray:
+        """(6, 2) lower, upper torque of the six leg joints (right hip, knee, ankle, then left) [N m]."""
+        return self._limits.copy()
 
     @property
-    def dt(self) -> float:
-        return self.model.opt.timestep * self.frame_skip
+    def contacts(self) -> dict:
+        """Vertical GRF and CoP of each human foot and the SRL foot's vertical GRF at the current step."""
+        return self._contact_state
 
     def _build_replay(self, n: int = 240) -> None:
         """The gait-replay trajectory (Huo's offline reference): the followed foot's path relative to the hip - x
@@ -295,7 +424,8 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
         """The followed leg's phase from its hip angle's phase portrait (what an SRL's sensors could give)."""
         if self._phase_cache[0] != self.k:  # one estimate per step (observation, reward and agents share it)
             c = self._follow_cols[:2]
-            p = self.phase_estimator(self.data.qpos[self._idx["q"][c]], self.data.qvel[self._idx["v"][c]])
+            h = self.physics.human
+            p = self.phase_estimator(self.data.qpos[h.qadr[c]], self.data.qvel[h.vadr[c]])
             self._phase_cache = (self.k, p)
         return self._phase_cache[1]
 
@@ -306,44 +436,22 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
         """The SRL's own phase: the nearest point of its replay trajectory in (q2, q3) (NaN without the SRL)."""
         if not self.with_srl:
             return float("nan")
-        q = self.data.qpos[self._idx["sq"]]
+        q = self.physics.srl.q
         grid = self._replay_grid
         return float(self._replay_p[np.argmin(((grid - q) ** 2).sum(1))])
 
-    def _hip_xz(self, m, d, ix) -> np.ndarray:
-        return d.site_xpos[ix["hip"]][[0, 2]]
-
-    def _contacts(self, m, d, ix) -> dict:
-        """Vertical contact force and centre of pressure of each human foot and of the SRL foot."""
-        feet = {g: i for i, g in enumerate(ix["feet"])}
-        force = np.zeros(2)
-        moment = np.zeros((2, 2))
-        srl = 0.0
-        for i in range(d.ncon):
-            c = d.contact[i]
-            g = c.geom1 if c.geom2 == ix["floor"] else (c.geom2 if c.geom1 == ix["floor"] else -1)
-            if g < 0:
-                continue
-            mujoco.mj_contactForce(m, d, i, self._f6)
-            fz = abs(float(self._f6[0] * c.frame[2]))
-            if g in feet:
-                k = feet[g]
-                force[k] += fz
-                moment[k] += fz * c.pos[:2]
-            elif ix.get("sfoot") == g:
-                srl += fz
-        cop = np.where(force[:, None] > 0, moment / np.maximum(force[:, None], 1e-12), np.nan)
-        return {"force": force, "cop": cop, "srl": srl}
-
     # ---------------------------------------------------------------------------- the scripted human
-    def _human_torque(self, m, d, ix, fullM, jac, contacts: dict, srl_force: float, mass: float,
-                      lag_s: float = 0.0, ref_offset: np.ndarray | None = None) -> np.ndarray:
+    def _human_torque(self, contacts: dict, srl_force: float, mass: float, lag_s: float = 0.0,
+                      ref_offset: np.ndarray | None = None) -> np.ndarray:
         """Leg torques of the scripted human (right hip, knee, ankle, left ...), before the strength limits:
         computed-torque PD tracking tau = M (qdd_ref + w^2 e + 2 w de) + bias, plus the stance legs' body-weight
         support -J^T (0, 0, F_i): F = m (g + zdd_ref + w_z^2 e_z + 2 w_z de_z) - (what the SRL foot carries),
         shared by the legs in contact in proportion to their phase's load share (`stance_load`). ``lag_s`` tracks
         the reference that many seconds late and ``ref_offset`` (6,) [rad] shifts its angles (the delayed and noisy
-        scripted humans of `agents.human`)."""
+        scripted humans of `srl_gym.multiagent.humans`)."""
+        p = self.physics
+        m, d, ix, jac = p.model, p.data, p.ix, p._jac
+        g = p.gravity
         shift = lag_s / self.ref.stride_time
         pr, pl = self.clock_phase("right") - shift, self.clock_phase("left") - shift
         q_ref, qd_ref, qdd_ref = (x.ravel() for x in self.ref.state(np.array([pr, pl])))
@@ -351,14 +459,13 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
             q_ref = q_ref + ref_offset
         v = ix["v"]
         e, ed = q_ref - d.qpos[ix["q"]], qd_ref - d.qvel[v]
-        mujoco.mj_fullM(m, d, fullM)
-        M = fullM[np.ix_(v, v)]
+        M = p.human_inertia()
         tau = M @ (qdd_ref + self.w_h**2 * e + 2.0 * self.w_h * ed) + d.qfrc_bias[v] - d.qfrc_passive[v]
         z, zd = d.qpos[ix["tz"]], d.qvel[ix["vz"]]
         ez = self.ref.pelvis_z(pr) - z
         ezd = self.ref.pelvis_z(pr, 1) - zd
-        F = mass * (9.81 + self.ref.pelvis_z(pr, 2) + self.w_z**2 * ez + 2.0 * self.w_z * ezd) - srl_force
-        on_belt = contacts["force"] > CONTACT_BW * mass * 9.81
+        F = mass * (g + self.ref.pelvis_z(pr, 2) + self.w_z**2 * ez + 2.0 * self.w_z * ezd) - srl_force
+        on_belt = contacts["force"] > CONTACT_BW * mass * g
         share = stance_load([pr, pl], self.ref.contact_on, self.ref.contact_off) * on_belt
         if F > 0 and share.sum() > 0:
             share = share / share.sum()
@@ -385,32 +492,25 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
         """The built-in human's six leg torques at the current state, clipped to its strength (for scripted humans
         that drive ``step(..., human_torque=...)``)."""
         c = self._contact_state
-        tau = self._human_torque(self.model, self.data, self._idx, self._fullM, self._jac, c, c["srl"],
-                                 self._mass, lag_s, ref_offset)
+        tau = self._human_torque(c, c["srl"], self._mass, lag_s, ref_offset)
         return np.clip(tau, self._limits[:, 0], self._limits[:, 1])
 
-    def _activations(self, proxy: EMGProxy, tau: np.ndarray) -> np.ndarray:
-        full = np.zeros(len(proxy.joint_names))
-        full[self._emg_idx] = tau
-        return proxy.activations(full)[self._muscles]
-
     # ---------------------------------------------------------------------------- gym API
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
-        options = options or {}
-        m, d = self.model, self.data
+    def _reset_task(self, options: dict) -> dict:
+        p = self.physics
+        m, d = p.model, p.data
         mujoco.mj_resetData(m, d)
         p0 = options.get("phase")
-        if p0 is not None and not (np.isfinite(p0) and 0.0 <= p0 < 1.0):
+        if p0 is not None and not (isinstance(p0, (int, float)) and np.isfinite(p0) and 0.0 <= p0 < 1.0):
             raise ValueError(f"{self.env_id}: options['phase'] must be in [0, 1), got {p0!r}")
         self._p0 = float(self.np_random.uniform(0.0, 1.0) if p0 is None else p0)
         self.k = 0
         self._phase_cache = (-1, 0.0)
-        ix = self._idx
+        ix = p.ix
         pr, pl = self.clock_phase("right"), self.clock_phase("left")
         noise = self.np_random.normal(0.0, np.deg2rad(0.5), 6)
-        d.qpos[ix["q"]] = np.concatenate([self.ref.q(pr), self.ref.q(pl)]) + noise
-        d.qvel[ix["v"]] = np.concatenate([self.ref.qd(pr), self.ref.qd(pl)])
+        d.qpos[p.human.qadr] = np.concatenate([self.ref.q(pr), self.ref.q(pl)]) + noise
+        d.qvel[p.human.vadr] = np.concatenate([self.ref.qd(pr), self.ref.qd(pl)])
         d.qpos[ix["tz"]] = self.ref.pelvis_z(pr) + 0.003
         d.qvel[ix["vz"]] = self.ref.pelvis_z(pr, 1)
         d.qvel[ix["vx"]] = self.ref.speed
@@ -418,40 +518,45 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
         if self.with_srl:
             ps = np.mod((pl if self.follow == "left" else pr) + self.offset, 1.0)
             q, qd = self.replay_q(ps)
-            d.qpos[ix["sq"]], d.qvel[ix["sv"]] = q, qd
+            d.qpos[p.srl.qadr], d.qvel[p.srl.vadr] = q, qd
         mujoco.mj_forward(m, d)
+        if self.actuation is not None:
+            self.actuation.reset()
         self.grf_peak = np.zeros(2)
         self._grf_f = np.zeros(2)
         self._cop = CoPStats()
         self._overlap_n = self._overlap_hits = 0
         self.fallen = False
-        self.emg._lam[:] = 0.0
-        self._emg_ref._lam[:] = 0.0
-        self._contact_state = self._contacts(m, d, ix)
-        return self._obs(), {"phase": self._p0, "stride_time": self.ref.stride_time, "speed": self.ref.speed}
+        self._contact_state = p.contacts()
+        return {"phase": self._p0, "stride_time": self.ref.stride_time, "speed": self.ref.speed}
 
-    def _obs(self) -> np.ndarray:
-        d, ix = self.data, self._idx
-        hip = self._hip_xz(self.model, d, ix)
+    def _get_obs(self) -> np.ndarray:
+        p = self.physics
+        d, ix = p.data, p.ix
+        hip = p.hip_xz()
         ph = self.estimated_phase()
-        fq = d.qpos[ix["q"][self._follow_cols]]
+        fq = d.qpos[p.human.qadr[self._follow_cols]]
         sole = self.leg.points(*fq)["ankle"] + np.array([0.0, -self.leg.ankle_height])
         if self.with_srl:
-            srl = np.concatenate([d.qpos[ix["sq"]], d.qvel[ix["sv"]]])
+            srl = np.concatenate([d.qpos[p.srl.qadr], d.qvel[p.srl.vadr]])
             foot = d.site_xpos[ix["ssite"]][[0, 2]] - hip
             contact = float(self._contact_state["srl"] > CONTACT_BW * self.body_weight)
         else:
             srl, foot, contact = np.zeros(4), np.zeros(2), 0.0
-        return np.concatenate([d.qpos[ix["q"]], d.qvel[ix["v"]], [d.qpos[ix["tz"]], d.qvel[ix["vz"]]], srl,
+        return np.concatenate([d.qpos[p.human.qadr], d.qvel[p.human.vadr], [d.qpos[ix["tz"]], d.qvel[ix["vz"]]], srl,
                                [np.sin(2 * np.pi * ph), np.cos(2 * np.pi * ph)], foot, sole, [contact]]
                               ).astype(np.float64)
 
-    def step(self, action, human_torque: np.ndarray | None = None):
-        """Gymnasium step. ``human_torque`` (six leg torques [N m], right hip, knee, ankle, then left) replaces the
-        built-in human for this step, clipped to its strength as the built-in one is (the human agent of
-        `srl_gym.multiagent` drives the same env this way); the unassisted reference stays the built-in human."""
-        a = checked_action(self.env_id, self.action_space, action)
-        m, d, ix = self.model, self.data, self._idx
+    def srl_foot_relative(self) -> np.ndarray:
+        """SRL foot (x, z) relative to the hip joint [m]."""
+        return self.physics.data.site_xpos[self.physics.ix["ssite"]][[0, 2]] - self.physics.hip_xz()
+
+    def _control(self, a: np.ndarray, human_torque: np.ndarray | None = None) -> None:
+        """``human_torque`` (six leg torques [N m], right hip, knee, ankle, then left) replaces the built-in human for
+        this step, clipped to its strength as the built-in one is (the human agent of `srl_gym.multiagent` drives the
+        same env this way)."""
+        p = self.physics
+        d, ix = p.data, p.ix
         if human_torque is None:
             tau = self.human_tracking_torque()
         else:
@@ -459,76 +564,92 @@ class GaitFollowEnv(OffscreenRenderMixin, gym.Env):
             if tau.shape != (6,) or not np.isfinite(tau).all():
                 raise ValueError(f"{self.env_id}: human_torque must be 6 finite leg torques, got {tau.tolist()}")
             tau = np.clip(tau, self._limits[:, 0], self._limits[:, 1])
-        d.ctrl[ix["a"]] = tau
+        self._tau = tau
+        d.ctrl[p.human.act] = tau
         d.ctrl[ix["tread"]] = self.ref.speed
         if self.with_srl:
-            d.ctrl[ix["sa"]] = np.clip(a, -1, 1) * m.actuator_ctrlrange[ix["sa"], 1]
-        # the same human without the SRL, at the same state: its torque is the unassisted reference
-        rm, rd, rx = self.ref_model, self.ref_data, self._ridx
-        rd.qpos[rx["q"]], rd.qvel[rx["v"]] = d.qpos[ix["q"]], d.qvel[ix["v"]]
-        rd.qpos[[rx["tx"], rx["tz"]]] = d.qpos[[ix["tx"], ix["tz"]]]
-        rd.qvel[[rx["vx"], rx["vz"]]] = d.qvel[[ix["vx"], ix["vz"]]]
-        mujoco.mj_forward(rm, rd)
-        tau_u = self._human_torque(rm, rd, rx, self._fullM_ref, self._jac_ref, self._contacts(rm, rd, rx), 0.0,
-                                   self._ref_mass)
-        tau_u = np.clip(tau_u, self._limits[:, 0], self._limits[:, 1])
-        mujoco.mj_step(m, d, nstep=self.frame_skip)
+            self.actuation.apply(a)
+
+    def _after_step(self) -> None:
+        p = self.physics
         self.k += 1
-        if physics_diverged(d):
-            return (np.nan_to_num(self._obs()), float(DIVERGENCE_REWARD), True, False,
-                    {"physics_diverged": True, "reward_diverged": DIVERGENCE_REWARD})
-        c = self._contact_state = self._contacts(m, d, ix)
-        act = self._activations(self.emg, tau)
-        act_u = self._activations(self._emg_ref, tau_u)
-        hip = self._hip_xz(m, d, ix)
+        c = self._contact_state = p.contacts()
+        hip = p.hip_xz()
         total = float(c["force"].sum())
         # peaks of the 50 ms low-passed force (a force plate's filtered signal; contact impulses do not count)
         a_f = self.dt / (GRF_FILTER_S + self.dt)
         self._grf_f = self._grf_f + a_f * (c["force"] - self._grf_f)
         self.grf_peak = np.maximum(self.grf_peak, self._grf_f)
-        cop = None
+        self._cop_now = None
         if total > COP_MIN_BW * self.human_weight:
             cop_xy = np.nansum(c["cop"] * c["force"][:, None], axis=0) / total
-            cop = (float(cop_xy[0] - hip[0]), float(cop_xy[1]))
+            self._cop_now = (float(cop_xy[0] - hip[0]), float(cop_xy[1]))
             if self.k * self.dt >= COP_SKIP_S:
-                self._cop.add(cop[0], cop[1])
-        self.fallen = bool(d.qpos[ix["tz"]] < self._fall_z)
+                self._cop.add(*self._cop_now)
+        self.fallen = bool(p.data.qpos[p.ix["tz"]] < self._fall_z)
+
+    def _get_rew(self, a: np.ndarray) -> tuple[float, dict[str, float]]:
+        c = self._contact_state
+        self._act = act = self.emg.activations(self._tau)
         ph = self.estimated_phase()
         tp = float(np.mod(ph + self.offset, 1.0))
         fi = SIDES.index(self.follow)
         follow_contact = bool(c["force"][fi] > CONTACT_BW * self.human_weight)
+        s = {"phase": ph, "target_phase": tp, "follow_contact": follow_contact}
         if self.with_srl:
             srl_contact = bool(c["srl"] > CONTACT_BW * self.body_weight)
             target_stance = follow_contact if self.offset == 0.0 else bool(self.ref.in_stance(tp))
             self._overlap_n += 1
             self._overlap_hits += int(srl_contact == target_stance)
-            foot = d.site_xpos[ix["ssite"]][[0, 2]] - hip
-            track_err = float(np.linalg.norm(foot - self.replay_foot(tp)))
+            track_err = float(np.linalg.norm(self.srl_foot_relative() - self.replay_foot(tp)))
             phase_err = float(wrap_phase(self.srl_phase() - tp))
             overlap = self._overlap_hits / self._overlap_n
-            terms = {"reward_track": -self.w["track"] * track_err / 0.1,
+            terms = {"reward_track": -self.w["track"] * track_err / self.track_scale,
                      "reward_phase": self.w["phase"] * float(np.cos(2 * np.pi * phase_err)),
                      "reward_contact": self.w["contact"] * float(srl_contact == target_stance),
                      "reward_support": self.w["support"] * float(target_stance)
-                     * min(c["srl"] / (0.2 * self.body_weight), 1.0)}
+                     * min(c["srl"] / (self.support_bw * self.body_weight), 1.0)}
             success = (not self.fallen) and overlap >= self.SUCCESS_OVERLAP
-            tau_r = d.actuator_force[ix["sa"]].copy()
         else:
             srl_contact, target_stance, track_err, phase_err, overlap = False, False, None, None, None
             terms = {}
             success = not self.fallen
-            tau_r = np.zeros(2)
+        s.update(srl_contact=srl_contact, target_stance=target_stance, track_error=track_err, phase_error=phase_err,
+                 stance_overlap=overlap, is_success=bool(success))
+        self._step_state = s
         terms["reward_emg"] = -self.w["emg"] * float(act.mean())
-        reward = sum_terms(terms)
-        names = self._muscle_names
-        info = {**terms, "physics_diverged": False, "emg": dict(zip(names, map(float, act))),
-                "emg_unassisted": dict(zip(names, map(float, act_u))),
-                "grf": {"right": float(c["force"][0]), "left": float(c["force"][1])},
+        return sum_terms(terms), terms
+
+    def _get_info(self) -> dict:
+        c, s = self._contact_state, self._step_state
+        return {"grf": {"right": float(c["force"][0]), "left": float(c["force"][1])},
                 "grf_peak": {"right": float(self.grf_peak[0]), "left": float(self.grf_peak[1])},
-                "srl_grf": float(c["srl"]), "cop": cop,
+                "srl_grf": float(c["srl"]), "cop": self._cop_now,
                 "cop_metrics": self._cop.sway() if self._cop.n >= 3 else None,
-                "phase": ph, "target_phase": tp, "phase_error": phase_err, "track_error": track_err,
-                "srl_contact": srl_contact, "target_stance": target_stance, "follow_contact": follow_contact,
-                "stance_overlap": overlap, "fallen": self.fallen, "is_success": bool(success),
-                "tau_h": tau.copy(), "tau_r": tau_r}
-        return self._obs(), float(reward), self.fallen, False, info
+                "phase": s["phase"], "target_phase": s["target_phase"], "phase_error": s["phase_error"],
+                "track_error": s["track_error"], "srl_contact": s["srl_contact"], "target_stance": s["target_stance"],
+                "follow_contact": s["follow_contact"], "stance_overlap": s["stance_overlap"], "fallen": self.fallen,
+                "is_success": s["is_success"], "tau_h": self._tau.copy(),
+                "tau_r": self.physics.srl.torque if self.with_srl else np.zeros(2)}
+
+    def _emg_info(self) -> dict:
+        tau_u = np.clip(self.physics.unassisted_torque(), self._limits[:, 0], self._limits[:, 1])
+        out = {"emg": self.emg.as_dict(self._act), "tau_unassisted": tau_u}
+        if self.unassisted_emg == "step":
+            out["emg_unassisted"] = self.emg.as_dict(self.emg.unassisted_activations(tau_u))
+        return out
+
+    def _terminated(self) -> bool:
+        return self.fallen
+
+    def step(self, action, human_torque: np.ndarray | None = None):
+        """Gymnasium step; ``human_torque`` as in ``_control``."""
+        return super().step(action, human_torque=human_torque)
+
+    def episode_metrics(self, infos: list[dict]) -> dict:
+        out = super().episode_metrics(infos)
+        last = infos[-1] if infos else {}
+        for k in ("grf_peak", "cop_metrics", "stance_overlap"):
+            if last.get(k) is not None:
+                out[k] = last[k]
+        return out

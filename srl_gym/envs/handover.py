@@ -4,14 +4,15 @@ grasp protocol ends with the SRL handing each object to the subject).
 `srl_gym.envs.grasp_reach.GraspReachEnv` with the ``handover`` scene (the same table, objects and SRL; the human's
 right hand has a grip, `srl_gym.models.scene._add_hand_grip`). It is the physics of the ``handover`` task of
 `srl_gym.multiagent.human_srl_v0`, where the human is an agent; it is not registered as a Gymnasium id of its own
-(the single-agent view is ``srl_gym/HumanSRL-Handover-v0``).
+(the single-agent view is ``srl_gym/HumanSRL-Handover-v0``). The human's grip and torques can be driven from
+outside (``step(..., human_torque=, human_grip=)``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from srl_gym.envs.base import sum_terms
+from srl_gym.envs.base import check_number, sum_terms
 from srl_gym.envs.grasp_reach import GraspReachEnv
 from srl_gym.models.scene import TABLE_TOP_FRACTION
 
@@ -56,7 +57,8 @@ class HandoverEnv(GraspReachEnv):
 
     def __init__(self, receive_posture: tuple[float, float] = (0.4, 1.1), raise_time: float = 1.0,
                  sway_deg: float = 4.0, sway_period: float = 4.0, hold_time: float = 0.5, carry_weight: float = 2.0,
-                 handover_weight: float = 3.0, release_weight: float = 5.0, placement: str = "table_far", **kwargs):
+                 handover_weight: float = 3.0, release_weight: float = 5.0, placement: str = "table_far",
+                 carry_scale: float = 0.2, **kwargs):
         sf, ef = receive_posture
         if not (0.0 <= sf <= 1.2 and 0.3 <= ef <= 1.8):
             raise ValueError(f"{self.env_id}: receive_posture (shoulder flexion, elbow flexion) must lie in "
@@ -68,22 +70,27 @@ class HandoverEnv(GraspReachEnv):
                              f"got {sway_deg!r}, {sway_period!r}")
         self.receive_posture = (float(sf), float(ef))
         self.raise_time, self.sway, self.sway_period = float(raise_time), np.deg2rad(sway_deg), float(sway_period)
-        self.w_handover = {"carry": carry_weight, "handover": handover_weight, "release": release_weight}
+        self.w_handover = {k: check_number(self.env_id, f"{k}_weight", v, 0.0, 1e6)
+                           for k, v in (("carry", carry_weight), ("handover", handover_weight),
+                                        ("release", release_weight))}
+        self.carry_scale = check_number(self.env_id, "carry_scale", carry_scale, 0.0, 10.0, low_open=True)
+        self._grip = 0.0
         super().__init__(placement=placement, hold_time=hold_time, **kwargs)
-        self.observation_space = self._observation_space(32)
+
+    def _obs_size(self) -> int:
+        return 32 + (5 if self.design_in_obs else 0)
 
     # ------------------------------------------------------------------------------ setup
-    def _setup_task(self) -> None:
-        super()._setup_task()
+    def _build(self, design) -> None:
+        super()._build(design)
         m = self.model
         self._hand_geom = m.geom("human/hand_r_geom").id
         self._hand_grip_act = m.actuator("human/hand_grip_r").id
-        self._sf_i = self._human_joints.index("human/shoulder_flex_r")
-        self._ef_i = self._human_joints.index("human/elbow_flex_r")
+        self._sf_i = self.physics.human.names.index("human/shoulder_flex_r")
+        self._ef_i = self.physics.human.names.index("human/elbow_flex_r")
         self._table_top = TABLE_TOP_FRACTION * self.human.height
 
-    def _reset_task(self) -> None:
-        super()._reset_task()
+    def _reset_extra(self) -> None:
         self._grip = 0.0
         self._picked = False  # the SRL has lifted the object off the table (latched)
         self._human_ref = self.hand_reference(0.0)
@@ -100,15 +107,8 @@ class HandoverEnv(GraspReachEnv):
         return ref
 
     # ------------------------------------------------------------------------------ geometry
-    def _in_contact(self, g1: int, g2: int) -> bool:
-        d = self.data
-        if d.ncon == 0:
-            return False
-        pairs = d.contact.geom[: d.ncon]
-        return bool(np.any(((pairs[:, 0] == g1) & (pairs[:, 1] == g2)) | ((pairs[:, 0] == g2) & (pairs[:, 1] == g1))))
-
     def object_touches_hand(self) -> bool:
-        return self._in_contact(self._hand_geom, self._obj_geom[self.target])
+        return self.physics.in_contact(self._hand_geom, self.physics.obj_geom[self.target])
 
     def hand_position(self) -> np.ndarray:
         """Centre of the right hand's geom [m] (world)."""
@@ -126,14 +126,24 @@ class HandoverEnv(GraspReachEnv):
         (the human waits for the handover), else open (0)."""
         return 1.0 if self._picked and self.object_touches_hand() else 0.0
 
+    @property
+    def grip(self) -> float:
+        """The human's grip command of this step (0 open .. 1 closed)."""
+        return float(self._grip)
+
+    @property
+    def time(self) -> float:
+        """Seconds since the episode start."""
+        return float(self._t)
+
     # ------------------------------------------------------------------------------ step parts
     def step(self, action, human_torque: np.ndarray | None = None, human_grip: float | None = None):
-        """As `SRLBaseEnv.step`; ``human_grip`` in [0, 1] replaces the built-in grip rule for this step."""
-        self._grip = self.grip_rule() if human_grip is None else float(np.clip(human_grip, 0.0, 1.0))
-        return super().step(action, human_torque)
+        """As `GraspReachEnv.step`; ``human_grip`` in [0, 1] replaces the built-in grip rule for this step."""
+        return super().step(action, human_torque=human_torque, human_grip=human_grip)
 
-    def _apply_action(self, a: np.ndarray) -> None:
-        super()._apply_action(a)
+    def _control(self, a: np.ndarray, human_torque: np.ndarray | None = None, human_grip: float | None = None) -> None:
+        self._grip = self.grip_rule() if human_grip is None else float(np.clip(human_grip, 0.0, 1.0))
+        super()._control(a, human_torque)
         self.data.ctrl[self._hand_grip_act] = self._grip
         lumbar = self._human_ref[self._lumbar_i]  # GraspReach's optional torso sway
         self._human_ref = self.hand_reference(self._t)
@@ -142,16 +152,16 @@ class HandoverEnv(GraspReachEnv):
     def _get_obs(self) -> np.ndarray:
         base = super()._get_obs()
         design = base[24:]
-        d = self.data
+        d, p = self.data, self.physics
         hand = self.hand_position()
-        extra = [hand - d.site_xpos[self._ee_site], d.xpos[self._obj_body[self.target]] - hand, [self._grip],
+        extra = [hand - d.site_xpos[p.ee_site], d.xpos[p.obj_body[self.target]] - hand, [self._grip],
                  [float(self.object_touches_hand())]]
         return np.concatenate([base[:24], *extra, design]).astype(np.float64)
 
     def _get_rew(self, a: np.ndarray) -> tuple[float, dict[str, float]]:
         d = self.data
-        obj = d.xpos[self._obj_body[self.target]]
-        touch = self._touching()
+        obj = d.xpos[self.physics.obj_body[self.target]]
+        touch = self.touching()
         lifted = bool(obj[2] > self.start_height + 0.5 * self.lift_height)
         in_hand = self.object_in_hand()
         free = in_hand and not touch
@@ -167,21 +177,21 @@ class HandoverEnv(GraspReachEnv):
         d_hand = float(np.linalg.norm(obj - self.hand_position()))
         w, wh = self.w, self.w_handover
         terms = {
-            "reward_reach": before * w["reach"] * (1.0 - float(np.tanh(10.0 * dist))),
+            "reward_reach": before * w["reach"] * (1.0 - float(np.tanh(dist / self.reach_scale))),
             "reward_grasp": before * w["grasp"] * self._pressure * float(touch),
-            "reward_carry": wh["carry"] * (1.0 - float(np.tanh(5.0 * d_hand))) * float(touch and lifted),
+            "reward_carry": wh["carry"] * (1.0 - float(np.tanh(d_hand / self.carry_scale))) * float(touch and lifted),
             "reward_handover": wh["handover"] * float(in_hand),
             "reward_release": wh["release"] * float(free),
-            "reward_ctrl": -w["ctrl"] * float(np.sum(np.square(np.clip(a[:4], -1, 1)))),
+            "reward_ctrl": -w["ctrl"] * float(np.sum(np.square(self.actuation.torque_fraction()))),
         }
         total = sum_terms(terms)
         return total, terms
 
-    def _task_info(self) -> dict:
-        info = super()._task_info()
+    def _get_info(self) -> dict:
+        info = super()._get_info()
         if not info:
             return info
         info.pop("placement", None)
         return {**info, "in_hand": self.object_in_hand(), "hand_grip": float(self._grip),
-                "object_to_hand": float(np.linalg.norm(self.data.xpos[self._obj_body[self.target]]
+                "object_to_hand": float(np.linalg.norm(self.data.xpos[self.physics.obj_body[self.target]]
                                                        - self.hand_position()))}

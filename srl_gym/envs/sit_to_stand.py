@@ -2,24 +2,16 @@
 
 from __future__ import annotations
 
-import gymnasium as gym
 import mujoco
 import numpy as np
-from gymnasium import spaces
 
 from srl_gym.design import SRLDesign
-from srl_gym.emg import EMGProxy
-from srl_gym.envs.base import (
-    DIVERGENCE_REWARD,
-    OffscreenRenderMixin,
-    check_env_options,
-    checked_action,
-    physics_diverged,
-    sum_terms,
-)
-from srl_gym.human import SIDE_SUFFIX, SIDES, make_human
+from srl_gym.envs.actuation import SRLActuation
+from srl_gym.envs.base import EMGPair, SRLEnv, check_number, sum_terms
+from srl_gym.envs.physics import JointGroup, Physics, inverse_dynamics
+from srl_gym.human import SIDE_SUFFIX, SIDES, Human, make_human
 from srl_gym.human_motion import seated_on, split_sides, sts_motion, sts_reference
-from srl_gym.kinematics import srl_lower_ik
+from srl_gym.kinematics import joint_positions, point_jacobian, srl_chain, srl_lower_ik
 from srl_gym.models.sts import THIGH_RADIUS, build_sts_scene, sts_pendulum
 from srl_gym.robot import SRLStructure
 
@@ -33,41 +25,171 @@ GRF_FILTER_S = 0.05  # time constant of the low-pass filter before taking GRF pe
 SEATED_GAIN = 0.1  # knee/ankle PD gains while seated, relative to the rise (legs at rest, not pushing the chair)
 
 
-class SitToStandEnv(OffscreenRenderMixin, gym.Env):
+class LowerLimbFoot:
+    """The lower-limb SRL's foot for ``ee_delta``: (x, z) in the sagittal plane of the pelvis frame and the analytic
+    point Jacobian w.r.t. q2, q3 (`srl_gym.kinematics`, Huo eqs. 5-7; q1, q4 locked)."""
+
+    dims = 2
+
+    def __init__(self, design: SRLDesign, structure: SRLStructure, human: Human, joints: JointGroup):
+        self.chain = srl_chain(design, structure, human, "lower")
+        self.joints = joints
+
+    def position(self) -> np.ndarray:
+        return joint_positions(self.chain, self.joints.q[None])[0, 0, -1][[0, 2]]
+
+    def jacobian(self) -> np.ndarray:
+        return point_jacobian(self.chain, self.joints.q[None])[0, 0][[0, 2]]
+
+
+class SitToStandPhysics(Physics):
+    """The sagittal STS scene (`srl_gym.models.sts`): the lumped human (ankle, knee, hip hinges of both legs) on a
+    chair, the lower-limb SRL (q2, q3; None without the SRL) and its floor pin, and the same scene without the SRL
+    for the unassisted reference."""
+
+    def __init__(self, model: mujoco.MjModel, ref_model: mujoco.MjModel, with_srl: bool):
+        super().__init__(model)
+        m, d = self.model, self.data
+        self.human = JointGroup(m, d, HUMAN_JOINTS)
+        self.srl = JointGroup(m, d, SRL_JOINTS) if with_srl else None
+        self.brace = m.equality("srl/brace").id if with_srl else None
+        self.foot_site = m.site("srl/foot").id if with_srl else None
+        self.hip_site = m.site("human/hip").id
+        self.shin = m.body("human/shin").id
+        self.hat = m.body("human/hat").id
+        self.ref_model = ref_model
+        self.ref_data = mujoco.MjData(ref_model)
+        self.ref_human = JointGroup(ref_model, self.ref_data, HUMAN_JOINTS)
+        self._jac = np.zeros((3, m.nv))
+        self._fullM = np.zeros((m.nv, m.nv))
+        self._hh = np.ix_(self.human.vadr, self.human.vadr)
+
+    def hip_position(self) -> np.ndarray:
+        """The human's hip joint (x, z) [m]."""
+        return self.data.site_xpos[self.hip_site][[0, 2]].copy()
+
+    def com_x(self) -> float:
+        """Whole-body CoM x [m] (the feet are at x = 0)."""
+        return float(self.data.subtree_com[self.shin][0])
+
+    def pelvis_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Position [m] and rotation matrix of the HAT (pelvis) body, world."""
+        return self.data.xpos[self.hat].copy(), self.data.xmat[self.hat].reshape(3, 3).copy()
+
+    def foot_position(self) -> np.ndarray:
+        """The SRL foot's site [m] (world)."""
+        return self.data.site_xpos[self.foot_site].copy()
+
+    def foot_jacobian(self) -> np.ndarray:
+        """d(x, z of the SRL foot) / d(q2, q3), from MuJoCo (2, 2)."""
+        mujoco.mj_jacSite(self.model, self.data, self._jac, None, self.foot_site)
+        return self._jac[[0, 2]][:, self.srl.vadr]
+
+    def pin_foot(self) -> None:
+        """Pin the SRL foot where it is now (activates the brace)."""
+        self.model.eq_data[self.brace, 3:6] = self.data.site_xpos[self.foot_site]
+        self.data.eq_active[self.brace] = 1
+
+    def grf_total(self) -> float:
+        """Vertical ground reaction on the human's feet [N] (world -> shin, after ``mj_rnePostConstraint``)."""
+        mujoco.mj_rnePostConstraint(self.model, self.data)
+        return float(self.data.cfrc_int[self.shin][5])
+
+    def inertia_times(self, acc: np.ndarray) -> np.ndarray:
+        """M_hh @ acc: the human block of the joint-space inertia times a human acceleration."""
+        mujoco.mj_fullM(self.model, self.data, self._fullM)
+        return self._fullM[self._hh] @ acc
+
+    def human_inertia(self) -> np.ndarray:
+        mujoco.mj_fullM(self.model, self.data, self._fullM)
+        return self._fullM[self._hh]
+
+    def unassisted_torque(self) -> np.ndarray:
+        """Inverse dynamics of the human alone (chair, no SRL) along its actual motion: the lumped ankle, knee, hip
+        torques [N m] (the env shares them between the legs)."""
+        h, r = self.human, self.ref_human
+        qfrc = inverse_dynamics(self.ref_model, self.ref_data, r.qadr, r.vadr, h.q, h.qd, self.data.qacc[h.vadr])
+        return qfrc[r.vadr]
+
+
+class SitToStandEnv(SRLEnv):
     """Sit-to-stand (Huo §IV-C-4/§IV-D) with the SRL in lower-limb mode braced on the floor.
 
     Sagittal model (`srl_gym.models.sts`): the human is Huo's triple inverted pendulum (shin, thigh, HAT;
     feet on the floor) on a chair of ``chair_height``; the SRL (design l1..l4, Table II motors) hangs from
     its waist pivot. The human is torque-driven: computed-torque PD tracking of the four-stage STS reference
-    (`srl_gym.human_motion`; ``duration`` s), the lumped joint torque shared equally by the legs and each
-    leg clipped to its MVC x strength (``strength`` = the impaired side's factor), so a weak human really
-    cannot rise. Before seat-off the chair carries the thighs (``_human_torque``).
+    (`srl_gym.human_motion`; ``duration`` s), the lumped joint torque shared by the legs and each leg clipped to
+    its MVC x strength (``strength`` = the impaired side's factor), so a weak human really cannot rise. Before
+    seat-off the chair carries the thighs (``human_tracking_torque``).
 
     The first step *selects the contact* (bracing contact selection): ``action[0]`` in [-1, 1] sets the
     horizontal offset c of the SRL foot from the human's feet in ``contact_range`` (default [-0.5, 0.5] m);
     the leg is placed there by inverse kinematics and its foot pinned to the floor (a base plate; a weld
     would lock the chain, see `srl_gym.models.sts`). An unreachable c leaves the SRL unbraced. Every later
-    step, ``action[1:3]`` are the q2, q3 torques as fractions of the motors' peak torques.
+    step, ``action[1:3]`` drive q2, q3 in the ``action_mode`` (`srl_gym.envs.actuation`): torques as fractions of the
+    motors' peak torques (``"torque"``, default), joint set points in the joint ranges (``"joint_pd"``) or moves of
+    the foot's goal in the pelvis frame's (x, z) (``"ee_delta"``); the motors never exceed their peak torques.
 
     ## Observation (float64, 19)
-    human joint angles (ankle dorsiflexion, knee flexion, hip flexion) and velocities; their reference;
-    SRL q2, q3 and velocities; braced flag; chosen c; time since start / duration; hip (x, z) and the
-    whole-body CoM x relative to the feet [m].
+    | index | observation | unit |
+    |---|---|---|
+    | 0-2 | human ankle dorsiflexion, knee flexion, hip flexion | rad |
+    | 3-5 | their velocities | rad/s |
+    | 6-8 | their reference angles now | rad |
+    | 9-10 | SRL q2, q3 (0 without the SRL) | rad |
+    | 11-12 | their velocities | rad/s |
+    | 13 | 1 once the SRL foot is pinned (braced) | - |
+    | 14 | chosen contact offset c (0 before the choice) | m |
+    | 15 | time / the reference's end time | - |
+    | 16-17 | hip (x, z) | m |
+    | 18 | whole-body CoM x relative to the feet | m |
 
     ## Reward
     ``reward_emg`` = -w_emg x mean EMG proxy of vastus lateralis (both legs); ``reward_power`` = -w_power x
-    sum |tau_SRL qdot_SRL| / 100 W; ``reward_success`` = +w_success while standing (knee < 15 deg, hip < 20 deg
+    sum |tau_SRL qdot_SRL| / ``power_scale``; ``reward_success`` = +w_success while standing (knee < 15 deg, hip < 20 deg
     flexion, CoM over the feet, after the reference has reached full stance).
 
+    ## Starting state
+    Seated on the chair at the reference's first posture + N(0, 0.5 deg) per joint (never into the seat); the SRL at
+    q2 = q3 = 0, unbraced.
+
     ## Episode end
-    Truncation at the registered limit (350 steps = 3.5 s); termination if the physics diverges. ``info``:
-    reward terms, ``emg``/``emg_unassisted`` (vastus lateralis, rectus femoris, gluteus maximus per leg),
-    ``grf`` (vertical ground reaction of the feet, per leg [N]; the sagittal model halves the total), ``grf_peak``
-    per leg so far (of the 50 ms low-passed force), ``contact_c``,
-    ``braced``, ``standing``, ``is_success`` (standing at this step), ``tau_h`` (lumped human torques).
+    Truncation at the registered limit (350 steps = 3.5 s); termination if the physics diverges.
+
+    ## Info
+    Reward terms, ``emg`` (vastus lateralis, rectus femoris, gluteus maximus per leg, with the SRL),
+    ``tau_unassisted`` (each leg's ankle, knee, hip torques the same human needs without the SRL: inverse dynamics of
+    the human-only model along the actual motion, shared between the legs as the human's own torque is; activations
+    in ``episode_metrics`` or, with ``unassisted_emg="step"``, ``emg_unassisted``), ``grf`` (vertical ground reaction
+    of the feet, per leg [N]; the sagittal model halves the total), ``grf_peak`` per leg so far (of the 50 ms
+    low-passed force), ``contact_c``, ``braced``, ``standing``, ``is_success`` (standing at this step), ``tau_h``
+    (lumped human torques), ``tau_r``, ``srl_power``.
+
+    ## Arguments
+    | argument | default | meaning |
+    |---|---|---|
+    | ``design`` | ``None`` (Huo's optimum) | preset, 5-vector or `SRLDesign` |
+    | ``human`` | ``None`` (healthy male) | human config name |
+    | ``strength`` | ``None`` (the config's) | strength factor of the impaired side, (0, 1] |
+    | ``chair_height`` | 0.43 | seat height [m], [0.2, 0.8] |
+    | ``duration`` | 2.5 | reference rise time [s], [0.5, 10] |
+    | ``contact_range`` | (-0.5, 0.5) | range of the contact offset c [m] |
+    | ``emg_weight``, ``power_weight``, ``success_weight`` | 1, 0.1, 1 | reward weights |
+    | ``power_scale`` | 100 | SRL power normaliser [W] |
+    | ``human_bandwidth_hz`` | 3 | the human's tracking bandwidth |
+    | ``frame_skip`` | 5 | physics steps (2 ms) per env step |
+    | ``action_mode`` | ``"torque"`` | ``"torque"``, ``"joint_pd"``, ``"ee_delta"`` |
+    | ``pd_bandwidth_hz``, ``pd_damping_ratio``, ``ee_step`` | 4, 1, 0.02 | position modes (`srl_gym.envs.actuation`) |
+    | ``robot`` | ``"srl_huo2025"`` | SRL structure config |
+    | ``with_srl`` | True | False: the same human without the SRL (actions ignored) |
+    | ``unassisted_emg`` | ``"episode"`` | ``"episode"`` or ``"step"`` (see Info) |
+    | ``render_mode``, ``width``, ``height``, ``camera_name`` | None, 480, 360, ``"side"`` | rendering |
+
+    ## Version history
+    - v0: initial version; the env-layer release kept v0's trajectories in torque mode.
     """
 
-    metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 100}
+    metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 100}
     env_id = "srl_gym/SitToStand-v0"
     TAU_H_LABELS = ("ankle dorsiflexion", "knee flexion", "hip flexion")  # info["tau_h"], both legs [N m]
     NO_DEVICE_KWARGS = {"with_srl": False}  # the comparison of `srl_gym.evaluate`: the same human without the SRL
@@ -75,54 +197,52 @@ class SitToStandEnv(OffscreenRenderMixin, gym.Env):
     def __init__(self, design: SRLDesign | str | np.ndarray | list | None = None, human: str | None = None,
                  strength: float | None = None, chair_height: float = 0.43, duration: float = 2.5,
                  contact_range: tuple[float, float] = (-0.5, 0.5), emg_weight: float = 1.0, power_weight: float = 0.1,
-                 success_weight: float = 1.0, human_bandwidth_hz: float = 3.0, frame_skip: int = 5,
-                 render_mode: str | None = None, width: int = 480, height: int = 360, robot: str = "srl_huo2025",
-                 with_srl: bool = True):
-        check_env_options(self, render_mode, frame_skip, strength)
-        if not (0.5 <= duration <= 10.0):
-            raise ValueError(f"{self.env_id}: duration must be in [0.5, 10] s, got {duration!r}")
-        lo, hi = contact_range
-        if not (-1.0 <= lo < hi <= 1.0):
-            raise ValueError(f"{self.env_id}: contact_range must satisfy -1 <= low < high <= 1 m, "
-                             f"got {contact_range!r}")
+                 success_weight: float = 1.0, power_scale: float = 100.0, human_bandwidth_hz: float = 3.0,
+                 frame_skip: int = 5, render_mode: str | None = None, width: int = 480, height: int = 360,
+                 camera_name: str = "side", robot: str = "srl_huo2025", with_srl: bool = True,
+                 action_mode: str = "torque", pd_bandwidth_hz: float = 4.0, pd_damping_ratio: float = 1.0,
+                 ee_step: float = 0.02, unassisted_emg: str = "episode"):
+        eid = self.env_id
+        self._check_common(render_mode=render_mode, frame_skip=frame_skip, width=width, height=height,
+                           camera_name=camera_name, action_mode=action_mode, unassisted_emg=unassisted_emg,
+                           strength=strength)
+        check_number(eid, "duration", duration, 0.5, 10.0)
+        self.chair_height = check_number(eid, "chair_height", chair_height, 0.2, 0.8)
+        try:
+            lo, hi = (float(v) for v in contact_range)
+        except (TypeError, ValueError):
+            raise ValueError(f"{eid}: contact_range must be two numbers (low, high) [m], got {contact_range!r}") \
+                from None
+        if not (np.isfinite([lo, hi]).all() and -1.0 <= lo < hi <= 1.0):
+            raise ValueError(f"{eid}: contact_range must satisfy -1 <= low < high <= 1 m, got {contact_range!r}")
+        self.w = {k: check_number(eid, f"{k}_weight", v, 0.0, 1e6)
+                  for k, v in (("emg", emg_weight), ("power", power_weight), ("success", success_weight))}
+        self.power_scale = check_number(eid, "power_scale", power_scale, 0.0, 1e6, low_open=True)
+        self.w_h = 2 * np.pi * check_number(eid, "human_bandwidth_hz", human_bandwidth_hz, 0.0, 50.0, low_open=True)
+        pd = (check_number(eid, "pd_bandwidth_hz", pd_bandwidth_hz, 0.0, 50.0, low_open=True),
+              check_number(eid, "pd_damping_ratio", pd_damping_ratio, 0.0, 10.0, low_open=True),
+              check_number(eid, "ee_step", ee_step, 0.0, 0.5, low_open=True))
         self.design = SRLDesign.coerce(design)
         overrides = {} if strength is None else {"strength_impaired": float(strength)}
         self.human = make_human(human, **overrides)
         self.structure = SRLStructure.load(robot)
         self.pend = sts_pendulum(self.human, self.structure)
-        self.chair_height, self.contact_range = float(chair_height), (float(lo), float(hi))
-        self.frame_skip = int(frame_skip)
-        self.w = {"emg": emg_weight, "power": power_weight, "success": success_weight}
-        self.render_mode, self.width, self.height = render_mode, width, height
-        self._renderer = None
+        self.contact_range = (lo, hi)
         self.with_srl = bool(with_srl)
         self.motion = seated_on(sts_motion(), self.pend, self.chair_height, THIGH_RADIUS)
         sh, kn, ln = (a[0] for a in (self.motion.shank, self.motion.knee, self.motion.trunk_lean))
         seat_front = float(self.pend.joints(np.array(sh), np.array(kn), np.array(ln))["hip"][0]) + SEAT_AHEAD_OF_HIP
-        self.model = build_sts_scene(self.human, self.design if self.with_srl else None, self.structure,
-                                     self.chair_height, seat_front)
-        self.data = mujoco.MjData(self.model)
-        self.ref_model = build_sts_scene(self.human, None, self.structure, self.chair_height, seat_front)
-        self.ref_data = mujoco.MjData(self.ref_model)
-        m = self.model
-        self._hq = np.array([m.joint(n).qposadr[0] for n in HUMAN_JOINTS])
-        self._hv = np.array([m.joint(n).dofadr[0] for n in HUMAN_JOINTS])
-        self._ha = np.array([m.actuator(n + "_motor").id for n in HUMAN_JOINTS])
+        model = build_sts_scene(self.human, self.design if self.with_srl else None, self.structure,
+                                self.chair_height, seat_front)
+        ref_model = build_sts_scene(self.human, None, self.structure, self.chair_height, seat_front)
+        self.physics = SitToStandPhysics(model, ref_model, self.with_srl)
+        p = self.physics
         if self.with_srl:
-            self._sq = np.array([m.joint(n).qposadr[0] for n in SRL_JOINTS])
-            self._sv = np.array([m.joint(n).dofadr[0] for n in SRL_JOINTS])
-            self._sa = np.array([m.actuator(n + "_motor").id for n in SRL_JOINTS])
-            self._srl_peak = m.actuator_ctrlrange[self._sa, 1].copy()
-            self._eq = m.equality("srl/brace").id
-            self._foot = m.site("srl/foot").id
+            foot = LowerLimbFoot(self.design, self.structure, self.human, p.srl) if action_mode == "ee_delta" else None
+            self.actuation = SRLActuation(model, p.data, p.srl, action_mode, end_effector=foot, bandwidth_hz=pd[0],
+                                          damping_ratio=pd[1], ee_step=pd[2], ee_leash=0.3)
         else:  # the human alone: actions are accepted and ignored
-            self._sq = self._sv = self._sa = np.zeros(0, dtype=int)
-            self._srl_peak = np.zeros(0)
-        self._hip = m.site("human/hip").id
-        self._shin = m.body("human/shin").id
-        self._hat = m.body("human/hat").id
-        self._rq = np.array([self.ref_model.joint(n).qposadr[0] for n in HUMAN_JOINTS])
-        self._rv = np.array([self.ref_model.joint(n).dofadr[0] for n in HUMAN_JOINTS])
+            self.actuation = None
         # per-leg strength limits (lower, upper) of the three anatomical joints [N m]
         self._limits = {}
         for side in SIDES:
@@ -131,42 +251,50 @@ class SitToStandEnv(OffscreenRenderMixin, gym.Env):
                 tl = self.human.joints[j + SIDE_SUFFIX[side]].torque_limits
                 rows.append([-tl[0], tl[1]])
             self._limits[side] = np.array(rows)
-        self.emg = EMGProxy(self.human)
-        self._emg_ref = EMGProxy(self.human)
-        self._emg_idx = {side: np.array([self.emg.joint_names.index(j + SIDE_SUFFIX[side]) for j in EMG_JOINTS])
-                         for side in SIDES}
-        self._muscle_names = tuple(mu + SIDE_SUFFIX[s] for mu in MUSCLES for s in SIDES)
-        self._muscles = np.array([self.emg.index(n) for n in self._muscle_names])
-        self._vastus = np.array([i for i, n in enumerate(self._muscle_names) if n.startswith("vastus")])
+        joints = tuple(j + SIDE_SUFFIX[s] for s in SIDES for j in EMG_JOINTS)
+        self.emg = EMGPair(self.human, joints, tuple(mu + SIDE_SUFFIX[s] for mu in MUSCLES for s in SIDES))
+        self._vastus = np.array([i for i, n in enumerate(self.emg.muscles) if n.startswith("vastus")])
         self.ref = sts_reference(self.motion, self.dt, duration=duration)
-        self.w_h = 2 * np.pi * float(human_bandwidth_hz)
-        self._fullM = np.zeros((m.nv, m.nv))
         heel = self.human.dims["foot_heel"]
         self.feet = (-heel, self.human.segments["foot_r"].length - heel)
-        self.body_weight = float(sum(self.model.body_mass) * 9.81)
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(19,), dtype=np.float64)
-        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
+        self.body_weight = p.weight
+        self._setup(19, 3)
 
-    @property
-    def dt(self) -> float:
-        return self.model.opt.timestep * self.frame_skip
+    # ---------------------------------------------------------------------------- accessors
+    def strength_limits(self, side: str) -> np.ndarray:
+        """(3, 2) lower, upper torque of ``side``'s ankle, knee, hip [N m] (MVC x strength)."""
+        return self._limits[side].copy()
 
-    # ---------------------------------------------------------------------------- geometry
     def hip_position(self) -> np.ndarray:
-        return self.data.site_xpos[self._hip][[0, 2]].copy()
+        return self.physics.hip_position()
 
     def com_x(self) -> float:
-        return float(self.data.subtree_com[self._shin][0])
+        return self.physics.com_x()
+
+    def reference_at(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Reference angles, velocities and accelerations of the lumped joints at step ``k``."""
+        k = min(k, len(self.ref.q) - 1)
+        return self.ref.q[k], self.ref.qd[k], self.ref.qdd[k]
+
+    @property
+    def time(self) -> float:
+        return self.k * self.dt
+
+    def seated_and_standing_hip_height(self) -> tuple[float, float]:
+        """Hip height [m] at the seated start and in full stance (the reference's ends)."""
+        pend, mo = self.pend, self.motion
+        sh, kn, ln = (np.array(a[0]) for a in (mo.shank, mo.knee, mo.trunk_lean))
+        z0 = float(pend.joints(sh, kn, ln)["hip"][1])
+        z1 = float(pend.joints(np.array(0.0), np.array(0.0), np.array(0.0))["hip"][1])
+        return z0, z1
 
     def contact_ik(self, c: float) -> np.ndarray | None:
         """(q2, q3) putting the SRL foot on the floor at x = c from the current posture (IK in the pelvis (HAT)
         frame), None if no branch reaches it. Changes nothing."""
-        d = self.data
         ee = self.structure.end_effectors[self.structure.mode("lower").end_effector]
         target_w = np.array([c, 0.0, ee.contact_offset])
-        R = d.xmat[self._hat].reshape(3, 3)
-        local = R.T @ (target_w - d.xpos[self._hat])
+        pos, R = self.physics.pelvis_pose()
+        local = R.T @ (target_w - pos)
         local[1] = self.structure.mount_position(self.human)[1]
         for branch in (-1, 1):
             q = srl_lower_ik(self.design, self.structure, self.human, local, branch=branch)[0]
@@ -176,136 +304,145 @@ class SitToStandEnv(OffscreenRenderMixin, gym.Env):
 
     def _place_srl(self, c: float) -> bool:
         """Put the SRL foot on the floor at x = c (``contact_ik``) and pin it; False if unreachable."""
-        d, m = self.data, self.model
+        p = self.physics
         q = self.contact_ik(c)
         if q is None:
             return False
-        d.qpos[self._sq] = q
-        d.qvel[self._sv] = 0.0
-        mujoco.mj_forward(m, d)
-        m.eq_data[self._eq, 3:6] = d.site_xpos[self._foot]
-        d.eq_active[self._eq] = 1
+        p.data.qpos[p.srl.qadr] = q
+        p.data.qvel[p.srl.vadr] = 0.0
+        mujoco.mj_forward(p.model, p.data)
+        p.pin_foot()
         return True
 
-    # ---------------------------------------------------------------------------- gym API
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
-        d = self.data
-        mujoco.mj_resetData(self.model, d)
+    # ---------------------------------------------------------------------------- episode
+    def _reset_task(self, options: dict) -> dict:
+        p = self.physics
+        d = p.data
+        mujoco.mj_resetData(p.model, d)
         q0 = self.ref.q[0] + self.np_random.normal(0.0, np.deg2rad(0.5), 3)
         q0[1] = max(q0[1], self.ref.q[0, 1])  # never into the seat
-        d.qpos[self._hq] = q0
+        d.qpos[p.human.qadr] = q0
         if self.with_srl:
-            d.qpos[self._sq] = [0.0, 0.0]
-            d.eq_active[self._eq] = 0
-        mujoco.mj_forward(self.model, d)
+            d.qpos[p.srl.qadr] = [0.0, 0.0]
+            d.eq_active[p.brace] = 0
+        mujoco.mj_forward(p.model, d)
+        if self.actuation is not None:
+            self.actuation.reset()
         self.k = 0
         self.contact_c = None
         self.braced = False
         self.grf_peak = np.zeros(2)
         self._grf_f = None
-        self.emg._lam[:] = 0.0
-        self._emg_ref._lam[:] = 0.0
-        return self._obs(), {"chair_height": self.chair_height, "seat_off_time": self.ref.seat_off_time}
+        return {"chair_height": self.chair_height, "seat_off_time": self.ref.seat_off_time}
 
-    def _ref_at(self, k: int):
-        k = min(k, len(self.ref.q) - 1)
-        return self.ref.q[k], self.ref.qd[k], self.ref.qdd[k]
-
-    def _obs(self) -> np.ndarray:
-        d = self.data
-        q_ref, _, _ = self._ref_at(self.k)
+    def _get_obs(self) -> np.ndarray:
+        p = self.physics
+        d = p.data
+        q_ref, _, _ = self.reference_at(self.k)
         t = self.k * self.dt
-        srl = np.concatenate([d.qpos[self._sq], d.qvel[self._sv]]) if self.with_srl else np.zeros(4)
-        return np.concatenate([d.qpos[self._hq], d.qvel[self._hv], q_ref, srl,
+        srl = np.concatenate([d.qpos[p.srl.qadr], d.qvel[p.srl.vadr]]) if self.with_srl else np.zeros(4)
+        return np.concatenate([d.qpos[p.human.qadr], d.qvel[p.human.vadr], q_ref, srl,
                                [float(self.braced), 0.0 if self.contact_c is None else self.contact_c,
-                                t / self.ref.end_time], self.hip_position(), [self.com_x()]]).astype(np.float64)
+                                t / self.ref.end_time], p.hip_position(), [p.com_x()]]).astype(np.float64)
 
-    def _human_torque(self, k: int | None = None, ref_offset: np.ndarray | None = None) -> np.ndarray:
-        """Computed-torque PD to the reference (lumped legs): tau = M (qdd_ref + w^2 e + 2 w de) + bias. Until
-        seat-off the chair bears the thighs, so the knee and ankle only hold the posture (PD); their gravity
-        and inertia terms blend in over the 0.2 s before seat-off. Support from the SRL shows up as a small
-        tracking deviation that lowers the human's torque by the SRL's share. ``k`` (default: the current step)
-        picks the reference sample and the seat-off blend, ``ref_offset`` [rad] shifts the reference angles (the
-        delayed and noisy scripted humans of `agents.human`)."""
-        d, m = self.data, self.model
+    def human_tracking_torque(self, k: int | None = None, ref_offset: np.ndarray | None = None) -> np.ndarray:
+        """The built-in human's lumped (both legs) ankle, knee, hip torques [N m], before the strength limits:
+        computed-torque PD to the reference, tau = M (qdd_ref + w^2 e + 2 w de) + bias. Until seat-off the chair bears
+        the thighs, so the knee and ankle only hold the posture (PD); their gravity and inertia terms blend in over
+        the 0.2 s before seat-off. Support from the SRL shows up as a small tracking deviation that lowers the human's
+        torque by the SRL's share. ``k`` (default: the current step) picks the reference sample and the seat-off
+        blend, ``ref_offset`` [rad] shifts the reference angles (the delayed and noisy scripted humans of
+        `srl_gym.multiagent.humans`)."""
+        p = self.physics
+        d, h = p.data, p.human
         k = self.k if k is None else int(k)
-        q_ref, qd_ref, qdd_ref = self._ref_at(k)
+        q_ref, qd_ref, qdd_ref = self.reference_at(k)
         if ref_offset is not None:
             q_ref = q_ref + ref_offset
-        e, ed = q_ref - d.qpos[self._hq], qd_ref - d.qvel[self._hv]
-        mujoco.mj_fullM(m, d, self._fullM)
-        M = self._fullM[np.ix_(self._hv, self._hv)]
+        e, ed = q_ref - d.qpos[h.qadr], qd_ref - d.qvel[h.vadr]
+        M = p.human_inertia()
         acc = qdd_ref + self.w_h**2 * e + 2.0 * self.w_h * ed
-        tau = M @ acc + d.qfrc_bias[self._hv] - d.qfrc_passive[self._hv]
+        tau = M @ acc + d.qfrc_bias[h.vadr] - d.qfrc_passive[h.vadr]
         blend = float(np.clip((k * self.dt - self.ref.seat_off_time + 0.2) / 0.2, 0.0, 1.0))
         w = self.w_h * np.sqrt(SEATED_GAIN)
         hold = M[:2, :2] @ (w**2 * e[:2] + 2.0 * w * ed[:2])
         tau[:2] = blend * tau[:2] + (1.0 - blend) * hold
         return tau
 
-    def _legs(self, tau: np.ndarray) -> dict:
+    def split_legs(self, tau: np.ndarray) -> dict:
+        """Lumped torques -> each leg's, within its strength (`split_sides`)."""
         r, l = split_sides(tau, self._limits["right"], self._limits["left"])
         return {"right": r, "left": l}
 
-    def _activations(self, proxy: EMGProxy, legs: dict) -> np.ndarray:
-        full = np.zeros(len(proxy.joint_names))
-        for side in SIDES:
-            full[self._emg_idx[side]] = legs[side]
-        return proxy.activations(full)[self._muscles]
-
-    def _unassisted_torque(self) -> np.ndarray:
-        """Inverse dynamics of the human alone (chair, no SRL) along its actual motion."""
-        d, rm, rd = self.data, self.ref_model, self.ref_data
-        rd.qpos[self._rq], rd.qvel[self._rv], rd.qacc[self._rv] = (d.qpos[self._hq], d.qvel[self._hv],
-                                                                   d.qacc[self._hv])
-        mujoco.mj_inverse(rm, rd)
-        return rd.qfrc_inverse[self._rv] - rd.qfrc_passive[self._rv]
-
-    def step(self, action, human_torque: np.ndarray | None = None):
-        """Gymnasium step. ``human_torque`` (the lumped ankle, knee, hip torques of both legs [N m]) replaces the
-        built-in reference tracking for this step; it is shared between the legs and clipped to each leg's
-        strength as the built-in one is (the human agent of `srl_gym.multiagent` drives the same env this way)."""
-        a = checked_action(self.env_id, self.action_space, action)
-        d = self.data
+    def _control(self, a: np.ndarray, human_torque: np.ndarray | None = None) -> None:
+        """``human_torque`` (the lumped ankle, knee, hip torques of both legs [N m]) replaces the built-in reference
+        tracking for this step; it is shared between the legs and clipped to each leg's strength as the built-in one
+        is (the human agent of `srl_gym.multiagent` drives the same env this way)."""
+        p = self.physics
         if self.contact_c is None:  # phase 1: bracing contact selection
             lo, hi = self.contact_range
             self.contact_c = float(lo + (np.clip(a[0], -1, 1) + 1) / 2 * (hi - lo))
             self.braced = self.with_srl and self._place_srl(self.contact_c)
-        tau_r = np.clip(a[1:3], -1, 1) * self._srl_peak if self.braced else np.zeros(len(self._sa))
-        legs = self._legs(self._human_torque() if human_torque is None else np.asarray(human_torque, float))
-        d.ctrl[self._ha] = legs["right"] + legs["left"]
-        d.ctrl[self._sa] = tau_r
-        mujoco.mj_step(self.model, d, nstep=self.frame_skip)
+            if self.braced:
+                self.actuation.reset()
+        legs = self.split_legs(self.human_tracking_torque() if human_torque is None
+                               else np.asarray(human_torque, float))
+        self._legs_now = legs
+        p.data.ctrl[p.human.act] = legs["right"] + legs["left"]
+        if self.with_srl:
+            if self.braced:
+                self.actuation.apply(a[1:3])
+            else:
+                self.actuation.apply_zero()
+
+    def _after_step(self) -> None:
         self.k += 1
-        if physics_diverged(d):
-            return (np.nan_to_num(self._obs()), float(DIVERGENCE_REWARD), True, False,
-                    {"physics_diverged": True, "reward_diverged": DIVERGENCE_REWARD})
-        act = self._activations(self.emg, legs)
-        tau_u = self._unassisted_torque()
-        act_u = self._activations(self._emg_ref, self._legs(tau_u))
-        mujoco.mj_rnePostConstraint(self.model, d)
-        grf_total = float(d.cfrc_int[self._shin][5])  # world -> shin: the feet's vertical ground reaction
+
+    def _leg_vector(self, legs: dict) -> np.ndarray:
+        return np.concatenate([legs["right"], legs["left"]])
+
+    def _get_rew(self, a: np.ndarray) -> tuple[float, dict[str, float]]:
+        p = self.physics
+        d = p.data
+        self._act = act = self.emg.activations(self._leg_vector(self._legs_now))
+        q = d.qpos[p.human.qadr]
+        t = self.k * self.dt
+        self.standing = bool(t >= self.ref.end_time and q[1] < STAND_KNEE and q[2] < STAND_HIP
+                             and self.feet[0] <= p.com_x() <= self.feet[1])
+        self.power = float(np.abs(p.srl.torque * p.srl.qd).sum()) if self.with_srl else 0.0
+        terms = {"reward_emg": -self.w["emg"] * float(act[self._vastus].mean()),
+                 "reward_power": -self.w["power"] * self.power / self.power_scale,
+                 "reward_success": self.w["success"] * float(self.standing)}
+        return sum_terms(terms), terms
+
+    def _get_info(self) -> dict:
+        p = self.physics
+        grf_total = p.grf_total()  # world -> shin: the feet's vertical ground reaction
         grf = np.full(2, 0.5 * grf_total)  # symmetric legs: each foot carries half (sagittal model)
         # peaks of the 50 ms low-passed force (a force plate's filtered signal; contact impulses do not count)
         a_f = self.dt / (GRF_FILTER_S + self.dt)
         self._grf_f = grf if self._grf_f is None else self._grf_f + a_f * (grf - self._grf_f)
         self.grf_peak = np.maximum(self.grf_peak, self._grf_f)
-        q = d.qpos[self._hq]
-        t = self.k * self.dt
-        standing = bool(t >= self.ref.end_time and q[1] < STAND_KNEE and q[2] < STAND_HIP
-                        and self.feet[0] <= self.com_x() <= self.feet[1])
-        power = float(np.abs(d.actuator_force[self._sa] * d.qvel[self._sv]).sum())
-        terms = {"reward_emg": -self.w["emg"] * float(act[self._vastus].mean()),
-                 "reward_power": -self.w["power"] * power / 100.0,
-                 "reward_success": self.w["success"] * float(standing)}
-        reward = sum_terms(terms)
-        names = self._muscle_names
-        info = {**terms, "physics_diverged": False, "emg": dict(zip(names, map(float, act))),
-                "emg_unassisted": dict(zip(names, map(float, act_u))),
-                "grf": {"right": float(grf[0]), "left": float(grf[1])},
+        legs = self._legs_now
+        return {"grf": {"right": float(grf[0]), "left": float(grf[1])},
                 "grf_peak": {"right": float(self.grf_peak[0]), "left": float(self.grf_peak[1])},
-                "contact_c": self.contact_c, "braced": self.braced, "standing": standing, "is_success": standing,
-                "tau_h": (legs["right"] + legs["left"]).copy(), "tau_r": d.actuator_force[self._sa].copy(),
-                "srl_power": power}
-        return self._obs(), float(reward), False, False, info
+                "contact_c": self.contact_c, "braced": self.braced, "standing": self.standing,
+                "is_success": self.standing, "tau_h": legs["right"] + legs["left"],
+                "tau_r": p.srl.torque if self.with_srl else np.zeros(0), "srl_power": self.power}
+
+    def _emg_info(self) -> dict:
+        tau_u = self._leg_vector(self.split_legs(self.physics.unassisted_torque()))
+        out = {"emg": self.emg.as_dict(self._act), "tau_unassisted": tau_u}
+        if self.unassisted_emg == "step":
+            out["emg_unassisted"] = self.emg.as_dict(self.emg.unassisted_activations(tau_u))
+        return out
+
+    def step(self, action, human_torque: np.ndarray | None = None):
+        """Gymnasium step; ``human_torque`` as in ``_control``."""
+        return super().step(action, human_torque=human_torque)
+
+    def episode_metrics(self, infos: list[dict]) -> dict:
+        out = super().episode_metrics(infos)
+        if infos and "grf_peak" in infos[-1]:
+            out["grf_peak"] = dict(infos[-1]["grf_peak"])
+        return out

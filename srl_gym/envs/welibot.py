@@ -5,21 +5,13 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import dataclass
 
-import gymnasium as gym
 import mujoco
 import numpy as np
-from gymnasium import spaces
 
 from srl_gym.devices.welibot import WELiBot, WELiBotParams
-from srl_gym.emg import EMGProxy
-from srl_gym.envs.base import (
-    DIVERGENCE_REWARD,
-    OffscreenRenderMixin,
-    check_env_options,
-    checked_action,
-    physics_diverged,
-    sum_terms,
-)
+from srl_gym.envs.actuation import SRLActuation
+from srl_gym.envs.base import EMGPair, SRLEnv, check_number, sum_terms
+from srl_gym.envs.physics import JointGroup, Physics, inverse_dynamics
 from srl_gym.human import SIDE_SUFFIX, Human, make_human
 from srl_gym.models.welibot import (
     ACTIVE,
@@ -104,7 +96,54 @@ class _Reference:
     duration: float
 
 
-class WELiBotAssistEnv(OffscreenRenderMixin, gym.Env):
+class CuffPoint:
+    """WELiBot's end effector P for ``ee_delta``: the analytic position (eqs. 20-23) in the rail frame and its
+    Jacobian w.r.t. the active joints (`WELiBot.jacobian`)."""
+
+    dims = 3
+
+    def __init__(self, bot: WELiBot, joints: JointGroup):
+        self.bot, self.joints = bot, joints
+
+    def position(self) -> np.ndarray:
+        return self.bot.forward(self.joints.q)
+
+    def jacobian(self) -> np.ndarray:
+        return self.bot.jacobian(self.joints.q)[:3]
+
+
+class WELiBotPhysics(Physics):
+    """The WELiBot scene (`srl_gym.models.welibot`): the mechanism on its rail (active joints slider 1, A_1,
+    slider 2), the seated human's arm in the cuff, and the arm alone (no cuff, no robot) for the unassisted
+    reference."""
+
+    def __init__(self, model: mujoco.MjModel, arm_model: mujoco.MjModel, arm_joints: tuple[str, ...]):
+        super().__init__(model)
+        m, d = self.model, self.data
+        self.srl = JointGroup(m, d, ACTIVE)
+        self.human = JointGroup(m, d, arm_joints)
+        self.arm_model, self.arm_data = arm_model, mujoco.MjData(arm_model)
+        self.ref_human = JointGroup(arm_model, self.arm_data, arm_joints)
+        self.site_P = m.site("welibot/P").id
+        self.site_cuff_ref = arm_model.site("human/cuff").id
+
+    def cuff_position(self) -> np.ndarray:
+        """P [m] in the rail frame."""
+        return self.data.site_xpos[self.site_P] - RAIL_CENTRE
+
+    def cuff_velocity(self) -> np.ndarray:
+        v = np.zeros(6)
+        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, self.site_P, v, 0)
+        return v[3:].copy()
+
+    def unassisted_torque(self) -> np.ndarray:
+        """Inverse dynamics of the arm alone along its actual motion (no cuff, no robot) [N m]."""
+        h, r = self.human, self.ref_human
+        qf = inverse_dynamics(self.arm_model, self.arm_data, r.qadr, r.vadr, h.q, h.qd, self.data.qacc[h.vadr])
+        return np.clip(qf[r.vadr], h.torque_limits[:, 0], h.torque_limits[:, 1])
+
+
+class WELiBotAssistEnv(SRLEnv):
     """WELiBot (Jiang et al. 2025) assists a seated person's arm along straight cuff paths.
 
     The robot (`srl_gym.devices.welibot`, Table I geometry) is on a rail around the trunk; the person's forearm
@@ -121,7 +160,10 @@ class WELiBotAssistEnv(OffscreenRenderMixin, gym.Env):
     actual motion (what the muscles would have to produce without WELiBot).
 
     ## Action (3, in [-1, 1])
-    Torques of slider 1, joint A_1 and slider 2 as fractions of their limits (``WELiBotParams.torque_limits``).
+    The active joints slider 1, A_1, slider 2 in the ``action_mode`` (`srl_gym.envs.actuation`): torques as
+    fractions of their limits (``WELiBotParams.torque_limits``; ``"torque"``, default), set points (sliders within
+    the rail arc, A_1 within +-180 deg; ``"joint_pd"``) or moves of the cuff goal P in the rail frame
+    (``"ee_delta"``); ``torque_noise`` is added to the motor torques in every mode.
 
     ## Observation (float64, 30)
     active joint angles (3) and velocities (3); cuff position P (3) and velocity (3) [m, m/s, rail frame];
@@ -129,9 +171,12 @@ class WELiBotAssistEnv(OffscreenRenderMixin, gym.Env):
     joint angles and velocities (8).
 
     ## Reward
-    ``reward_tracking`` = -w_tracking x min(|P - P_ref| / 1 cm, 10); ``reward_emg`` = -w_emg x the sum of the
-    EMG-proxy activations of biceps brachii, anterior deltoid and infraspinatus of the arm;
-    ``reward_ctrl`` = -w_ctrl x |action|^2.
+    ``reward_tracking`` = -w_tracking x min(|P - P_ref| / ``tracking_scale``, 10); ``reward_emg`` = -w_emg x the sum of
+    the EMG-proxy activations of biceps brachii, anterior deltoid and infraspinatus of the arm;
+    ``reward_ctrl`` = -w_ctrl x |tau / tau_max|^2 (the motors' torques, in every mode).
+
+    ## Starting state
+    The motion's start point + N(0, ``start_noise``) per axis, the arm by IK there, at rest.
 
     ## Episode end
     Truncation at the registered limit (250 steps = 2.5 s at the default frame_skip); termination if the
@@ -139,7 +184,29 @@ class WELiBotAssistEnv(OffscreenRenderMixin, gym.Env):
     ``emg_unassisted`` (the three muscles), ``emg_rms`` / ``emg_rms_unassisted`` (eq. 45, trailing 300 ms
     window online), ``emg_mav`` / ``emg_mav_unassisted`` (mean of V_EMG over the motion so far),
     ``displacement`` (P - P at the start, eq. 46's input), ``tracking_rms`` over the motion so far and
-    ``is_success`` (tracking RMS < 5 mm and current error < 5 mm).
+    ``is_success`` (tracking RMS < 5 mm and current error < 5 mm), ``tau_unassisted`` (inverse dynamics of the arm
+    alone along its actual motion). The unassisted ``emg_rms`` / ``emg_mav`` need the unassisted activations every
+    step: this env computes them every step whatever ``unassisted_emg`` says.
+
+    ## Arguments
+    | argument | default | meaning |
+    |---|---|---|
+    | ``motion`` | ``"assist"`` | one of the five motions or ``"random"`` (``reset(options={"motion": ...})`` picks one) |
+    | ``human``, ``side`` | healthy male, ``"right"`` | the person and the arm in the cuff |
+    | ``robot`` | Table I | `WELiBotParams` or config name |
+    | ``human_effort`` | 0.5 | share of its own inverse-dynamics feed-forward the person produces, [0, 1] |
+    | ``human_bandwidth_hz`` | 2 | the person's PD bandwidth |
+    | ``tracking_weight``, ``emg_weight``, ``ctrl_weight`` | 1, 1, 0.05 | reward weights |
+    | ``tracking_scale`` | 0.01 | tracking error normaliser [m] |
+    | ``hold_time`` | 0.5 | hold at the end point [s] |
+    | ``start_noise``, ``torque_noise`` | 0.25 mm, 0.02 | start noise [m]; motor noise (x 0.1 x limit) |
+    | ``frame_skip`` | 5 | physics steps (2 ms) per env step |
+    | ``action_mode`` | ``"torque"`` | ``"torque"``, ``"joint_pd"``, ``"ee_delta"`` |
+    | ``pd_bandwidth_hz``, ``pd_damping_ratio``, ``ee_step`` | 4, 1, 0.02 | position modes |
+    | ``render_mode``, ``width``, ``height``, ``camera_name`` | None, 480, 480, ``"side"`` | rendering |
+
+    ## Version history
+    - v0: initial version; the env-layer release kept the trajectories in torque mode.
     """
 
     metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 100}
@@ -147,89 +214,79 @@ class WELiBotAssistEnv(OffscreenRenderMixin, gym.Env):
     TAU_H_LABELS = ("shoulder flexion", "shoulder abduction", "shoulder rotation", "elbow flexion")
     EVAL_VARIANTS = {"motion": ("circumferential", "rising", "reaching", "combined", "assist")}
 
+    metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 100}
+    RESET_OPTIONS = ("motion",)
+
     def __init__(self, motion: str = "assist", human: Human | str | None = None, side: str = "right",
                  robot: WELiBotParams | str | None = None, human_effort: float = 0.5,
                  human_bandwidth_hz: float = 2.0, tracking_weight: float = 1.0, emg_weight: float = 1.0,
-                 ctrl_weight: float = 0.05, hold_time: float = 0.5, start_noise: float = 0.00025,
-                 torque_noise: float = 0.02, frame_skip: int = 5, render_mode: str | None = None,
-                 width: int = 480, height: int = 480, camera_name: str = "side"):
+                 ctrl_weight: float = 0.05, tracking_scale: float = 0.01, hold_time: float = 0.5,
+                 start_noise: float = 0.00025, torque_noise: float = 0.02, frame_skip: int = 5,
+                 render_mode: str | None = None, width: int = 480, height: int = 480, camera_name: str = "side",
+                 action_mode: str = "torque", pd_bandwidth_hz: float = 4.0, pd_damping_ratio: float = 1.0,
+                 ee_step: float = 0.02, unassisted_emg: str = "episode"):
+        eid = self.env_id
         if motion not in (*MOTIONS, "random"):
-            raise ValueError(f"{self.env_id}: motion must be one of {[*MOTIONS, 'random']}, got {motion!r}")
-        check_env_options(self, render_mode)
-        for name, v, lo, hi in (("human_effort", human_effort, 0.0, 1.0), ("start_noise", start_noise, 0.0, 0.02),
-                                ("torque_noise", torque_noise, 0.0, 0.5), ("hold_time", hold_time, 0.0, 5.0),
-                                ("human_bandwidth_hz", human_bandwidth_hz, 0.1, 20.0)):
-            if not (np.isfinite(v) and lo <= v <= hi):
-                raise ValueError(f"{self.env_id}: {name} must be in [{lo}, {hi}], got {v!r}")
+            raise ValueError(f"{eid}: motion must be one of {[*MOTIONS, 'random']}, got {motion!r}")
+        self._check_common(render_mode=render_mode, frame_skip=frame_skip, width=width, height=height,
+                           camera_name=camera_name, action_mode=action_mode, unassisted_emg=unassisted_emg)
+        self.human_effort = check_number(eid, "human_effort", human_effort, 0.0, 1.0)
+        self.start_noise = check_number(eid, "start_noise", start_noise, 0.0, 0.02)
+        self.torque_noise = check_number(eid, "torque_noise", torque_noise, 0.0, 0.5)
+        self.hold_time = check_number(eid, "hold_time", hold_time, 0.0, 5.0)
+        self.human_bandwidth = 2 * np.pi * check_number(eid, "human_bandwidth_hz", human_bandwidth_hz, 0.1, 20.0)
+        self.w = {k: check_number(eid, f"{k}_weight", v, 0.0, 1e6)
+                  for k, v in (("tracking", tracking_weight), ("emg", emg_weight), ("ctrl", ctrl_weight))}
+        self.tracking_scale = check_number(eid, "tracking_scale", tracking_scale, 0.0, 1.0, low_open=True)
+        pd = (check_number(eid, "pd_bandwidth_hz", pd_bandwidth_hz, 0.0, 50.0, low_open=True),
+              check_number(eid, "pd_damping_ratio", pd_damping_ratio, 0.0, 10.0, low_open=True),
+              check_number(eid, "ee_step", ee_step, 0.0, 0.5, low_open=True))
         if side not in SIDE_SUFFIX:
-            raise ValueError(f"{self.env_id}: side must be 'right' or 'left', got {side!r}")
-        check_env_options(self, None, frame_skip)
-        self.motion, self.frame_skip = motion, int(frame_skip)
+            raise ValueError(f"{eid}: side must be 'right' or 'left', got {side!r}")
+        self.motion = motion
         self.bot = WELiBot(robot)
         self.human = make_human(human)
         self.place = ArmPlacement(side=side)
-        self.human_effort, self.hold_time = float(human_effort), float(hold_time)
-        self.start_noise, self.torque_noise = float(start_noise), float(torque_noise)
-        self.w = {"tracking": tracking_weight, "emg": emg_weight, "ctrl": ctrl_weight}
-        self.render_mode, self.width, self.height, self.camera_name = render_mode, width, height, camera_name
-        self._renderer = None
-        self.model = build_welibot_scene(self.bot, self.human, self.place)
-        self.data = mujoco.MjData(self.model)
-        self.arm_model = build_arm_model(self.human, self.place)
-        self.arm_data = mujoco.MjData(self.arm_model)
-        m, s = self.model, SIDE_SUFFIX[side]
-        self._act_q = np.array([m.joint(n).qposadr[0] for n in ACTIVE])
-        self._act_v = np.array([m.joint(n).dofadr[0] for n in ACTIVE])
-        self._act = np.array([m.actuator(n + "_motor").id for n in ACTIVE])
+        s = SIDE_SUFFIX[side]
+        arm = tuple("human/" + j + s for j in ARM_JOINTS)
+        self.physics = WELiBotPhysics(build_welibot_scene(self.bot, self.human, self.place),
+                                      build_arm_model(self.human, self.place), arm)
+        p = self.physics
         self._tau_max = np.asarray(self.bot.p.torque_limits, float)
-        arm = ["human/" + j + s for j in ARM_JOINTS]
-        self._arm_q = np.array([m.joint(n).qposadr[0] for n in arm])
-        self._arm_v = np.array([m.joint(n).dofadr[0] for n in arm])
-        self._arm_act = np.array([m.actuator(n + "_motor").id for n in arm])
-        self._arm_lim = m.actuator_ctrlrange[self._arm_act].copy()
-        am = self.arm_model
-        self._ref_q = np.array([am.joint(n).qposadr[0] for n in arm])
-        self._ref_v = np.array([am.joint(n).dofadr[0] for n in arm])
-        self._site_P = m.site("welibot/P").id
-        self._site_cuff_ref = am.site("human/cuff").id
-        self.emg = EMGProxy(self.human)
-        self._emg_ref = EMGProxy(self.human)
-        self._emg_joints = np.array([self.emg.joint_names.index(j.removeprefix("human/")) for j in arm])
-        self._muscles = np.array([self.emg.index(mu + s) for mu in MUSCLES])
-        self._muscle_names = tuple(mu + s for mu in MUSCLES)
-        self.human_bandwidth = 2 * np.pi * float(human_bandwidth_hz)
+        arc = self.bot.p.rail_arc
+        self.actuation = SRLActuation(p.model, p.data, p.srl, action_mode, peak=self._tau_max,
+                                      end_effector=CuffPoint(self.bot, p.srl) if action_mode == "ee_delta" else None,
+                                      bandwidth_hz=pd[0], damping_ratio=pd[1], ee_step=pd[2],
+                                      target_range=np.array([arc, (-np.pi, np.pi), arc]))
+        self._arm_lim = p.human.torque_limits
+        self.emg = EMGPair(self.human, tuple(j.removeprefix("human/") for j in arm), tuple(mu + s for mu in MUSCLES))
         self._refs: dict[str, _Reference] = {}
         for name, (p0, p1) in MOTIONS.items():  # fail at construction if a motion leaves the workspace
             th = self.bot.inverse(np.array([p0, p1]))
             lo, hi = self.bot.p.rail_arc
             if not np.isfinite(th).all() or (th[:, [0, 2]] < lo).any() or (th[:, [0, 2]] > hi).any():
-                raise ValueError(f"{self.env_id}: motion {name!r} ({p0} -> {p1} m) leaves the workspace or the rail "
+                raise ValueError(f"{eid}: motion {name!r} ({p0} -> {p1} m) leaves the workspace or the rail "
                                  f"arc {np.rad2deg(self.bot.p.rail_arc).round(1).tolist()} deg of this WELiBot")
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(30,), dtype=np.float64)
-        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
-
-    @property
-    def dt(self) -> float:
-        return self.model.opt.timestep * self.frame_skip
+        self._setup(30, 3)
 
     # --------------------------------------------------------------------------- references
     def _arm_ik(self, target: np.ndarray, q0: np.ndarray, iters: int = 50) -> np.ndarray:
         """Damped least-squares IK of the arm for the cuff at ``target`` (rail frame), staying near ``q0``."""
-        am, ad = self.arm_model, self.arm_data
+        p = self.physics
+        am, ad, rh = p.arm_model, p.arm_data, p.ref_human
         q = q0.copy()
-        lo, hi = am.jnt_range[[am.dof_jntid[v] for v in self._ref_v]].T
+        lo, hi = am.jnt_range[[am.dof_jntid[v] for v in rh.vadr]].T
         jac = np.zeros((3, am.nv))
         goal = RAIL_CENTRE + target
         for _ in range(iters):
-            ad.qpos[self._ref_q] = q
+            ad.qpos[rh.qadr] = q
             mujoco.mj_kinematics(am, ad)
             mujoco.mj_comPos(am, ad)
-            err = goal - ad.site_xpos[self._site_cuff_ref]
+            err = goal - ad.site_xpos[p.site_cuff_ref]
             if np.linalg.norm(err) < 1e-10:
                 break
-            mujoco.mj_jacSite(am, ad, jac, None, self._site_cuff_ref)
-            Jq = jac[:, self._ref_v]
+            mujoco.mj_jacSite(am, ad, jac, None, p.site_cuff_ref)
+            Jq = jac[:, rh.vadr]
             lam = 1e-4
             dq = Jq.T @ np.linalg.solve(Jq @ Jq.T + lam * np.eye(3), err)
             dq += 0.05 * (np.eye(4) - np.linalg.pinv(Jq) @ Jq) @ (q0 - q)  # stay near the start posture
@@ -257,12 +314,13 @@ class WELiBotAssistEnv(OffscreenRenderMixin, gym.Env):
             guess = q[k] = self._arm_ik(p[k], guess)
         qd = np.gradient(q, self.dt, axis=0)
         qdd = np.gradient(qd, self.dt, axis=0)
-        am, ad = self.arm_model, self.arm_data
+        ph = self.physics
+        am, ad, rh = ph.arm_model, ph.arm_data, ph.ref_human
         tau = np.zeros((n, 4))
         for k in range(n):
-            ad.qpos[self._ref_q], ad.qvel[self._ref_v], ad.qacc[self._ref_v] = q[k], qd[k], qdd[k]
+            ad.qpos[rh.qadr], ad.qvel[rh.vadr], ad.qacc[rh.vadr] = q[k], qd[k], qdd[k]
             mujoco.mj_inverse(am, ad)
-            tau[k] = ad.qfrc_inverse[self._ref_v] - ad.qfrc_passive[self._ref_v]
+            tau[k] = ad.qfrc_inverse[rh.vadr] - ad.qfrc_passive[rh.vadr]
         ref = _Reference(p, vel, q, qd, tau, T)
         self._refs[name] = ref
         return ref
@@ -271,25 +329,22 @@ class WELiBotAssistEnv(OffscreenRenderMixin, gym.Env):
     def _set_configuration(self, P: np.ndarray, q_arm: np.ndarray) -> None:
         """Robot joints for the cuff at P (analytic IK and passive angles) and the arm posture, at rest."""
         set_assembled(self.model, self.data, self.bot, self.bot.inverse(P))
-        self.data.qpos[self._arm_q] = q_arm
+        self.data.qpos[self.physics.human.qadr] = q_arm
         self.data.qvel[:] = 0.0
 
     def cuff_position(self) -> np.ndarray:
-        return self.data.site_xpos[self._site_P] - RAIL_CENTRE
+        return self.physics.cuff_position()
 
     def cuff_velocity(self) -> np.ndarray:
-        v = np.zeros(6)
-        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, self._site_P, v, 0)
-        return v[3:].copy()
+        return self.physics.cuff_velocity()
 
     def reference_at(self, k: int) -> tuple[np.ndarray, np.ndarray]:
         k = min(k, len(self.ref.p) - 1)
         return self.ref.p[k], self.ref.v[k]
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
+    def _reset_task(self, options: dict) -> dict:
         name = self.motion
-        if options and "motion" in options:
+        if "motion" in options:
             name = options["motion"]
             if name not in MOTIONS:
                 raise ValueError(f"{self.env_id}: options['motion'] must be one of {list(MOTIONS)}, got {name!r}")
@@ -297,82 +352,70 @@ class WELiBotAssistEnv(OffscreenRenderMixin, gym.Env):
             name = list(MOTIONS)[int(self.np_random.integers(len(MOTIONS)))]
         self.current_motion = name
         self.ref = self._reference(name)
-        mujoco.mj_resetData(self.model, self.data)
+        ph = self.physics
+        mujoco.mj_resetData(ph.model, ph.data)
         noise = self.np_random.normal(0.0, self.start_noise, 3) if self.start_noise > 0 else np.zeros(3)
         start = self.ref.p[0] + noise
         q_arm = self._arm_ik(start, self.ref.q_arm[0])
         self._set_configuration(start, q_arm)
-        mujoco.mj_forward(self.model, self.data)
+        mujoco.mj_forward(ph.model, ph.data)
+        self.actuation.reset()
         self.k = 0
         self.p_start = self.cuff_position()
-        M = np.zeros((self.arm_model.nv, self.arm_model.nv))
-        self.arm_data.qpos[self._ref_q] = q_arm
-        mujoco.mj_forward(self.arm_model, self.arm_data)
-        mujoco.mj_fullM(self.arm_model, self.arm_data, M)
-        M0 = M[np.ix_(self._ref_v, self._ref_v)]
+        am, ad, rh = ph.arm_model, ph.arm_data, ph.ref_human
+        M = np.zeros((am.nv, am.nv))
+        ad.qpos[rh.qadr] = q_arm
+        mujoco.mj_forward(am, ad)
+        mujoco.mj_fullM(am, ad, M)
+        M0 = M[np.ix_(rh.vadr, rh.vadr)]
         w = self.human_bandwidth
         self._Kh, self._Dh = M0 * w**2, 2.0 * M0 * w
-        self.emg._lam[:] = 0.0
-        self._emg_ref._lam[:] = 0.0
         self._hist_emg, self._hist_ref, self._sq_err = [], [], []
         self._recent = deque(maxlen=max(int(round(EMG_WINDOW_S / self.dt)), 1))
-        self._mav = (np.zeros(len(self._muscles)), np.zeros(len(self._muscles)))
-        return self._obs(), {"motion": name, "p_start": self.p_start.copy(), "p_end": self.ref.p[-1].copy()}
+        self._mav = (np.zeros(len(MUSCLES)), np.zeros(len(MUSCLES)))
+        return {"motion": name, "p_start": self.p_start.copy(), "p_end": self.ref.p[-1].copy()}
 
-    def _obs(self) -> np.ndarray:
-        d = self.data
+    def _get_obs(self) -> np.ndarray:
+        p = self.physics
+        d = p.data
         p_ref, v_ref = self.reference_at(self.k)
         phase = min(self.k * self.dt / self.ref.duration, 1.5)
-        return np.concatenate([d.qpos[self._act_q], d.qvel[self._act_v], self.cuff_position(), self.cuff_velocity(),
-                               p_ref, v_ref, self.ref.p[-1], [phase], d.qpos[self._arm_q],
-                               d.qvel[self._arm_v]]).astype(np.float64)
+        return np.concatenate([d.qpos[p.srl.qadr], d.qvel[p.srl.vadr], p.cuff_position(), p.cuff_velocity(),
+                               p_ref, v_ref, self.ref.p[-1], [phase], d.qpos[p.human.qadr],
+                               d.qvel[p.human.vadr]]).astype(np.float64)
 
-    def _human_torque(self) -> np.ndarray:
+    def human_tracking_torque(self) -> np.ndarray:
         """PD to the reference arm motion plus human_effort x the arm's own inverse-dynamics feed-forward."""
-        d = self.data
+        p = self.physics
+        d = p.data
         k = min(self.k, len(self.ref.q_arm) - 1)
-        e = self.ref.q_arm[k] - d.qpos[self._arm_q]
-        ed = self.ref.qd_arm[k] - d.qvel[self._arm_v]
+        e = self.ref.q_arm[k] - d.qpos[p.human.qadr]
+        ed = self.ref.qd_arm[k] - d.qvel[p.human.vadr]
         tau = self.human_effort * self.ref.tau_ff[k] + self._Kh @ e + self._Dh @ ed
         return np.clip(tau, self._arm_lim[:, 0], self._arm_lim[:, 1])
 
-    def _unassisted_torque(self) -> np.ndarray:
-        """Inverse dynamics of the arm alone along its actual motion (no cuff, no robot)."""
-        d, am, ad = self.data, self.arm_model, self.arm_data
-        ad.qpos[self._ref_q] = d.qpos[self._arm_q]
-        ad.qvel[self._ref_v] = d.qvel[self._arm_v]
-        ad.qacc[self._ref_v] = d.qacc[self._arm_v]
-        mujoco.mj_inverse(am, ad)
-        tau = ad.qfrc_inverse[self._ref_v] - ad.qfrc_passive[self._ref_v]
-        return np.clip(tau, self._arm_lim[:, 0], self._arm_lim[:, 1])
+    def _control(self, a: np.ndarray) -> None:
+        noise = (self.np_random.normal(0.0, self.torque_noise, 3) * self._tau_max * 0.1
+                 if self.torque_noise > 0 else None)
+        self.actuation.apply(a, extra_torque=noise)
+        self._tau_h = self.human_tracking_torque()
+        self.data.ctrl[self.physics.human.act] = self._tau_h
 
-    def _activations(self, proxy: EMGProxy, tau_arm: np.ndarray) -> np.ndarray:
-        full = np.zeros(len(proxy.joint_names))
-        full[self._emg_joints] = tau_arm
-        return proxy.activations(full)[self._muscles]
-
-    def step(self, action):
-        a = checked_action(self.env_id, self.action_space, action)
-        d = self.data
-        tau_r = np.clip(a, -1.0, 1.0) * self._tau_max
-        if self.torque_noise > 0:
-            tau_r = tau_r + self.np_random.normal(0.0, self.torque_noise, 3) * self._tau_max * 0.1
-        d.ctrl[self._act] = np.clip(tau_r, -self._tau_max, self._tau_max)
-        d.ctrl[self._arm_act] = self._human_torque()
-        mujoco.mj_step(self.model, d, nstep=self.frame_skip)
+    def _after_step(self) -> None:
         self.k += 1
-        if physics_diverged(d):
-            return (np.nan_to_num(self._obs()), float(DIVERGENCE_REWARD), True, False,
-                    {"physics_diverged": True, "reward_diverged": DIVERGENCE_REWARD})
-        p = self.cuff_position()
+
+    def _get_rew(self, a: np.ndarray) -> tuple[float, dict[str, float]]:
+        p = self.physics
+        pos = p.cuff_position()
         p_ref, _ = self.reference_at(self.k)
-        err = float(np.linalg.norm(p - p_ref))
-        act = self._activations(self.emg, d.actuator_force[self._arm_act])
-        act_ref = self._activations(self._emg_ref, self._unassisted_torque())
-        terms = {"reward_tracking": -self.w["tracking"] * min(err / 0.01, 10.0),
+        err = float(np.linalg.norm(pos - p_ref))
+        act = self.emg.activations(p.human.torque)
+        tau_u = p.unassisted_torque()
+        act_ref = self.emg.unassisted_activations(tau_u)
+        u = self.actuation.torque_fraction()
+        terms = {"reward_tracking": -self.w["tracking"] * min(err / self.tracking_scale, 10.0),
                  "reward_emg": -self.w["emg"] * float(act.sum()),
-                 "reward_ctrl": -self.w["ctrl"] * float(a @ a)}
-        reward = sum_terms(terms)
+                 "reward_ctrl": -self.w["ctrl"] * float(u @ u)}
         self._recent.append((act, act_ref))
         recent = np.array(self._recent)  # (n <= 300 ms, 2, muscles)
         rms, rms_ref = np.sqrt((recent**2).mean(axis=0))  # eq. 45 online: trailing window
@@ -382,16 +425,33 @@ class WELiBotAssistEnv(OffscreenRenderMixin, gym.Env):
             self._sq_err.append(err**2)
             H, R = np.array(self._hist_emg), np.array(self._hist_ref)
             self._mav = emg_rms(H, self.dt).mean(axis=0), emg_rms(R, self.dt).mean(axis=0)
+        self._step = (pos, p_ref, err, act, act_ref, tau_u, rms, rms_ref)
+        return sum_terms(terms), terms
+
+    def _get_info(self) -> dict:
+        if not hasattr(self, "_step"):
+            return {}
+        pos, p_ref, err, act, act_ref, tau_u, rms, rms_ref = self._step
         mav, mav_ref = self._mav
         track_rms = float(np.sqrt(np.mean(self._sq_err))) if self._sq_err else err
-        names = self._muscle_names
-        info = {**terms, "physics_diverged": False, "motion": self.current_motion, "tracking_error": err,
-                "tracking_rms": track_rms, "displacement": p - self.p_start, "p": p, "p_ref": p_ref.copy(),
-                "tau_r": d.actuator_force[self._act].copy(), "tau_h": d.actuator_force[self._arm_act].copy(),
-                "emg": dict(zip(names, map(float, act))), "emg_unassisted": dict(zip(names, map(float, act_ref))),
+        names = self.emg.muscles
+        return {"motion": self.current_motion, "tracking_error": err,
+                "tracking_rms": track_rms, "displacement": pos - self.p_start, "p": pos, "p_ref": p_ref.copy(),
+                "tau_r": self.physics.srl.torque, "tau_h": self.physics.human.torque,
                 "emg_rms": dict(zip(names, map(float, rms))),
                 "emg_rms_unassisted": dict(zip(names, map(float, rms_ref))),
                 "emg_mav": dict(zip(names, map(float, mav))),
                 "emg_mav_unassisted": dict(zip(names, map(float, mav_ref))),
                 "is_success": bool(track_rms < 0.005 and err < 0.005)}
-        return self._obs(), float(reward), False, False, info
+
+    def _emg_info(self) -> dict:
+        _, _, _, act, act_ref, tau_u, _, _ = self._step
+        return {"emg": self.emg.as_dict(act), "emg_unassisted": self.emg.as_dict(act_ref), "tau_unassisted": tau_u}
+
+    def episode_metrics(self, infos: list[dict]) -> dict:
+        out = super().episode_metrics(infos)
+        last = infos[-1] if infos else {}
+        for k in ("displacement", "emg_mav", "emg_mav_unassisted", "tracking_rms"):
+            if k in last:
+                out[k] = last[k]
+        return out

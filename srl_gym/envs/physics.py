@@ -1,0 +1,176 @@
+"""Scene physics with named accessors (dm_control's ``Physics`` role, DESIGN.md decision 10).
+
+A :class:`Physics` owns one compiled model and its data. Envs, `agents/` and `srl_gym.multiagent` read the state
+through these accessors (``physics.srl.q``, ``physics.human.torque``, ``physics.end_effector()``,
+``physics.unassisted_torque()``, ...), never through private attributes of an env. Each task module subclasses it
+for its scene.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import mujoco
+import numpy as np
+
+
+class JointGroup:
+    """Named 1-DoF joints of one model and their torque motors: addresses, limits and the current state.
+
+    ``torque_limits`` (n, 2) are the motors' (lower, upper) torques [N m] as built (the ctrl range of the torque
+    motors); ``range`` (n, 2) the joint ranges [rad]. Reading ``q``/``qd``/``torque``/``bias`` returns copies.
+    """
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, joints: Sequence[str],
+                 motors: Sequence[str] | None = None):
+        self.names = tuple(joints)
+        ids = [model.joint(n).id for n in self.names]
+        self.qadr = np.array([model.jnt_qposadr[i] for i in ids], dtype=int)
+        self.vadr = np.array([model.jnt_dofadr[i] for i in ids], dtype=int)
+        motors = [n + "_motor" for n in self.names] if motors is None else list(motors)
+        self.act = np.array([model.actuator(n).id for n in motors], dtype=int)
+        self.torque_limits = model.actuator_ctrlrange[self.act].copy()
+        self.range = model.jnt_range[ids].copy()
+        self._data = data
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    @property
+    def q(self) -> np.ndarray:
+        """Joint angles [rad]."""
+        return self._data.qpos[self.qadr]
+
+    @property
+    def qd(self) -> np.ndarray:
+        """Joint velocities [rad/s]."""
+        return self._data.qvel[self.vadr]
+
+    @property
+    def torque(self) -> np.ndarray:
+        """Torques the motors produced in the last step [N m] (``actuator_force``)."""
+        return self._data.actuator_force[self.act]
+
+    @property
+    def bias(self) -> np.ndarray:
+        """MuJoCo's bias forces at these joints (gravity, Coriolis, centrifugal) [N m]."""
+        return self._data.qfrc_bias[self.vadr]
+
+    @property
+    def peak(self) -> np.ndarray:
+        """Largest torque magnitude per joint [N m]."""
+        return np.maximum(-self.torque_limits[:, 0], self.torque_limits[:, 1])
+
+    def set_torque(self, tau: np.ndarray) -> None:
+        """Command motor torques (clipped to the motors' limits by MuJoCo)."""
+        self._data.ctrl[self.act] = tau
+
+
+class Physics:
+    """A compiled scene: ``model``, ``data``, the SRL's and the human's joint groups and the accessors every task
+    shares. Subclasses fill ``srl`` (None without a device) and ``human`` and add their scene's queries."""
+
+    srl: JointGroup | None = None
+    human: JointGroup
+
+    def __init__(self, model: mujoco.MjModel):
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.gravity = float(np.linalg.norm(model.opt.gravity))
+        self.mass = float(model.body_mass.sum())
+        self._jacp = np.zeros((3, model.nv))
+        self._jacr = np.zeros((3, model.nv))
+
+    @property
+    def timestep(self) -> float:
+        return float(self.model.opt.timestep)
+
+    @property
+    def weight(self) -> float:
+        """Weight of everything in the model [N] (mass x |g|)."""
+        return self.mass * self.gravity
+
+    def com(self) -> np.ndarray:
+        """Whole-model centre of mass [m] (world)."""
+        return self.data.subtree_com[0].copy()
+
+    def forward(self) -> None:
+        mujoco.mj_forward(self.model, self.data)
+
+    def unassisted_torque(self) -> np.ndarray:
+        """The joint torques the same human would need for the same motion without the device (inverse dynamics of
+        the human-only model, DESIGN.md decision 12), on the joints of the env's EMG pair [N m]."""
+        raise NotImplementedError
+
+
+def inverse_dynamics(model: mujoco.MjModel, data: mujoco.MjData, qadr: np.ndarray, vadr: np.ndarray,
+                     q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+    """Generalised forces (nv,) the model needs for acceleration ``qdd`` at (``q``, ``qd``) of the given joints
+    (``mj_inverse``; passive forces subtracted: they are not the muscles')."""
+    data.qpos[qadr], data.qvel[vadr], data.qacc[vadr] = q, qd, qdd
+    mujoco.mj_inverse(model, data)
+    return data.qfrc_inverse - data.qfrc_passive
+
+
+class StanceLegs:
+    """Leg torques of a human whose pelvis is welded to the world, as if its feet carried the weld's load.
+
+    The standing tasks (GraspReach, Handover) fix the pelvis (the subjects keep the lower body still), so the SRL's
+    weight and reactions end in the weld, not in the legs. Here the weld's wrench W (``cfrc_int`` of the pelvis after
+    ``mj_rnePostConstraint``: what holds the pelvis and everything on it) is carried by the two stance feet instead:
+    ground wrenches F_r + F_l = W, each leg's torques tau_i = tau_hang_i - J_i^T F_i (floating-base inverse dynamics:
+    the pelvis-rooted torques of the leg plus the ground reaction through the foot's Jacobian J_i, rotation rows then
+    translation rows, at the reference point of ``cfrc_int``). The split minimises the strength-normalised leg
+    effort sum_i ||(tau_i / MVC_i)||^2 + eps ||F_i||^2 (eps: 1e-3 of the mean curvature, so the wrench directions a
+    leg carries at no torque are shared equally). Quasi-static: the legs' own motion enters through ``tau_hang``
+    only (the standing tasks keep the legs still).
+    """
+
+    def __init__(self, model: mujoco.MjModel, pelvis: str, legs: Sequence[Sequence[str]], feet: Sequence[str],
+                 strength: Sequence[np.ndarray]):
+        self.pelvis = model.body(pelvis).id
+        self.thighs = [int(model.joint(leg[0]).bodyid[0]) for leg in legs]
+        self.feet = [model.body(f).id for f in feet]
+        self.vadr = [np.array([model.joint(j).dofadr[0] for j in leg]) for leg in legs]
+        self.scale = [1.0 / np.asarray(s, float) for s in strength]  # 1 / MVC per joint
+        self._jacp = np.zeros((3, model.nv))
+        self._jacr = np.zeros((3, model.nv))
+        if len(self.feet) != 2:
+            raise ValueError(f"StanceLegs needs two legs, got {len(self.feet)}")
+        self._J = np.zeros((6, len(self.vadr[0])))
+        self._F = np.zeros(6)
+        self._diag = (np.arange(6), np.arange(6))
+
+    def weld_wrench(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+        """The wrench (torque, force) the weld applies to the pelvis subtree minus what the hanging legs take from
+        it (``cfrc_int``; needs ``mj_rnePostConstraint``), about ``subtree_com`` of the pelvis."""
+        w = data.cfrc_int[self.pelvis].copy()
+        for t in self.thighs:
+            w -= data.cfrc_int[t]
+        return w
+
+    def torques(self, model: mujoco.MjModel, data: mujoco.MjData, tau_hang: Sequence[np.ndarray]) -> list[np.ndarray]:
+        """Stance torques of both legs given their pelvis-rooted torques ``tau_hang`` (right, left) [N m].
+
+        With F_l = W - F_r the split is one 6 x 6 positive definite solve:
+        (A_r^T A_r + A_l^T A_l + 2 eps I) F_r = A_r^T b_r - A_l^T (b_l - A_l W) + eps W,
+        A_i = S_i J_i^T, b_i = S_i tau_hang_i (S: 1 / MVC)."""
+        mujoco.mj_rnePostConstraint(model, data)
+        W = self.weld_wrench(model, data)
+        ref = data.subtree_com[self.pelvis]
+        J = self._J
+        A = []
+        for foot, v, s in zip(self.feet, self.vadr, self.scale):
+            mujoco.mj_jac(model, data, self._jacp, self._jacr, ref, foot)
+            J[:3], J[3:] = self._jacr[:, v], self._jacp[:, v]  # (6, n): foot twist per joint rate
+            A.append(s[:, None] * J.T)  # normalised joint torque per unit ground wrench (with a minus sign)
+        (ar, al), (sr, sl) = A, self.scale
+        br, bl = sr * tau_hang[0], sl * tau_hang[1]
+        H = ar.T @ ar + al.T @ al
+        eps = 1e-3 * float(np.trace(H)) / 12.0
+        H[self._diag] += 2.0 * eps
+        rhs = ar.T @ br - al.T @ (bl - al @ W) + eps * W
+        mujoco.mju_cholFactor(H, 0.0)
+        F = self._F
+        mujoco.mju_cholSolve(F, H, rhs)
+        return [(br - ar @ F) / sr, (bl - al @ (W - F)) / sl]
