@@ -1,4 +1,2 @@
-"""Controllers with the SB3 ``predict()`` signature (scripted IK / PD replay / analytic bracing, SB3 wrappers).
-
-The controllers arrive with the env issues; the package exists now so the distribution layout is fixed.
-"""
+"""Controllers with the SB3 ``predict()`` signature: the scripted controllers of every env (`agents.scripted`), the
+scripted human agents (`agents.human`, defined in `srl_gym.multiagent.humans`) and the pretrained agents."""

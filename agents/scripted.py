@@ -1,46 +1,25 @@
 """Scripted controllers with SB3's ``predict()`` signature (``PolicyPredictor``), so
 ``stable_baselines3.common.evaluation.evaluate_policy`` treats them like learned policies.
 
-They are *privileged*: built around one env, they read its model and state (the analytic kinematics
-of the current design, the object pose), as classical model-based controllers would.
+They are *privileged*: built around one env, they read its state through the env's public accessors (its
+``physics`` object, `srl_gym.envs.physics`, and the task's own public methods: the analytic kinematics of the
+current design, the object pose), as classical model-based controllers would. ``srl_gym.registration.SCRIPTED``
+names the controller of each env id (`srl_gym.policy.scripted_controller` builds it).
+
+They command the env's ``action_mode``: every controller supports ``"torque"``; the ones that track joint set points
+(IKGraspAgent, HandoverSRLAgent, GaitReplayAgent, WELiBotPDAgent) also ``"joint_pd"``, where the set point itself is
+the action and the env's PD loop does the tracking.
 """
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 
 from srl_gym.kinematics import current_axes, joint_positions, srl_chain
+from srl_gym.policy import ScriptedPolicy, joint_inertia, require_action_mode
 
-
-class ScriptedPolicy:
-    """Base: ``predict(obs) -> (action, state)`` for a single env (batched obs of one row accepted)."""
-
-    def __init__(self, env):
-        self.env = env.unwrapped if hasattr(env, "unwrapped") else env
-
-    def reset(self) -> None:
-        """Called at episode start (``episode_start`` of predict)."""
-
-    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
-        obs = np.asarray(observation)
-        batched = obs.ndim == 2
-        if batched and obs.shape[0] != 1:
-            raise ValueError(f"{type(self).__name__} drives one env; got a batch of {obs.shape[0]} observations")
-        if episode_start is not None and np.any(episode_start):
-            self.reset()
-        action = self._act(obs[0] if batched else obs)
-        return (action[None] if batched else action), state
-
-    def _act(self, obs: np.ndarray) -> np.ndarray:
-        raise NotImplementedError
-
-
-def joint_inertia(model, data, dofs: np.ndarray) -> np.ndarray:
-    """Diagonal of the joint-space inertia matrix at ``dofs`` (for inertia-scaled PD gains)."""
-    full = np.zeros((model.nv, model.nv))
-    mujoco.mj_fullM(model, data, full)
-    return np.diag(full)[dofs]
+__all__ = ["ScriptedPolicy", "joint_inertia", "IKGraspAgent", "HandoverSRLAgent", "AnalyticBracingAgent",
+           "WELiBotPDAgent", "STSSupportAgent", "GaitReplayAgent"]
 
 
 class IKGraspAgent(ScriptedPolicy):
@@ -58,6 +37,7 @@ class IKGraspAgent(ScriptedPolicy):
     def __init__(self, env, bandwidth_hz: float = 2.0, clearance: float = 0.06, grip_time: float = 0.2,
                  orientation_weight: float = 0.3, max_speed: float = 1.2, line_speed: float = 0.2):
         super().__init__(env)
+        require_action_mode(self, ("torque", "joint_pd"))
         self.max_speed, self.line_speed = max_speed, line_speed
         self.w = 2 * np.pi * bandwidth_hz
         self.clearance, self.grip_time, self.orientation_weight = clearance, grip_time, orientation_weight
@@ -78,7 +58,7 @@ class IKGraspAgent(ScriptedPolicy):
         e = self.env
         if self._design is not e.design:
             self._design = e.design
-            self.chain = srl_chain(e.design, e.scene.structure, e.human, "upper")
+            self.chain = srl_chain(e.design, e.structure, e.human, "upper")
             self._world = np.array([0.0, 0.0, e.human.pelvis_height])
         return self.chain
 
@@ -142,16 +122,7 @@ class IKGraspAgent(ScriptedPolicy):
 
     def _obstacles(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """Axis-aligned boxes (lo, hi) of the table and the shelf, grown by the link radius + 2 cm."""
-        e = self.env
-        boxes = []
-        for name in ("table", "shelf"):
-            try:
-                g = e.model.geom(name)
-            except KeyError:
-                continue
-            c, h = e.data.geom_xpos[g.id], e.model.geom_size[g.id]
-            boxes.append((c - h - 0.035, c + h + 0.035))
-        return boxes
+        return self.env.physics.obstacle_boxes(0.035)
 
     def _path_clear(self, q0: np.ndarray, q1: np.ndarray, n: int = 8) -> bool:
         """True if the straight joint-space move q0 -> q1 keeps the limb's joints and link midpoints out
@@ -175,13 +146,12 @@ class IKGraspAgent(ScriptedPolicy):
         from srl_gym.envs.grasp_reach import object_half_height
 
         e = self.env
-        d = e.data
-        q = d.qpos[e._srl_qadr].copy()
-        qd = d.qvel[e._srl_vadr].copy()
-        obj = d.xpos[e._obj_body[e.target]].copy()
+        p = e.physics
+        q, qd = p.srl.q, p.srl.qd
+        obj = e.object_position()
         top = obj + np.array([0.0, 0.0, object_half_height(e.target)])
         touching = obs[19] > 0.5
-        tip = d.site_xpos[e._ee_site]
+        tip = p.ee_position()
         self.t_phase += e.dt
         pressure = -1.0
         phase0 = self.phase
@@ -229,20 +199,23 @@ class IKGraspAgent(ScriptedPolicy):
         return np.concatenate([self._joint_torques(q, qd), [pressure]]).astype(np.float32)
 
     def _joint_torques(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """q1..q4 actions tracking ``self.q_des``: a rate-limited set point and PID with gravity compensation."""
+        """q1..q4 actions tracking ``self.q_des``: a rate-limited set point and PID with gravity compensation
+        (``"torque"``), or that set point itself (``"joint_pd"``: the env's PD tracks it)."""
         e = self.env
-        d = e.data
+        srl = e.physics.srl
         # rate-limited set point toward the IK solution, so the limb moves smoothly (max_speed rad/s)
         if self.q_cmd is None:
             self.q_cmd = q.copy()
         self.q_cmd = self.q_cmd + np.clip(self.q_des - self.q_cmd, -self.max_speed * e.dt, self.max_speed * e.dt)
-        inertia = joint_inertia(e.model, d, e._srl_vadr)
+        if e.action_mode == "joint_pd":
+            return e.actuation.normalized_targets(self.q_cmd)
+        inertia = joint_inertia(e.model, e.data, srl.vadr)
         err = self.q_cmd - q
         # integral action removes the steady error of loads the bias term does not see (a held object)
         self.integral = np.clip(self.integral + err * e.dt, -0.2, 0.2)
         tau = (self.w**2 * inertia * err - 2.0 * self.w * inertia * qd + 0.5 * self.w**3 * inertia * self.integral
-               + d.qfrc_bias[e._srl_vadr])
-        return np.clip(tau / e._srl_peak, -1.0, 1.0)
+               + srl.bias)
+        return np.clip(tau / srl.peak, -1.0, 1.0)
 
 
 class HandoverSRLAgent(IKGraspAgent):
@@ -273,19 +246,17 @@ class HandoverSRLAgent(IKGraspAgent):
         from srl_gym.envs.grasp_reach import object_half_height
 
         e = self.env
-        d = e.data
         obj_goal = e.hand_top() + np.array([0.0, 0.0, object_half_height(e.target) + 0.003])
-        return d.site_xpos[e._ee_site] + obj_goal - d.xpos[e._obj_body[e.target]]
+        return e.physics.ee_position() + obj_goal - e.object_position()
 
     def _act(self, obs: np.ndarray) -> np.ndarray:
         e = self.env
         grasping = self.phase in ("high", "approach", "descend", "grip")
         if grasping or (self.phase == "lift" and self.t_phase < self.lift_time):
             return super()._act(obs)
-        d = e.data
-        q = d.qpos[e._srl_qadr].copy()
-        qd = d.qvel[e._srl_vadr].copy()
-        tip = d.site_xpos[e._ee_site].copy()
+        p = e.physics
+        q, qd = p.srl.q, p.srl.qd
+        tip = p.ee_position()
         self.t_phase += e.dt
         down = self._put_down_tip()
         pressure = 1.0
@@ -322,6 +293,10 @@ class AnalyticBracingAgent(ScriptedPolicy):
     """Parietti's optimal bracing for Bracing-v0: on the first step the candidate contact minimising
     ||tau_H||^2 (ties: least ||tau_R||^2), then the torque-limited optimal SRL torques (Parietti §IV-C)."""
 
+    def __init__(self, env):
+        super().__init__(env)
+        require_action_mode(self, ("torque",))
+
     def _act(self, obs: np.ndarray) -> np.ndarray:
         e = self.env
         if e.contact is None:
@@ -335,7 +310,7 @@ class AnalyticBracingAgent(ScriptedPolicy):
                         best, best_key = k, key
             a0 = 2.0 * best / (e.K - 1) - 1.0
             return np.array([a0, 0.0, 0.0, 0.0], dtype=np.float32)
-        tau_r, _ = e._solve(e.J_R)
+        tau_r, _ = e.solve_torques(e.J_R)
         return np.concatenate([[0.0], tau_r / e.tau_max]).astype(np.float32)
 
 
@@ -346,6 +321,7 @@ class WELiBotPDAgent(ScriptedPolicy):
 
     def __init__(self, env, kp=(1500.0, 1500.0, 1500.0), kd=(5.0, 5.0, 5.0)):
         super().__init__(env)
+        require_action_mode(self, ("torque", "joint_pd"))
         self.bot = self.env.bot
         self.kp, self.kd = np.asarray(kp, float), np.asarray(kd, float)
         self.tau_max = np.asarray(self.bot.p.torque_limits, float)
@@ -356,6 +332,8 @@ class WELiBotPDAgent(ScriptedPolicy):
         th_d = self.bot.inverse(p_ref)
         if not np.isfinite(th_d).all():
             return np.zeros(3, dtype=np.float32)
+        if self.env.action_mode == "joint_pd":
+            return self.env.actuation.normalized_targets(th + np.angle(np.exp(1j * (th_d - th)))).astype(np.float32)
         J = self.bot.jacobian(th_d)[:3]
         thd_d = np.linalg.solve(J, v_ref)
         tau = self.kp * np.angle(np.exp(1j * (th_d - th))) + self.kd * (thd_d - thd)
@@ -372,15 +350,12 @@ class STSSupportAgent(ScriptedPolicy):
 
     def __init__(self, env, support_bw: float = 0.5, contact: str = "statics"):
         super().__init__(env)
+        require_action_mode(self, ("torque",))
         if contact not in ("design", "statics"):
             raise ValueError(f"contact must be 'design' or 'statics', got {contact!r}")
         self.support_bw, self.contact = float(support_bw), contact
         e = self.env
-        pend = e.pend
-        sh, kn, ln = (np.array(a[0]) for a in (e.motion.shank, e.motion.knee, e.motion.trunk_lean))
-        self.hip_z0 = float(pend.joints(sh, kn, ln)["hip"][1])
-        self.hip_z1 = float(pend.joints(np.array(0.0), np.array(0.0), np.array(0.0))["hip"][1])
-        self._jac = np.zeros((3, e.model.nv))
+        self.hip_z0, self.hip_z1 = e.seated_and_standing_hip_height()
         phis = np.deg2rad(np.linspace(-60.0, 60.0, 25))
         self._push_dirs = np.stack([np.sin(phis), -np.cos(phis)], axis=1)
 
@@ -416,9 +391,8 @@ class STSSupportAgent(ScriptedPolicy):
             return a
         if not e.braced:
             return a
-        mujoco.mj_jacSite(e.model, e.data, self._jac, None, e._foot)
-        J = self._jac[[0, 2]][:, e._sv]  # (x, z) of the foot w.r.t. q2, q3
-        peak = e._srl_peak
+        J = e.physics.foot_jacobian()  # (x, z) of the foot w.r.t. q2, q3
+        peak = e.physics.srl.peak
         # direction of the foot's push: the one (within 60 deg of straight down) whose torque-limited force has
         # the largest vertical component; J^T u per unit force for each candidate direction u
         U = self._push_dirs  # unit forces of the foot on the floor, within 60 deg of straight down
@@ -443,24 +417,24 @@ class GaitReplayAgent(ScriptedPolicy):
         e = self.env
         if not e.with_srl:
             raise ValueError("GaitReplayAgent needs the env with its SRL (with_srl=True)")
+        require_action_mode(self, ("torque", "joint_pd"))
         self.w, self.zeta, self.support_bw = 2 * np.pi * bandwidth_hz, damping_ratio, float(support_bw)
         self.lookahead = float(lookahead_s) / e.ref.stride_time  # phase lead that offsets the PD's lag
-        self._jac = np.zeros((3, e.model.nv))
 
     def _act(self, obs: np.ndarray) -> np.ndarray:
         from srl_gym.envs.gait_follow import stance_load
 
         e = self.env
-        m, d, ix = e.model, e.data, e._idx
+        p = e.physics
+        srl = p.srl
         tp = float(np.mod(e.target_phase() + self.lookahead, 1.0))
         q_ref, qd_ref = e.replay_q(tp)
-        sv = ix["sv"]
-        inertia = joint_inertia(m, d, sv)
-        tau = (inertia * (self.w**2 * (q_ref - d.qpos[ix["sq"]]) + 2 * self.zeta * self.w * (qd_ref - d.qvel[sv]))
-               + d.qfrc_bias[sv])
+        if e.action_mode == "joint_pd":
+            return e.actuation.normalized_targets(q_ref).astype(np.float32)
+        inertia = joint_inertia(e.model, e.data, srl.vadr)
+        tau = inertia * (self.w**2 * (q_ref - srl.q) + 2 * self.zeta * self.w * (qd_ref - srl.qd)) + srl.bias
         load = float(stance_load(tp, e.ref.contact_on, e.ref.contact_off))
         if load > 0 and self.support_bw > 0:
-            mujoco.mj_jac(m, d, self._jac, None, d.site_xpos[ix["ssite"]], m.site_bodyid[ix["ssite"]])
-            tau -= self._jac[2, sv] * self.support_bw * load * e.body_weight
-        peak = m.actuator_ctrlrange[ix["sa"], 1]
-        return np.clip(tau / peak, -1.0, 1.0).astype(np.float32)
+            jac = p.point_jacobian(p.srl_foot(), p.srl_foot_body())
+            tau -= jac[2, srl.vadr] * self.support_bw * load * e.body_weight
+        return np.clip(tau / srl.peak, -1.0, 1.0).astype(np.float32)

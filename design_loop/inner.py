@@ -191,7 +191,8 @@ def evaluate_policy_on_design(job: InnerJob, run_dir: str) -> dict:
 def evaluate_scripted_on_design(job: InnerJob) -> dict:
     """``run_episodes`` of the task's scripted controller on design ``job.x``."""
     from srl_gym.design import SRLDesign
-    from srl_gym.evaluate import _ControllerPolicy, run_episodes, scripted_controller
+    from srl_gym.evaluate import ControllerPolicy as _ControllerPolicy
+    from srl_gym.evaluate import run_episodes, scripted_controller
     from srl_gym.wrappers import DesignConditioned
 
     env_id = get_task(job.task).env_id

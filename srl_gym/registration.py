@@ -21,6 +21,16 @@ ENVS = {
     "srl_gym/HumanSRL-Handover-v0": ("srl_gym.multiagent.single_agent:HumanSRLHandoverEnv", 500),
 }
 
+#: id -> the scripted controller (``"module:Class"`` in the ``agents`` package, resolved on demand by
+#: `srl_gym.policy.scripted_controller`; srl_gym does not import agents). The HumanSRL-* views use their task's.
+SCRIPTED = {
+    "srl_gym/GraspReach-v0": "agents.scripted:IKGraspAgent",
+    "srl_gym/Bracing-v0": "agents.scripted:AnalyticBracingAgent",
+    "srl_gym/SitToStand-v0": "agents.scripted:STSSupportAgent",
+    "srl_gym/GaitFollow-v0": "agents.scripted:GaitReplayAgent",
+    "srl_gym/WELiBotAssist-v0": "agents.scripted:WELiBotPDAgent",
+}
+
 #: Wrappers over the task ids above (not tasks themselves, so not in ENVS and its contract tests).
 WRAPPER_ENVS = {
     "srl_gym/DesignConditioned-v0": "srl_gym.wrappers:make_design_conditioned",  # limits from the wrapped id

@@ -36,8 +36,9 @@ import gymnasium as gym  # noqa: E402
 import srl_gym  # noqa: E402,F401  (registers the ids)
 from srl_gym.config import config_dir  # noqa: E402
 from srl_gym.errors import ConfigError, SRLGymError  # noqa: E402
+from srl_gym.runs import ALGOS, algo_class, check_env_id  # noqa: E402
+from srl_gym.runs import package_versions as _versions  # noqa: E402
 
-ALGOS = ("ppo", "sac", "td3")
 DEFAULT_ENV = "srl_gym/GraspReach-v0"
 
 
@@ -64,12 +65,6 @@ class TrainConfig:
 
 _ENTRY_KEYS = {"n_envs", "n_timesteps", "policy", "normalize", "policy_kwargs", "hyperparameters", "env_kwargs",
                "eval_freq", "eval_episodes", "checkpoint_freq"}
-
-
-def algo_class(algo: str):
-    import stable_baselines3 as sb3
-
-    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[algo]
 
 
 def _check_value(where: str, key: str, value: Any) -> None:
@@ -131,14 +126,6 @@ def parse_env_kwargs(items: list[str]) -> dict:
     return out
 
 
-def check_env_id(env_id: str) -> None:
-    if env_id not in gym.registry:
-        ours = sorted(k for k in gym.registry if k.startswith("srl_gym/"))
-        hint = difflib.get_close_matches(env_id, ours, n=1)
-        extra = f"; did you mean {hint[0]!r}?" if hint else ""
-        raise ConfigError(f"unknown env id {env_id!r}{extra} (srl-gym ids: {', '.join(ours)})")
-
-
 def make_env_fn(cfg: TrainConfig):
     def check():
         try:
@@ -191,27 +178,28 @@ def build_config(args: argparse.Namespace) -> TrainConfig:
 
 
 def package_versions() -> dict:
-    from design_loop.store import package_versions as pv
-
-    out = pv()
-    import importlib.metadata as md
-
-    for pkg in ("stable-baselines3", "torch"):
-        try:
-            out[pkg] = md.version(pkg)
-        except md.PackageNotFoundError:
-            pass
-    return out
+    return _versions(("stable-baselines3", "torch"))
 
 
-def make_vec(cfg: TrainConfig, n: int, seed: int):
+def accepts_kwarg(env_id: str, name: str) -> bool:
+    """The env class of ``env_id`` takes keyword ``name`` (directly or through ``**kwargs``)."""
+    from gymnasium.envs.registration import load_env_creator
+
+    entry = gym.spec(env_id).entry_point
+    creator = load_env_creator(entry) if isinstance(entry, str) else entry
+    params = inspect.signature(creator).parameters
+    return name in params or any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values())
+
+
+def make_vec(cfg: TrainConfig, n: int, seed: int, env_kwargs: dict | None = None):
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     cls = SubprocVecEnv if cfg.vec_env == "subproc" else DummyVecEnv
     kwargs = {"start_method": "spawn"} if cfg.vec_env == "subproc" else None
     env_id = "srl_gym:" + cfg.env if cfg.env.startswith("srl_gym/") else cfg.env
-    return make_vec_env(env_id, n_envs=n, seed=seed, vec_env_cls=cls, vec_env_kwargs=kwargs, env_kwargs=cfg.env_kwargs)
+    return make_vec_env(env_id, n_envs=n, seed=seed, vec_env_cls=cls, vec_env_kwargs=kwargs,
+                        env_kwargs={**cfg.env_kwargs, **(env_kwargs or {})})
 
 
 def emg_eval_callback(**kwargs):
@@ -266,7 +254,10 @@ def train(cfg: TrainConfig, out: Path, progress: bool = True) -> dict:
     (out / "config.yaml").write_text(yaml.safe_dump(asdict(cfg), sort_keys=False))
     (out / "versions.json").write_text(json.dumps(package_versions(), indent=2))
     venv = make_vec(cfg, cfg.n_envs, cfg.seed)
-    eval_env = make_vec(cfg, 1, cfg.seed + 10_000)
+    # the evaluation env reports the unassisted EMG every step (the callback's eval/emg_change_pct needs it)
+    step_emg = {"unassisted_emg": "step"} if cfg.env.startswith("srl_gym/") and accepts_kwarg(cfg.env,
+                                                                                              "unassisted_emg") else {}
+    eval_env = make_vec(cfg, 1, cfg.seed + 10_000, step_emg)
     if cfg.normalize:
         venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=cfg.hyperparameters.get("gamma", 0.99))
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
@@ -356,7 +347,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     out = Path(args.out or f"runs/{cfg.env.split('/')[-1]}_{cfg.algo}_s{cfg.seed}")
     metrics = train(cfg, out, progress=not args.no_progress)
-    from srl_gym.evaluate import format_rate
+    from srl_gym.assistance import format_rate
     print(f"{cfg.env} {cfg.algo} seed {cfg.seed}: {cfg.n_timesteps} steps in {metrics['train_wall_time_s']:.0f} s "
           f"({metrics['train_steps_per_s']:.0f} steps/s); evaluation over {metrics['episodes']} episodes: success "
           f"{format_rate(metrics['success_rate'])}, return {metrics['return_mean']:.2f} ± {metrics['return_std']:.2f}")

@@ -4,7 +4,8 @@ Every mode takes actions in [-1, 1] and never exceeds the motors' peak torques:
 
 - ``"torque"``: each action is the joint torque as a fraction of the motor's peak torque.
 - ``"joint_pd"``: each action is a joint position set point inside the joint's range (-1 = lower limit, 1 = upper
-  limit; ``target_range`` for joints without limits), tracked by a PD loop evaluated by MuJoCo at every physics step (`srl_gym.models.actuators.set_pd_servos`)
+  limit; ``target_range`` for joints without limits), tracked by a PD loop evaluated by MuJoCo at every physics
+  step (`srl_gym.models.actuators.set_pd_servos`)
   with the bias forces (gravity, Coriolis; ``qfrc_bias`` of the current state, refreshed every env step) fed
   forward, clipped to the peak torques. Gains: a critically damped (``damping_ratio``) second-order response of
   ``bandwidth_hz`` about the joint-space inertia at the reset posture, kp = I w^2, kd = 2 zeta I w.
@@ -101,6 +102,10 @@ class SRLActuation:
         J = ee.jacobian()
         dq = J.T @ np.linalg.solve(J @ J.T + self.damping**2 * np.eye(len(x)), self.goal - x)
         return np.clip(self.joints.q + dq, self.lo, self.hi)
+
+    def normalized_targets(self, q: np.ndarray) -> np.ndarray:
+        """The ``joint_pd`` action whose set points are ``q`` [rad] (clipped to [-1, 1])."""
+        return np.clip(2.0 * (np.asarray(q, float) - self.lo) / (self.hi - self.lo) - 1.0, -1.0, 1.0)
 
     def apply(self, a: np.ndarray, extra_torque: np.ndarray | None = None) -> None:
         """Set the SRL's controls for action ``a``; ``extra_torque`` [N m] is added before the limits (motor

@@ -264,7 +264,8 @@ class GaitFollowEnv(SRLEnv):
     | ``follow`` | the leg opposite the mount | ``"right"`` or ``"left"`` |
     | ``gait`` | ``"two_point"`` | ``"two_point"`` (in phase) or ``"third_leg"`` (half a cycle behind) |
     | ``speed_kmh``, ``stride_time`` | 2.0, config | belt speed [km/h], stride time [s] |
-    | ``track_weight``, ``phase_weight``, ``contact_weight``, ``support_weight``, ``emg_weight`` | 1, .5, .5, .5, 1 | reward weights |
+    | ``track_weight``, ``phase_weight``, ``contact_weight`` | 1, 0.5, 0.5 | reward weights |
+    | ``support_weight``, ``emg_weight`` | 0.5, 1 | reward weights |
     | ``track_scale`` | 0.1 | tracking error normaliser [m] |
     | ``support_bw`` | 0.2 | SRL load (fraction of body weight) for the full support reward |
     | ``human_bandwidth_hz`` | 3 | the human's tracking bandwidth |

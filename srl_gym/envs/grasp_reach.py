@@ -103,6 +103,7 @@ class StandingPhysics(Physics):
         self.ref_stance = StanceLegs(self.ref_model, "human/pelvis", self.legs, feet, strength)
         self._fullM = np.zeros((m.nv, m.nv))
         self._hh = np.ix_(self.human.vadr, self.human.vadr)
+        self._Mqacc = np.zeros(m.nv)
 
     # ------------------------------------------------------------------------------ geometry
     def ee_position(self) -> np.ndarray:
@@ -156,22 +157,27 @@ class StandingPhysics(Physics):
         return np.clip(tau, h.torque_limits[:, 0], h.torque_limits[:, 1])
 
     def human_effort_torque(self) -> np.ndarray:
-        """The human's joint torques with the SRL [N m] (EMG joints order): motor torques, the legs as stance legs."""
+        """The human's joint torques with the SRL [N m] (EMG joints order): motor torques, the legs as stance legs
+        (`StanceLegs`: their free-hanging dynamics M qdd + bias - passive plus the ground's load)."""
+        m, d = self.model, self.data
         tau = self.human.torque.copy()
-        legs = self.stance.torques(self.model, self.data, [tau[c] for c in self._leg_cols])
+        mujoco.mj_mulM(m, d, self._Mqacc, d.qacc)
+        hang = self._Mqacc + d.qfrc_bias - d.qfrc_passive
+        legs = self.stance.torques(m, d, self.stance.hanging_torques(m, d, hang))
         for c, t in zip(self._leg_cols, legs):
             tau[c] = t
-        return tau
+        return np.clip(tau, self.human.torque_limits[:, 0], self.human.torque_limits[:, 1])
 
     def unassisted_torque(self) -> np.ndarray:
         """Inverse dynamics of the human-only scene along the human's actual motion, the legs as stance legs."""
         h, r = self.human, self.ref_human
-        qfrc = inverse_dynamics(self.ref_model, self.ref_data, r.qadr, r.vadr, h.q, h.qd, self.data.qacc[h.vadr])
-        tau = np.clip(qfrc[r.vadr], h.torque_limits[:, 0], h.torque_limits[:, 1])
-        legs = self.ref_stance.torques(self.ref_model, self.ref_data, [tau[c] for c in self._leg_cols])
+        rm, rd = self.ref_model, self.ref_data
+        qfrc = inverse_dynamics(rm, rd, r.qadr, r.vadr, h.q, h.qd, self.data.qacc[h.vadr])
+        tau = qfrc[r.vadr]
+        legs = self.ref_stance.torques(rm, rd, self.ref_stance.hanging_torques(rm, rd, qfrc + rd.qfrc_constraint))
         for c, t in zip(self._leg_cols, legs):
             tau[c] = t
-        return tau
+        return np.clip(tau, h.torque_limits[:, 0], h.torque_limits[:, 1])
 
 
 class GraspReachEnv(SRLEnv):
@@ -485,4 +491,5 @@ class GraspReachEnv(SRLEnv):
         dist = [i["distance"] for i in infos if "distance" in i]
         if dist:
             out["distance_final"] = float(dist[-1])
+            out["distance_mean"] = float(np.mean(dist))
         return out

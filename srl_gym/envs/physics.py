@@ -116,11 +116,12 @@ class StanceLegs:
     """Leg torques of a human whose pelvis is welded to the world, as if its feet carried the weld's load.
 
     The standing tasks (GraspReach, Handover) fix the pelvis (the subjects keep the lower body still), so the SRL's
-    weight and reactions end in the weld, not in the legs. Here the weld's wrench W (``cfrc_int`` of the pelvis after
-    ``mj_rnePostConstraint``: what holds the pelvis and everything on it) is carried by the two stance feet instead:
-    ground wrenches F_r + F_l = W, each leg's torques tau_i = tau_hang_i - J_i^T F_i (floating-base inverse dynamics:
-    the pelvis-rooted torques of the leg plus the ground reaction through the foot's Jacobian J_i, rotation rows then
-    translation rows, at the reference point of ``cfrc_int``). The split minimises the strength-normalised leg
+    weight and reactions end in the weld, not in the legs. Here everything the ground holds up - the weld's wrench
+    (``cfrc_int`` of the pelvis after ``mj_rnePostConstraint``) plus the floor's contact wrenches on the feet
+    (``cfrc_ext``) - is carried by the two stance feet instead: ground wrenches F_r + F_l = W, each leg's torques
+    tau_i = tau_hang_i - J_i^T F_i (floating-base inverse dynamics: the pelvis-rooted torques of the free-hanging leg,
+    M qdd + bias - passive at its joints, plus the ground reaction through the foot's Jacobian J_i, rotation rows
+    then translation rows, at the reference point of ``cfrc_int``). The split minimises the strength-normalised leg
     effort sum_i ||(tau_i / MVC_i)||^2 + eps ||F_i||^2 (eps: 1e-3 of the mean curvature, so the wrench directions a
     leg carries at no torque are shared equally). Quasi-static: the legs' own motion enters through ``tau_hang``
     only (the standing tasks keep the legs still).
@@ -129,7 +130,6 @@ class StanceLegs:
     def __init__(self, model: mujoco.MjModel, pelvis: str, legs: Sequence[Sequence[str]], feet: Sequence[str],
                  strength: Sequence[np.ndarray]):
         self.pelvis = model.body(pelvis).id
-        self.thighs = [int(model.joint(leg[0]).bodyid[0]) for leg in legs]
         self.feet = [model.body(f).id for f in feet]
         self.vadr = [np.array([model.joint(j).dofadr[0] for j in leg]) for leg in legs]
         self.scale = [1.0 / np.asarray(s, float) for s in strength]  # 1 / MVC per joint
@@ -141,22 +141,26 @@ class StanceLegs:
         self._F = np.zeros(6)
         self._diag = (np.arange(6), np.arange(6))
 
-    def weld_wrench(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
-        """The wrench (torque, force) the weld applies to the pelvis subtree minus what the hanging legs take from
-        it (``cfrc_int``; needs ``mj_rnePostConstraint``), about ``subtree_com`` of the pelvis."""
+    def ground_wrench(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+        """The wrench (torque, force) the weld and the floor apply to the human's tree (``cfrc_int`` of the pelvis plus
+        ``cfrc_ext`` of the feet; needs ``mj_rnePostConstraint``), about ``subtree_com`` of the pelvis."""
         w = data.cfrc_int[self.pelvis].copy()
-        for t in self.thighs:
-            w -= data.cfrc_int[t]
+        for f in self.feet:
+            w += data.cfrc_ext[f]
         return w
 
+    def hanging_torques(self, model: mujoco.MjModel, data: mujoco.MjData, qfrc_hang: np.ndarray) -> list[np.ndarray]:
+        """Each leg's entries of the free-hanging generalised forces ``qfrc_hang`` (nv,) (M qdd + bias - passive)."""
+        return [qfrc_hang[v] for v in self.vadr]
+
     def torques(self, model: mujoco.MjModel, data: mujoco.MjData, tau_hang: Sequence[np.ndarray]) -> list[np.ndarray]:
-        """Stance torques of both legs given their pelvis-rooted torques ``tau_hang`` (right, left) [N m].
+        """Stance torques of both legs given their free-hanging, pelvis-rooted torques ``tau_hang`` (right, left).
 
         With F_l = W - F_r the split is one 6 x 6 positive definite solve:
         (A_r^T A_r + A_l^T A_l + 2 eps I) F_r = A_r^T b_r - A_l^T (b_l - A_l W) + eps W,
         A_i = S_i J_i^T, b_i = S_i tau_hang_i (S: 1 / MVC)."""
         mujoco.mj_rnePostConstraint(model, data)
-        W = self.weld_wrench(model, data)
+        W = self.ground_wrench(model, data)
         ref = data.subtree_com[self.pelvis]
         J = self._J
         A = []

@@ -146,8 +146,8 @@ class SitToStandEnv(SRLEnv):
 
     ## Reward
     ``reward_emg`` = -w_emg x mean EMG proxy of vastus lateralis (both legs); ``reward_power`` = -w_power x
-    sum |tau_SRL qdot_SRL| / ``power_scale``; ``reward_success`` = +w_success while standing (knee < 15 deg, hip < 20 deg
-    flexion, CoM over the feet, after the reference has reached full stance).
+    sum |tau_SRL qdot_SRL| / ``power_scale``; ``reward_success`` = +w_success while standing (knee < 15 deg, hip <
+    20 deg flexion, CoM over the feet, after the reference has reached full stance).
 
     ## Starting state
     Seated on the chair at the reference's first posture + N(0, 0.5 deg) per joint (never into the seat); the SRL at

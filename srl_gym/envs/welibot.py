@@ -191,7 +191,7 @@ class WELiBotAssistEnv(SRLEnv):
     ## Arguments
     | argument | default | meaning |
     |---|---|---|
-    | ``motion`` | ``"assist"`` | one of the five motions or ``"random"`` (``reset(options={"motion": ...})`` picks one) |
+    | ``motion`` | ``"assist"`` | one of the five motions or ``"random"`` (``reset(options={"motion": m})``) |
     | ``human``, ``side`` | healthy male, ``"right"`` | the person and the arm in the cuff |
     | ``robot`` | Table I | `WELiBotParams` or config name |
     | ``human_effort`` | 0.5 | share of its own inverse-dynamics feed-forward the person produces, [0, 1] |

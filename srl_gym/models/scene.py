@@ -152,12 +152,6 @@ def make_scene(
     seated = task == "sit_to_stand"
     pelvis_pos = np.array([0.0, 0.0, ground_z + hum.pelvis_height])
     pelvis = add_human(spec, spec.worldbody, hum, pelvis_pos, root=root)
-    if root == "fixed":
-        # a welded pelvis: the feet must not touch the floor (a contact there would carry part of the weight the
-        # stance-leg model of the standing envs puts on the feet, `srl_gym.envs.physics.StanceLegs`)
-        for s in ("_r", "_l"):
-            spec.geom(f"human/foot{s}_geom").contype = 0
-            spec.geom(f"human/foot{s}_geom").conaffinity = 0
     if task == "handover":
         _add_hand_grip(spec)
     if with_srl:

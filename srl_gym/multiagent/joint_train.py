@@ -89,8 +89,8 @@ def train_joint(task: str, total_timesteps: int, rounds: int, seed: int, out: Pa
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.utils import set_random_seed
 
-    from agents.human import HUMAN_POLICIES
     from srl_gym.errors import ConfigError
+    from srl_gym.multiagent.humans import HUMAN_POLICIES
     from srl_gym.multiagent.single_agent import HumanSRLSingleAgentEnv
     from srl_gym.multiagent.tasks import TASKS
 
@@ -112,7 +112,7 @@ def train_joint(task: str, total_timesteps: int, rounds: int, seed: int, out: Pa
     srl_partner = _PolicyRef(None)
     srl_env = HumanSRLSingleAgentEnv(task=task, agent="srl", partner=human_partner, **env_kwargs)
     human_env = HumanSRLSingleAgentEnv(task=task, agent="human", partner=srl_partner, **env_kwargs)
-    from agents.human import make_human_policy
+    from srl_gym.multiagent.humans import make_human_policy
 
     human_partner.policy = make_human_policy(human_start, srl_env)
     srl_env.reset(seed=seed)

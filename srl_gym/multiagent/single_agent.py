@@ -1,7 +1,7 @@
 """Single-agent views of `human_srl_v0`: one agent exposed as a Gymnasium env, the other driven by a fixed policy.
 
 ``srl_gym/HumanSRL-SitToStand-v0`` and ``srl_gym/HumanSRL-Handover-v0`` expose the SRL with a scripted human from
-`agents.human` (``human_policy="healthy"`` by default; any name of ``agents.human.HUMAN_POLICIES``, with
+`srl_gym.multiagent.humans` (``human_policy="healthy"`` by default; any name of ``HUMAN_POLICIES`` there, with
 ``human_policy_kwargs``), so SB3 trains the SRL directly. ``human`` is, as in every srl-gym env, the human's body
 (config name, e.g. ``"hemiparetic_right"``) and goes to the single-agent env with the other keyword arguments.
 The two agents' spaces differ, which SuperSuit's ``pettingzoo_env_to_vec_env_v1`` does not allow; this view needs
@@ -68,7 +68,7 @@ class HumanSRLSingleAgentEnv(gym.Env):
     def _make_partner(self, partner, policy_kwargs: dict):
         if isinstance(partner, str):
             if self.other == "human":
-                from agents.human import make_human_policy
+                from srl_gym.multiagent.humans import make_human_policy
 
                 return make_human_policy(partner, self.parallel, **policy_kwargs)
             if partner != "scripted":
@@ -123,6 +123,10 @@ class HumanSRLSingleAgentEnv(gym.Env):
         self._partner_obs = obs[self.other]
         ag = self.agent
         return obs[ag], rew[ag], term[ag], trunc[ag], info[ag]
+
+    def episode_metrics(self, infos: list[dict]) -> dict:
+        """The core env's end-of-episode metrics of this agent's infos (which carry the core env's entries)."""
+        return self.core.episode_metrics(infos)
 
     def render(self):
         return self.parallel.render()

@@ -57,7 +57,7 @@ class TaskAdapter:
 
     def tracking_action(self, lag_s: float = 0.0, ref_offset: np.ndarray | None = None) -> np.ndarray:
         """The core env's built-in human controller as an action: reference tracking, optionally of the reference
-        ``lag_s`` s late and shifted by ``ref_offset`` [rad] (scripted humans of `agents.human`)."""
+        ``lag_s`` s late and shifted by ``ref_offset`` [rad] (scripted humans of `srl_gym.multiagent.humans`)."""
         raise NotImplementedError
 
     def side_scale(self, side: str, factor: float) -> np.ndarray:
@@ -78,9 +78,14 @@ class TaskAdapter:
     def success(info: dict) -> bool:
         return bool(info.get("is_success", False))
 
+    #: the scripted SRL controller of this task (``"module:Class"`` in `agents.scripted`, resolved on demand)
+    scripted_entry_point: str = ""
+
     def scripted_srl(self):
         """The suite's scripted SRL controller for this task (`agents.scripted`), built on the core env."""
-        raise NotImplementedError
+        from srl_gym.policy import load_entry_point
+
+        return load_entry_point(self.scripted_entry_point)(self.core)
 
 
 class SitToStandTask(TaskAdapter):
@@ -96,24 +101,22 @@ class SitToStandTask(TaskAdapter):
     name = "sit_to_stand"
     max_cycles = 350
     n_ref = 3
+    scripted_entry_point = "agents.scripted:STSSupportAgent"
 
     def __init__(self, core):
         super().__init__(core)
-        lim = core._limits
-        self.lower = lim["right"][:, 0] + lim["left"][:, 0]
-        self.upper = lim["right"][:, 1] + lim["left"][:, 1]
+        right, left = core.strength_limits("right"), core.strength_limits("left")
+        self.lower = right[:, 0] + left[:, 0]
+        self.upper = right[:, 1] + left[:, 1]
         self.human_action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         self.human_observation_space = spaces.Box(-np.inf, np.inf, shape=(17,), dtype=np.float64)
-        pend, mo = core.pend, core.motion
-        sh, kn, ln = (np.array(a[0]) for a in (mo.shank, mo.knee, mo.trunk_lean))
-        self.hip_z0 = float(pend.joints(sh, kn, ln)["hip"][1])
-        self.hip_z1 = float(pend.joints(np.array(0.0), np.array(0.0), np.array(0.0))["hip"][1])
+        self.hip_z0, self.hip_z1 = core.seated_and_standing_hip_height()
 
     def human_obs(self) -> np.ndarray:
         e = self.core
-        d = e.data
-        k = min(e.k, len(e.ref.q) - 1)
-        return np.concatenate([d.qpos[e._hq], d.qvel[e._hv], e.ref.q[k], e.ref.qd[k], [e.k * e.dt / e.ref.end_time],
+        h = e.physics.human
+        q_ref, qd_ref, _ = e.reference_at(e.k)
+        return np.concatenate([h.q, h.qd, q_ref, qd_ref, [e.k * e.dt / e.ref.end_time],
                                e.hip_position(), [e.com_x()], [float(e.braced)]]).astype(np.float64)
 
     def step_kwargs(self, a_human: np.ndarray) -> dict[str, Any]:
@@ -122,29 +125,24 @@ class SitToStandTask(TaskAdapter):
     def tracking_action(self, lag_s: float = 0.0, ref_offset: np.ndarray | None = None) -> np.ndarray:
         e = self.core
         k = max(e.k - int(round(lag_s / e.dt)), 0)
-        return action_from_torque(e._human_torque(k, ref_offset), self.lower, self.upper)
+        return action_from_torque(e.human_tracking_torque(k, ref_offset), self.lower, self.upper)
 
     def side_scale(self, side: str, factor: float) -> np.ndarray:
         """The lumped joints belong to both legs: the weak leg keeps ``factor`` of its strength (direction of
         extension, the upper limit, which standing up needs)."""
-        lim = self.core._limits
         other = "left" if side == "right" else "right"
-        return (lim[other][:, 1] + factor * lim[side][:, 1]) / self.upper
+        e = self.core
+        return (e.strength_limits(other)[:, 1] + factor * e.strength_limits(side)[:, 1]) / self.upper
 
     def progress(self, info: dict) -> float:
         z = float(self.core.hip_position()[1])
         return float(np.clip((z - self.hip_z0) / (self.hip_z1 - self.hip_z0), 0.0, 1.0))
 
-    def scripted_srl(self):
-        from agents.scripted import STSSupportAgent
-
-        return STSSupportAgent(self.core)
-
 
 class HandoverTask(TaskAdapter):
     """Handover (`srl_gym.envs.handover.HandoverEnv`, kwargs passed through).
 
-    Human action (22): the 21 joint torques (``core._human_joints`` order) as fractions of each joint's strength,
+    Human action (22): the 21 joint torques (``core.physics.human`` order) as fractions of each joint's strength,
     then the right hand's grip (-1 open .. 1 closed). Human observation (69): joint angles (21), velocities (21),
     the reference posture (21), object relative to the hand centre (3) [m], grip command (1), 1 if the object
     touches the hand (1), time / raise time (1). Progress: 1 - tanh(5 d) of the object-hand distance d [m].
@@ -152,23 +150,24 @@ class HandoverTask(TaskAdapter):
 
     name = "handover"
     max_cycles = 500
+    scripted_entry_point = "agents.scripted:HandoverSRLAgent"
 
     def __init__(self, core):
         super().__init__(core)
-        self.lower = core._human_lim[:, 0].copy()
-        self.upper = core._human_lim[:, 1].copy()
-        n = len(core._human_joints)
+        h = core.physics.human
+        self.lower = h.torque_limits[:, 0].copy()
+        self.upper = h.torque_limits[:, 1].copy()
+        n = len(h)
         self.n_ref = n
         self.human_action_space = spaces.Box(-1.0, 1.0, shape=(n + 1,), dtype=np.float32)
         self.human_observation_space = spaces.Box(-np.inf, np.inf, shape=(3 * n + 6,), dtype=np.float64)
 
     def human_obs(self) -> np.ndarray:
         e = self.core
-        d = e.data
+        h = e.physics.human
         hand = e.hand_position()
-        return np.concatenate([d.qpos[e._human_qadr], d.qvel[e._human_vadr], e._human_ref,
-                               d.xpos[e._obj_body[e.target]] - hand, [e._grip], [float(e.object_touches_hand())],
-                               [e._t / e.raise_time]]).astype(np.float64)
+        return np.concatenate([h.q, h.qd, e.human_reference, e.object_position() - hand, [e.grip],
+                               [float(e.object_touches_hand())], [e.time / e.raise_time]]).astype(np.float64)
 
     def step_kwargs(self, a_human: np.ndarray) -> dict[str, Any]:
         return {"human_torque": torque_from_action(a_human[:-1], self.lower, self.upper),
@@ -176,24 +175,19 @@ class HandoverTask(TaskAdapter):
 
     def tracking_action(self, lag_s: float = 0.0, ref_offset: np.ndarray | None = None) -> np.ndarray:
         e = self.core
-        ref = e._human_ref if lag_s == 0.0 else e.hand_reference(max(e._t - lag_s, 0.0))
+        ref = e.human_reference if lag_s == 0.0 else e.hand_reference(max(e.time - lag_s, 0.0))
         if ref_offset is not None:
             ref = ref + ref_offset
-        a = action_from_torque(e._human_control(ref), self.lower, self.upper)
+        a = action_from_torque(e.human_control(ref), self.lower, self.upper)
         return np.append(a, 2.0 * e.grip_rule() - 1.0)
 
     def side_scale(self, side: str, factor: float) -> np.ndarray:
         suffix = "_r" if side == "right" else "_l"
-        scale = np.array([factor if j.endswith(suffix) else 1.0 for j in self.core._human_joints])
+        scale = np.array([factor if j.endswith(suffix) else 1.0 for j in self.core.physics.human.names])
         return np.append(scale, factor if side == "right" else 1.0)  # the gripping hand is the right one
 
     def progress(self, info: dict) -> float:
         return float(1.0 - np.tanh(5.0 * info["object_to_hand"]))
-
-    def scripted_srl(self):
-        from agents.scripted import HandoverSRLAgent
-
-        return HandoverSRLAgent(self.core)
 
 
 class GaitTask(TaskAdapter):
@@ -209,22 +203,24 @@ class GaitTask(TaskAdapter):
     name = "gait"
     max_cycles = 1000
     n_ref = 6
+    scripted_entry_point = "agents.scripted:GaitReplayAgent"
 
     def __init__(self, core):
         super().__init__(core)
-        self.lower = core._limits[:, 0].copy()
-        self.upper = core._limits[:, 1].copy()
+        lim = core.strength_limits()
+        self.lower = lim[:, 0].copy()
+        self.upper = lim[:, 1].copy()
         self.human_action_space = spaces.Box(-1.0, 1.0, shape=(6,), dtype=np.float32)
         self.human_observation_space = spaces.Box(-np.inf, np.inf, shape=(29,), dtype=np.float64)
 
     def human_obs(self) -> np.ndarray:
         e = self.core
-        d, ix = e.data, e._idx
+        h = e.physics.human
         pr, pl = e.clock_phase("right"), e.clock_phase("left")
         q_ref, qd_ref, _ = (x.ravel() for x in e.ref.state(np.array([pr, pl])))
-        return np.concatenate([d.qpos[ix["q"]], d.qvel[ix["v"]], q_ref, qd_ref, [d.qpos[ix["tz"]], d.qvel[ix["vz"]]],
+        return np.concatenate([h.q, h.qd, q_ref, qd_ref, e.physics.pelvis_height(),
                                [np.sin(2 * np.pi * pr), np.cos(2 * np.pi * pr)],
-                               [e._contact_state["srl"] / e.body_weight]]).astype(np.float64)
+                               [e.contacts["srl"] / e.body_weight]]).astype(np.float64)
 
     def step_kwargs(self, a_human: np.ndarray) -> dict[str, Any]:
         return {"human_torque": torque_from_action(a_human, self.lower, self.upper)}
@@ -238,28 +234,24 @@ class GaitTask(TaskAdapter):
     def progress(self, info: dict) -> float:
         return 0.0 if info.get("fallen") else 1.0
 
-    def scripted_srl(self):
-        from agents.scripted import GaitReplayAgent
 
-        return GaitReplayAgent(self.core)
-
-
+# The human's effort and the SRL's assistance reward (`human_srl_v0`) use the unassisted EMG every step.
 def _make_sit_to_stand(**kwargs):
     from srl_gym.envs.sit_to_stand import SitToStandEnv
 
-    return SitToStandTask(SitToStandEnv(**kwargs))
+    return SitToStandTask(SitToStandEnv(**{"unassisted_emg": "step", **kwargs}))
 
 
 def _make_handover(**kwargs):
     from srl_gym.envs.handover import HandoverEnv
 
-    return HandoverTask(HandoverEnv(**kwargs))
+    return HandoverTask(HandoverEnv(**{"unassisted_emg": "step", **kwargs}))
 
 
 def _make_gait(**kwargs):
     from srl_gym.envs.gait_follow import GaitFollowEnv
 
-    return GaitTask(GaitFollowEnv(**kwargs))
+    return GaitTask(GaitFollowEnv(**{"unassisted_emg": "step", **kwargs}))
 
 
 #: task name -> factory(**core env kwargs) -> adapter

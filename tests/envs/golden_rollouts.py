@@ -1,10 +1,10 @@
 """Seeded reference rollouts of every env id, recorded before the env-layer refactor (issue 17) and replayed by
 ``test_golden.py``: the refactor must keep every trajectory except where a change is deliberate (listed there).
 
-    python tests/envs/golden.py          # re-record tests/envs/data/golden.npz (only for a deliberate change)
+    python tests/envs/golden_rollouts.py          # re-record tests/envs/data/golden.npz (only for a deliberate change)
 
 Two rollouts per id, ``STEPS`` steps each (an episode end resets with the next seed): seeded uniform actions
-(``np.random.default_rng(SEED)``), and the id's scripted controller (``srl_gym.evaluate.scripted_controller``).
+(``np.random.default_rng(SEED)``), and the id's scripted controller (``srl_gym.policy.scripted_controller``).
 Recorded per step: the observation after the step, the reward and the termination flag.
 """
 
@@ -24,7 +24,7 @@ SEED = 2024
 def rollout(env_id: str, policy: str, steps: int = STEPS, seed: int = SEED) -> dict[str, np.ndarray]:
     """``obs`` (steps + 1, n), ``reward`` (steps,), ``terminated`` (steps,) of one seeded rollout."""
     import srl_gym  # noqa: F401
-    from srl_gym.evaluate import scripted_controller
+    from srl_gym.policy import scripted_controller
 
     env = gym.make(env_id)
     obs, _ = env.reset(seed=seed)

@@ -1,0 +1,100 @@
+"""Run folders of ``python -m srl_gym.train`` and what both the trainer and the evaluator need: the algorithm
+classes, env-id checks, package versions, opening a saved run for rollouts."""
+
+from __future__ import annotations
+
+import difflib
+from pathlib import Path
+
+import gymnasium as gym
+import yaml
+
+from srl_gym.errors import ConfigError
+
+ALGOS = ("ppo", "sac", "td3")
+
+
+def algo_class(algo: str):
+    """The SB3 class of ``algo`` (``ppo``, ``sac``, ``td3``)."""
+    import stable_baselines3 as sb3
+
+    classes = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}
+    if algo not in classes:
+        hint = difflib.get_close_matches(str(algo).lower(), ALGOS, n=1)
+        extra = f"; did you mean {hint[0]!r}?" if hint else ""
+        raise ConfigError(f"unknown algo {algo!r}{extra} (available: {', '.join(ALGOS)})")
+    return classes[algo]
+
+
+def check_env_id(env_id: str) -> None:
+    """ConfigError with a "did you mean" for an id Gymnasium does not know."""
+    import srl_gym  # noqa: F401  (registers the ids)
+
+    if env_id not in gym.registry:
+        ours = sorted(k for k in gym.registry if k.startswith("srl_gym/"))
+        hint = difflib.get_close_matches(env_id, ours, n=1)
+        extra = f"; did you mean {hint[0]!r}?" if hint else ""
+        raise ConfigError(f"unknown env id {env_id!r}{extra} (srl-gym ids: {', '.join(ours)})")
+
+
+def package_versions(extra: tuple[str, ...] = ()) -> dict[str, str]:
+    """Versions of the packages a result depends on (provenance)."""
+    import importlib.metadata as md
+    import platform
+
+    out = {"python": platform.python_version()}
+    for pkg in ("srl-gym", "numpy", "scipy", "mujoco", "gymnasium", "pymoo", "niapy", *extra):
+        try:
+            out[pkg] = md.version(pkg)
+        except md.PackageNotFoundError:
+            pass
+    return out
+
+
+def design_kwargs(design: str | None) -> dict:
+    """``{"design": [...]}`` for a preset name or ``"l1,l2,l3,l4,c"`` (``{}`` for None)."""
+    if design is None:
+        return {}
+    from srl_gym.design import SRLDesign
+
+    parts = design.replace(",", " ").split()
+    try:
+        d = SRLDesign.preset(design) if len(parts) == 1 else SRLDesign.from_vector([float(p) for p in parts])
+    except ValueError as exc:
+        raise ConfigError(f"--design {design!r}: {exc}") from None
+    return {"design": d.to_vector().tolist()}
+
+
+def run_env_kwargs(cfg: dict, design: str | None = None) -> dict:
+    """The env kwargs of a run's ``config.yaml`` with ``design`` applied: a run trained over randomised designs
+    (``randomize_design: true``, e.g. the design-conditioned policies of the design loop) is evaluated on that
+    one design, not on new random ones."""
+    env_kwargs = {**cfg.get("env_kwargs", {}), **design_kwargs(design)}
+    if design is not None and env_kwargs.get("randomize_design"):
+        env_kwargs["randomize_design"] = False
+    return env_kwargs
+
+
+def open_run(run_dir: str | Path, design: str | None = None, render_mode: str | None = None):
+    """A run folder of ``srl_gym.train`` ready to roll out: ``(cfg, env, vec, policy)`` with ``vec`` the 1-env
+    (normalised) VecEnv over ``env`` and ``policy(obs)`` the deterministic action of the saved model."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    run = Path(run_dir)
+    cfg_path = run / "config.yaml"
+    if not cfg_path.exists() or not (run / "model.zip").exists():
+        raise ConfigError(f"{run} is not a run folder of srl_gym.train (needs config.yaml and model.zip)")
+    cfg = yaml.safe_load(cfg_path.read_text())
+    render = {"render_mode": render_mode} if render_mode else {}
+    env = gym.make(cfg["env"], **run_env_kwargs(cfg, design), **render)
+    vec = DummyVecEnv([lambda: env])
+    if (run / "vecnormalize.pkl").exists():
+        vec = VecNormalize.load(str(run / "vecnormalize.pkl"), vec)
+        vec.training = False
+        vec.norm_reward = False
+    model = algo_class(cfg["algo"]).load(run / "model.zip", device="cpu")
+
+    def policy(obs):
+        return model.predict(obs, deterministic=True)[0]
+
+    return cfg, env, vec, policy
