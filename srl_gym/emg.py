@@ -138,7 +138,7 @@ class EMGProxy:
             lam = self._solve_active_set(tau, tol)
             if lam is None:
                 lam = self._solve_one(tau, self._lam, tol, max_iter)
-                self._remember_active(lam)
+            self._remember_active(lam)
             self._lam = lam
             return np.minimum(np.maximum(lam @ self.M, 0.0), 1.0)
         T = tau.reshape(-1, tau.shape[-1])
@@ -161,21 +161,26 @@ class EMGProxy:
     def _remember_active(self, lam: np.ndarray) -> None:
         self._last_active = ((lam @ self.M) >= 0).tobytes()
 
-    def _solve_active_set(self, tau: np.ndarray, tol: float) -> np.ndarray | None:
-        """The warm start as an active set: on the dual optimum, lam = (M_S M_S^T + rho I)^-1 tau for the set S of
-        muscles with M^T lam >= 0. If the previous step's S is still optimal for ``tau`` (same KKT residual test as
-        the Newton iteration), that closed form is the solution (one matrix-vector product); else None."""
+    def _solve_active_set(self, tau: np.ndarray, tol: float, iters: int = 6) -> np.ndarray | None:
+        """Primal-dual active-set steps from the previous step's active set: within an active set S the dual is
+        quadratic and its maximiser is lam = (M_S M_S^T + rho I)^-1 tau (cached per S); S <- {M^T lam >= 0} until
+        it repeats (full semismooth-Newton steps; typically one or two between env steps). None after ``iters``
+        steps without a fixed point (the safeguarded Newton iteration takes over) or on a cold start."""
         key = self._last_active
         if key is None:
             return None
-        lam = self._active_matrix(key) @ tau
-        z = lam @ self.M
-        if (z >= 0).tobytes() != key:
-            return None
-        g = tau - self.M @ np.maximum(z, 0.0) - self._ridge * lam
-        if np.abs(g).max() > tol * max(float(np.abs(tau).max()), 1.0):
-            return None
-        return lam
+        M = self.M
+        for _ in range(iters):
+            lam = self._active_matrix(key) @ tau
+            z = lam @ M
+            new = (z >= 0).tobytes()
+            if new == key:
+                g = tau - M @ np.maximum(z, 0.0) - self._ridge * lam
+                if np.abs(g).max() > tol * max(float(np.abs(tau).max()), 1.0):
+                    return None
+                return lam
+            key = new
+        return None
 
     def _solve_one(self, tau: np.ndarray, lam: np.ndarray, tol: float, max_iter: int) -> np.ndarray:
         """The same iteration as :meth:`_solve` for one torque vector, with as few array operations as

@@ -142,6 +142,11 @@ class DesignConditioned(gym.Wrapper):
         obs, r, term, trunc, info = self.env.step(action)
         return self._obs(obs), r, term, trunc, info
 
+    def episode_metrics(self, infos: list[dict]) -> dict:
+        """The task env's end-of-episode metrics (`srl_gym.envs.base.SRLEnv.episode_metrics`)."""
+        hook = getattr(self.task_env, "episode_metrics", None)
+        return hook(infos) if callable(hook) else {}
+
 
 def make_design_conditioned(env_id: str = "srl_gym/GraspReach-v0", **kwargs) -> DesignConditioned:
     """Entry point of ``srl_gym/DesignConditioned-v0`` (episode limits come from the wrapped id)."""

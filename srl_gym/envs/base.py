@@ -20,6 +20,7 @@ Task envs implement ``_reset_task``, ``_control`` (the human's torques and any t
 
 from __future__ import annotations
 
+import math
 import numbers
 import os
 from typing import Any
@@ -66,7 +67,7 @@ def check_number(env_id: str, name: str, value, low: float = -np.inf, high: floa
     if not ok:
         lo = "(" if low_open else "["
         kind = "an integer" if integer else "a finite number"
-        raise ValueError(f"{env_id}: {name} must be {kind} in {lo}{low:g}, {high:g}], got {value!r}")
+        raise ValueError(f"{env_id}: {name} must be in {lo}{low:g}, {high:g}] ({kind}), got {value!r}")
     return int(value) if integer else float(value)
 
 
@@ -93,16 +94,14 @@ def sum_terms(terms: dict[str, float]) -> float:
 def physics_diverged(data: mujoco.MjData, reset_warnings: bool = True) -> bool:
     """MuJoCo's divergence warnings fired or the state is not finite (DESIGN.md decision 5)."""
     w = data.warning
-    bad = w[_WARN_IDX[0]].number > 0 or w[_WARN_IDX[1]].number > 0 or w[_WARN_IDX[2]].number > 0 \
-        or w[_WARN_IDX[3]].number > 0
-    bad = bad or not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all())
+    bad = bool(w.number[_WARN_IDX].any()) or not math.isfinite(float(data.qpos.sum() + data.qvel.sum()))
     if bad and reset_warnings:
         for i in _WARN_IDX:
             w[i].number = 0
     return bad
 
 
-_WARN_IDX = tuple(int(x) for x in DIVERGENCE_WARNINGS)
+_WARN_IDX = np.array([int(x) for x in DIVERGENCE_WARNINGS])
 
 
 def check_reset_options(env_id: str, options: dict | None, allowed: tuple[str, ...]) -> dict:
@@ -229,6 +228,7 @@ class SRLEnv(gym.Env):
 
     def _setup(self, obs_size: int, n_actions: int) -> None:
         """Spaces and render rate once the physics exists (spaces are the same for every design)."""
+        self._dt = float(self.physics.model.opt.timestep) * self.frame_skip
         self.action_space = spaces.Box(-1.0, 1.0, shape=(n_actions,), dtype=np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(obs_size,), dtype=np.float64)
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
@@ -244,7 +244,8 @@ class SRLEnv(gym.Env):
     @property
     def dt(self) -> float:
         """Seconds per env step (``frame_skip`` physics steps)."""
-        return self.physics.model.opt.timestep * self.frame_skip
+        dt = self.__dict__.get("_dt")
+        return dt if dt is not None else float(self.physics.model.opt.timestep) * self.frame_skip
 
     @property
     def gravity(self) -> float:

@@ -307,10 +307,6 @@ class GaitFollowEnv(SRLEnv):
             raise ValueError(f"{eid}: gait must be one of {list(GAITS)}, got {gait!r}")
         if follow is not None and follow not in SIDES:
             raise ValueError(f"{eid}: follow must be one of {list(SIDES)} or None, got {follow!r}")
-        if speed_kmh is not None:
-            check_number(eid, "speed_kmh", speed_kmh, 0.0, 10.0, low_open=True)
-        if stride_time is not None:
-            check_number(eid, "stride_time", stride_time, 0.3, 5.0)
         self.w = {k: check_number(eid, f"{k}_weight", v, 0.0, 1e6)
                   for k, v in (("track", track_weight), ("phase", phase_weight), ("contact", contact_weight),
                                ("support", support_weight), ("emg", emg_weight))}

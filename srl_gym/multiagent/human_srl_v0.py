@@ -95,6 +95,10 @@ class HumanSRLParallelEnv(ParallelEnv):
 
     # ------------------------------------------------------------------------------ API
     def reset(self, seed: int | None = None, options: dict | None = None):
+        # PettingZoo's API test passes arbitrary options: only the keys the core env knows go on (the core env
+        # refuses unknown keys when used directly)
+        known = getattr(self.core, "RESET_OPTIONS", ())
+        options = {k: v for k, v in (options or {}).items() if k in known}
         srl_obs, core_info = self.core.reset(seed=seed, options=options)
         self.agents = list(AGENTS)
         self.num_steps = 0

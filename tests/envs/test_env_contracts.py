@@ -83,7 +83,11 @@ def test_reward_is_the_sum_of_its_terms_and_observations_stay_in_space(env_id):
                 total += v
         assert r == total
         assert np.isfinite(obs).all() and env.observation_space.contains(obs)
-        assert "emg" in info and set(info["emg"]) == set(info["emg_unassisted"])
+        # the EMG proxy every step; the unassisted reference as torques (activations in episode_metrics) or, where
+        # the env computes them anyway, as activations with the same muscles
+        assert "emg" in info and np.isfinite(info["tau_unassisted"]).all()
+        if "emg_unassisted" in info:
+            assert set(info["emg"]) == set(info["emg_unassisted"])
         if term or trunc:
             obs, _ = env.reset()
 

@@ -68,7 +68,7 @@ def test_reference_stance_foot_moves_with_the_belt_and_swing_clears_it():
 
 def test_planar_leg_kinematics_equal_mujoco():
     env = GaitFollowEnv()
-    m, d, ix = env.model, env.data, env._idx
+    m, d, ix = env.model, env.data, env.physics.ix
     rng = np.random.default_rng(0)
     for _ in range(20):
         q = rng.uniform([-0.3, 0.0, -0.5, -0.3, 0.0, -0.5], [1.0, 1.2, 0.3, 1.0, 1.2, 0.3])
@@ -105,7 +105,7 @@ def test_cop_sway_known_answers():
 
 
 def test_healthy_human_walks_alone_loads_each_foot_and_a_very_weak_one_falls():
-    env = gym.make("srl_gym/GaitFollow-v0", with_srl=False)
+    env = gym.make("srl_gym/GaitFollow-v0", with_srl=False, unassisted_emg="step")
     info, steps, _, _ = run(env)
     assert steps == 1000 and not info["fallen"] and info["is_success"]
     bw = env.unwrapped.human_weight
@@ -114,12 +114,13 @@ def test_healthy_human_walks_alone_loads_each_foot_and_a_very_weak_one_falls():
     c = info["cop_metrics"]
     assert 40 < c["ml_sd_mm"] < 120 and c["ellipse_area_cm2"] > 0  # the CoP moves between the feet (16.7 cm apart)
     for seed in range(3):  # an impaired leg at 15 % strength cannot hold the body: it collapses (docs)
-        info, steps, _, _ = run(gym.make("srl_gym/GaitFollow-v0", with_srl=False, strength=0.15), seed=seed)
+        info, steps, _, _ = run(gym.make("srl_gym/GaitFollow-v0", with_srl=False, strength=0.15, unassisted_emg="step"),
+                                 seed=seed)
         assert info["fallen"] and steps < 1000 and not info["is_success"]
 
 
 def test_gait_replay_follows_the_leg_and_lowers_its_calf_proxy():
-    env = gym.make("srl_gym/GaitFollow-v0", design="huo2025_optimal")
+    env = gym.make("srl_gym/GaitFollow-v0", design="huo2025_optimal", unassisted_emg="step")
     agent = GaitReplayAgent(env)
     for seed in range(2):
         info, steps, calf, calf_u = run(env, agent, seed=seed)
@@ -197,7 +198,7 @@ def test_external_human_torque_equal_to_the_builtin_gives_the_same_trajectory():
         assert ra == rb
     weak = b.human_tracking_torque() * 0 + 1e4  # beyond any strength: clipped to the limits
     b.step(np.zeros(2), human_torque=weak)
-    np.testing.assert_array_equal(b.data.ctrl[b._idx["a"]], b._limits[:, 1])
+    np.testing.assert_array_equal(b.data.ctrl[b.physics.human.act], b.strength_limits()[:, 1])
     with pytest.raises(ValueError, match="human_torque must be 6 finite"):
         b.step(np.zeros(2), human_torque=np.zeros(3))
 

@@ -20,11 +20,11 @@ def test_gripper_holds_only_what_it_touches():
     env = gym.make(ENV_ID)
     env.reset(seed=2)
     u = env.unwrapped
-    start = u.data.xpos[u._obj_body[u.target]].copy()
+    start = u.object_position().copy()
     for _ in range(20):
         _, _, _, _, info = env.step(np.array([0, 0, 0, 0, 1.0], dtype=np.float32))
     assert info["distance"] > 0.1
-    np.testing.assert_allclose(u.data.xpos[u._obj_body[u.target]], start, atol=5e-3)  # settles 2 mm
+    np.testing.assert_allclose(u.object_position(), start, atol=5e-3)  # settles 2 mm
     assert not info["is_success"]
 
 

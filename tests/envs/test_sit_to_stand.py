@@ -80,7 +80,7 @@ def test_contact_selection_maps_the_first_action_and_reports_unreachable():
 
 @pytest.mark.parametrize("kw, words", [
     ({"strength": 0.0}, ["strength", "(0, 1]"]),
-    ({"chair_height": 0.9}, ["chair_height", "0.900"]),
+    ({"chair_height": 0.9}, ["chair_height", "0.9", "[0.2, 0.8]"]),
     ({"contact_range": (0.5, -0.5)}, ["contact_range"]),
 ])
 def test_bad_options_fail_clearly(kw, words):

@@ -82,7 +82,7 @@ def test_a_fully_self_driven_human_gets_little_relief():
 
 
 @pytest.mark.parametrize("kw, words", [
-    ({"human_effort": 1.5}, ["human_effort", "[0.0, 1.0]", "1.5"]),
+    ({"human_effort": 1.5}, ["human_effort", "[0, 1]", "1.5"]),
     ({"motion": "jump"}, ["motion", "jump", "circumferential"]),
     ({"side": "middle"}, ["side", "middle"]),
 ])

@@ -195,7 +195,7 @@ def test_same_physics_as_the_handover_env_with_its_built_in_human():
     srl = env.scripted_srl()
     for _ in range(80):
         a = srl.predict(obs["srl"])[0]
-        tau = single._human_control()
+        tau = single.human_control()
         kw = env.task.step_kwargs(env.task.tracking_action())
         np.testing.assert_allclose(kw["human_torque"], tau, rtol=0, atol=1e-12)
         obs, *_ = env.step({"human": env.task.tracking_action(), "srl": a})
