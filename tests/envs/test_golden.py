@@ -4,8 +4,8 @@ before it (``tests/envs/golden_rollouts.py``), except where a change is delibera
 import numpy as np
 import pytest
 
-from srl_gym.registration import ENVS
 from golden_rollouts import DATA, STEPS, rollout
+from srl_gym.registration import ENVS
 
 #: (id, policy, what) -> why it differs from the pre-refactor recording
 DELIBERATE = {
