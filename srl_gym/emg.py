@@ -250,5 +250,27 @@ class EMGProxy:
             scale[rows[stalled]] = np.inf
         return lam
 
+    @staticmethod
+    def activations_many(proxies: list[EMGProxy], T: np.ndarray, tol: float = 1e-8, max_iter: int = 50) -> np.ndarray:
+        """Warm-started activations of several proxies of the same muscle table (one per env copy; row i of ``T`` is
+        proxy i's torques): each first tries its own active-set step, the rest share one batched Newton solve from
+        their own warm starts. Equal to calling ``proxies[i].activations(T[i])`` one by one, to the tolerance."""
+        T = np.asarray(T, float)
+        lam = np.empty_like(T)
+        misses = []
+        for i, (p, tau) in enumerate(zip(proxies, T)):
+            li = p._solve_active_set(tau, tol)
+            if li is None:
+                misses.append(i)
+            else:
+                lam[i] = li
+        if misses:
+            lam0 = np.array([proxies[i]._lam for i in misses])
+            lam[misses] = proxies[0]._solve(T[misses], lam0, tol, max_iter)
+        for p, li in zip(proxies, lam):
+            p._remember_active(li)
+            p._lam = li
+        return np.minimum(np.maximum(lam @ proxies[0].M, 0.0), 1.0)
+
     def as_dict(self, a: np.ndarray) -> dict[str, float]:
         return {n: float(v) for n, v in zip(self.muscle_names, a)}

@@ -240,6 +240,12 @@ class GaitLeg:
         return {"knee": knee_p, "ankle": ankle_p, "heel": sole(-self.heel), "toe": sole(self.foot - self.heel),
                 "pitch": pitch}
 
+    def ankle(self, hip: float, knee: float) -> np.ndarray:
+        """The ankle (x, z) of the planar FK (``points``), alone."""
+        hk = hip - knee
+        return np.array([self.thigh * np.sin(hip) + self.shank * np.sin(hk),
+                         -self.thigh * np.cos(hip) - self.shank * np.cos(hk)])
+
     def lowest(self, q: np.ndarray) -> np.ndarray:
         """Height of the lowest sole corner below the hip [m, negative] for joint angles q (..., 3)."""
         p = self.points(q[..., 0], q[..., 1], q[..., 2])
@@ -261,6 +267,15 @@ class FourierSeries:
             cols += [np.cos(w * phase), np.sin(w * phase)]
         coef, *_ = np.linalg.lstsq(np.stack(cols, 1), values, rcond=None)
         return cls(coef)
+
+    def value_and_derivatives(self, p: float) -> tuple[float, float, float]:
+        """(value, d/dp, d2/dp2) at one phase p, from one evaluation of the harmonics."""
+        P = p * self.k
+        c, s = np.cos(P), np.sin(P)
+        a, b = self.coef[1::2], self.coef[2::2]
+        ka, kb = self.k * a, self.k * b
+        return (float(self.coef[0] + c @ a + s @ b), float(-s @ ka + c @ kb),
+                float(-c @ (self.k * ka) - s @ (self.k * kb)))
 
     def __call__(self, p, derivative: int = 0) -> np.ndarray:
         """Value (or d/dp, d2/dp2) at phase p."""
@@ -328,6 +343,12 @@ class GaitReference:
 
     def pelvis_z(self, p, derivative: int = 0) -> np.ndarray:
         return self.pelvis(p, derivative) / self.stride_time**derivative
+
+    def pelvis_state(self, p: float) -> tuple[float, float, float]:
+        """Pelvis height [m], vertical velocity [m/s] and acceleration [m/s^2] at one phase."""
+        z, zd, zdd = self.pelvis.value_and_derivatives(p)
+        T = self.stride_time
+        return z, zd / T, zdd / T**2
 
     def in_stance(self, p) -> np.ndarray:
         """The reference sole is on the belt (between the kinematic heel strike and toe-off)."""

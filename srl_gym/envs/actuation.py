@@ -8,7 +8,8 @@ Every mode takes actions in [-1, 1] and never exceeds the motors' peak torques:
   step (`srl_gym.models.actuators.set_pd_servos`)
   with the bias forces (gravity, Coriolis; ``qfrc_bias`` of the current state, refreshed every env step) fed
   forward, clipped to the peak torques. Gains: a critically damped (``damping_ratio``) second-order response of
-  ``bandwidth_hz`` about the joint-space inertia at the reset posture, kp = I w^2, kd = 2 zeta I w.
+  ``bandwidth_hz`` about the joint-space inertia at the reset posture, kp = I w^2, kd = 2 zeta I w, or fixed
+  ``gains`` (kp, kd) where the joint inertia does not describe the load (a closed-loop mechanism moving a limb).
 - ``"ee_delta"``: the actions move the end effector's goal by up to ``ee_step`` [m] per env step along each axis of
   the SRL base frame; the goal stays within ``ee_leash`` of the end effector. The goal is resolved into joint set
   points by damped least squares on the analytic Jacobian (``dq = J^T (J J^T + lambda^2 I)^-1 (goal - x)``) and
@@ -45,7 +46,7 @@ class SRLActuation:
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, joints: JointGroup, mode: str = "torque",
                  peak: np.ndarray | None = None, end_effector: EndEffector | None = None, bandwidth_hz: float = 4.0,
                  damping_ratio: float = 1.0, ee_step: float = 0.02, ee_leash: float = 0.1, damping: float = 0.05,
-                 target_range: np.ndarray | None = None):
+                 target_range: np.ndarray | None = None, gains: tuple | None = None):
         if mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {list(ACTION_MODES)}, got {mode!r}")
         if mode == "ee_delta" and end_effector is None:
@@ -60,6 +61,8 @@ class SRLActuation:
         if mode != "torque" and not np.all(self.hi > self.lo):
             raise ValueError(f"joint set points need a range per joint (low < high), got {rng.tolist()}")
         self.kp = self.kd = None
+        self._fixed_gains = None if gains is None else tuple(np.broadcast_to(np.asarray(g, float), (len(joints),))
+                                                             for g in gains)
         self.goal = None
         self.target = np.zeros(len(joints))
         if mode == "torque":
@@ -75,10 +78,13 @@ class SRLActuation:
         """PD gains from the joint-space inertia at the current state (the env calls it at its reset posture)."""
         if self.mode == "torque":
             return
-        mujoco.mj_fullM(self.model, self.data, self._M)
-        inertia = np.diag(self._M)[self.joints.vadr]
-        self.kp = inertia * self.w**2
-        self.kd = 2.0 * self.zeta * inertia * self.w
+        if self._fixed_gains is not None:
+            self.kp, self.kd = (g.copy() for g in self._fixed_gains)
+        else:
+            mujoco.mj_fullM(self.model, self.data, self._M)
+            inertia = np.diag(self._M)[self.joints.vadr]
+            self.kp = inertia * self.w**2
+            self.kd = 2.0 * self.zeta * inertia * self.w
         set_pd_servos(self.model, self.joints.act, self.kp, self.kd, self.peak)
 
     def reset(self) -> None:

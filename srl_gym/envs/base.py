@@ -282,6 +282,11 @@ class SRLEnv(gym.Env):
     def _after_step(self) -> None:
         """Task bookkeeping after the physics step, before reward and observation (counters, filters)."""
 
+    def _effort_torque(self) -> np.ndarray:
+        """The human's torques on the EMG pair's joints this step [N m]; their activations (``self._act``) are
+        computed before ``_get_rew`` (by the vector env in one batch for all copies)."""
+        raise NotImplementedError
+
     def episode_metrics(self, infos: list[dict]) -> dict:
         """End-of-episode metrics from the episode's per-step ``info`` dicts (what `srl_gym.evaluate` reports)."""
         out = {}
@@ -315,6 +320,8 @@ class SRLEnv(gym.Env):
             return obs, DIVERGENCE_REWARD, True, False, {"physics_diverged": True,
                                                          "reward_diverged": DIVERGENCE_REWARD}
         self._after_step()
+        if self.emg is not None:
+            self._act = self.emg.activations(self._effort_torque())
         reward, terms = self._get_rew(a)
         info = terms
         info["physics_diverged"] = False

@@ -301,7 +301,7 @@ class BracingEnv(SRLEnv):
         d.ctrl[p.srl.act] = self.tau_r  # wrist, elbow, shoulder
 
     def _get_rew(self, a: np.ndarray) -> tuple[float, dict[str, float]]:
-        self._act = act = self.emg.activations(self._to_anatomical(self.tau_h))
+        act = self._act
         terms = {
             "reward_human": -self.w["human"] * float(self.tau_h @ self.tau_h) / self.torque_scale,
             "reward_robot": -self.w["robot"] * float(self.tau_r @ self.tau_r) / self.torque_scale,
@@ -310,6 +310,9 @@ class BracingEnv(SRLEnv):
         if self.contact is not None and self._eta is None:
             self._eta = load_bearing_efficiency(self.J_R, self.pm.J_H(self.posture))
         return sum_terms(terms), terms
+
+    def _effort_torque(self) -> np.ndarray:
+        return self._to_anatomical(self.tau_h)
 
     def unassisted_torque(self) -> np.ndarray:
         """The worker alone holding the crouch (its own weight): J_H^T F_ext(mass_human), anatomical signs [N m]."""

@@ -161,30 +161,34 @@ class GaitPhysics(Physics):
         mujoco.mj_fullM(self.model, self.data, self._fullM)
         return self._fullM[self._hh]
 
-    def contacts(self, model=None, data=None, ix=None) -> dict:
+    def contacts(self) -> dict:
         """Vertical contact force and centre of pressure of each human foot and of the SRL foot."""
-        m, d, ix = model or self.model, data or self.data, ix or self.ix
-        feet = {g: i for i, g in enumerate(ix["feet"])}
+        m, d, ix = self.model, self.data, self.ix
         force = np.zeros(2)
         moment = np.zeros((2, 2))
         srl = 0.0
-        for i in range(d.ncon):
-            c = d.contact[i]
-            g = c.geom1 if c.geom2 == ix["floor"] else (c.geom2 if c.geom1 == ix["floor"] else -1)
-            if g < 0:
-                continue
-            mujoco.mj_contactForce(m, d, i, self._f6)
-            fz = abs(float(self._f6[0] * c.frame[2]))
-            if g in feet:
-                k = feet[g]
-                force[k] += fz
-                moment[k] += fz * c.pos[:2]
-            elif ix.get("sfoot") == g:
-                srl += fz
+        n = d.ncon
+        if n:
+            con = d.contact
+            g1, g2 = con.geom1[:n], con.geom2[:n]
+            fl = ix["floor"]
+            other = np.where(g2 == fl, g1, np.where(g1 == fl, g2, -1))
+            for i in np.flatnonzero(other >= 0).tolist():  # floor contacts only
+                g = int(other[i])
+                k = 0 if g == ix["feet"][0] else 1 if g == ix["feet"][1] else (2 if ix.get("sfoot") == g else -1)
+                if k < 0:
+                    continue
+                mujoco.mj_contactForce(m, d, i, self._f6)
+                fz = abs(float(self._f6[0] * con.frame[i, 2]))
+                if k < 2:
+                    force[k] += fz
+                    moment[k] += fz * con.pos[i, :2]
+                else:
+                    srl += fz
         cop = np.where(force[:, None] > 0, moment / np.maximum(force[:, None], 1e-12), np.nan)
         return {"force": force, "cop": cop, "srl": srl}
 
-    def unassisted_torque(self) -> np.ndarray:
+    def unassisted_torque(self, contacts: dict | None = None) -> np.ndarray:
         """The six leg torques the same human needs for the same motion without the SRL [N m]: inverse dynamics of
         the human-only scene along the actual motion (legs, pelvis height and belt), where the vertical force the
         unactuated pelvis height then lacks is carried by the stance feet, shared by their measured ground
@@ -197,7 +201,7 @@ class GaitPhysics(Physics):
         qf = rd.qfrc_inverse - rd.qfrc_passive
         tau = qf[rx["v"]].copy()
         residual = float(qf[rx["vz"]])  # vertical force on the pelvis the human-only model lacks [N]
-        force = self.contacts()["force"]
+        force = (contacts or self.contacts())["force"]
         if residual > 0 and force.sum() > 0:
             share = force / force.sum()
             for k in range(2):
@@ -346,7 +350,8 @@ class GaitFollowEnv(SRLEnv):
             self._build_replay()
             foot = LowerLimbFoot(self.design, self.structure, self.human, p.srl) if action_mode == "ee_delta" else None
             self.actuation = SRLActuation(model, p.data, p.srl, action_mode, end_effector=foot, bandwidth_hz=pd[0],
-                                          damping_ratio=pd[1], ee_step=pd[2])
+                                          damping_ratio=pd[1], ee_step=pd[2],
+                                          target_range=self.structure.joint_ranges()[[1, 2]])
         else:
             self.actuation = None
         self._setup(25, 2)
@@ -404,12 +409,11 @@ class GaitFollowEnv(SRLEnv):
 
     def replay_q(self, p: float) -> tuple[np.ndarray, np.ndarray]:
         """SRL (q2, q3) and their time derivatives on the replay trajectory at phase ``p``."""
-        q = np.array([f(p) for f in self.replay])
-        qd = np.array([f(p, 1) for f in self.replay]) / self.ref.stride_time
-        return q, qd
+        (q0, d0, _), (q1, d1, _) = (f.value_and_derivatives(p) for f in self.replay)
+        return np.array([q0, q1]), np.array([d0, d1]) / self.ref.stride_time
 
     def replay_foot(self, p: float) -> np.ndarray:
-        return np.array([f(p) for f in self.replay_path])
+        return np.array([f.value_and_derivatives(p)[0] for f in self.replay_path])
 
     # ---------------------------------------------------------------------------- state
     def clock_phase(self, side: str = "right") -> float:
@@ -459,9 +463,10 @@ class GaitFollowEnv(SRLEnv):
         M = p.human_inertia()
         tau = M @ (qdd_ref + self.w_h**2 * e + 2.0 * self.w_h * ed) + d.qfrc_bias[v] - d.qfrc_passive[v]
         z, zd = d.qpos[ix["tz"]], d.qvel[ix["vz"]]
-        ez = self.ref.pelvis_z(pr) - z
-        ezd = self.ref.pelvis_z(pr, 1) - zd
-        F = mass * (g + self.ref.pelvis_z(pr, 2) + self.w_z**2 * ez + 2.0 * self.w_z * ezd) - srl_force
+        z_ref, zd_ref, zdd_ref = self.ref.pelvis_state(pr)
+        ez = z_ref - z
+        ezd = zd_ref - zd
+        F = mass * (g + zdd_ref + self.w_z**2 * ez + 2.0 * self.w_z * ezd) - srl_force
         on_belt = contacts["force"] > CONTACT_BW * mass * g
         share = stance_load([pr, pl], self.ref.contact_on, self.ref.contact_off) * on_belt
         if F > 0 and share.sum() > 0:
@@ -533,7 +538,7 @@ class GaitFollowEnv(SRLEnv):
         hip = p.hip_xz()
         ph = self.estimated_phase()
         fq = d.qpos[p.human.qadr[self._follow_cols]]
-        sole = self.leg.points(*fq)["ankle"] + np.array([0.0, -self.leg.ankle_height])
+        sole = self.leg.ankle(fq[0], fq[1]) + np.array([0.0, -self.leg.ankle_height])
         if self.with_srl:
             srl = np.concatenate([d.qpos[p.srl.qadr], d.qvel[p.srl.vadr]])
             foot = d.site_xpos[ix["ssite"]][[0, 2]] - hip
@@ -587,7 +592,7 @@ class GaitFollowEnv(SRLEnv):
 
     def _get_rew(self, a: np.ndarray) -> tuple[float, dict[str, float]]:
         c = self._contact_state
-        self._act = act = self.emg.activations(self._tau)
+        act = self._act
         ph = self.estimated_phase()
         tp = float(np.mod(ph + self.offset, 1.0))
         fi = SIDES.index(self.follow)
@@ -617,6 +622,9 @@ class GaitFollowEnv(SRLEnv):
         terms["reward_emg"] = -self.w["emg"] * float(act.mean())
         return sum_terms(terms), terms
 
+    def _effort_torque(self) -> np.ndarray:
+        return self._tau
+
     def _get_info(self) -> dict:
         c, s = self._contact_state, self._step_state
         return {"grf": {"right": float(c["force"][0]), "left": float(c["force"][1])},
@@ -630,7 +638,7 @@ class GaitFollowEnv(SRLEnv):
                 "tau_r": self.physics.srl.torque if self.with_srl else np.zeros(2)}
 
     def _emg_info(self) -> dict:
-        tau_u = np.clip(self.physics.unassisted_torque(), self._limits[:, 0], self._limits[:, 1])
+        tau_u = np.clip(self.physics.unassisted_torque(self._contact_state), self._limits[:, 0], self._limits[:, 1])
         out = {"emg": self.emg.as_dict(self._act), "tau_unassisted": tau_u}
         if self.unassisted_emg == "step":
             out["emg_unassisted"] = self.emg.as_dict(self.emg.unassisted_activations(tau_u))

@@ -472,10 +472,13 @@ class GraspReachEnv(SRLEnv):
     def _terminated(self) -> bool:
         return bool(self.data.xpos[self.physics.obj_body[self.target]][2] < self.start_height - 0.2)
 
+    def _effort_torque(self) -> np.ndarray:
+        return self.physics.human_effort_torque()
+
     def _emg_info(self) -> dict:
         p = self.physics
         tau_u = p.unassisted_torque()
-        out = {"emg": self.emg.as_dict(self.emg.activations(p.human_effort_torque())), "tau_unassisted": tau_u}
+        out = {"emg": self.emg.as_dict(self._act), "tau_unassisted": tau_u}
         if self.unassisted_emg == "step":
             out["emg_unassisted"] = self.emg.as_dict(self.emg.unassisted_activations(tau_u))
         return out

@@ -97,6 +97,10 @@ class Physics:
     def forward(self) -> None:
         mujoco.mj_forward(self.model, self.data)
 
+    def step(self, nstep: int = 1) -> None:
+        """``nstep`` physics steps (``mujoco.mj_step``)."""
+        mujoco.mj_step(self.model, self.data, nstep=nstep)
+
     def unassisted_torque(self) -> np.ndarray:
         """The joint torques the same human would need for the same motion without the device (inverse dynamics of
         the human-only model, DESIGN.md decision 12), on the joints of the env's EMG pair [N m]."""

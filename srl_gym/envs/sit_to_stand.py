@@ -240,7 +240,8 @@ class SitToStandEnv(SRLEnv):
         if self.with_srl:
             foot = LowerLimbFoot(self.design, self.structure, self.human, p.srl) if action_mode == "ee_delta" else None
             self.actuation = SRLActuation(model, p.data, p.srl, action_mode, end_effector=foot, bandwidth_hz=pd[0],
-                                          damping_ratio=pd[1], ee_step=pd[2], ee_leash=0.3)
+                                          damping_ratio=pd[1], ee_step=pd[2],
+                                          target_range=self.structure.joint_ranges()[[1, 2]], ee_leash=0.3)
         else:  # the human alone: actions are accepted and ignored
             self.actuation = None
         # per-leg strength limits (lower, upper) of the three anatomical joints [N m]
@@ -398,13 +399,16 @@ class SitToStandEnv(SRLEnv):
     def _after_step(self) -> None:
         self.k += 1
 
+    def _effort_torque(self) -> np.ndarray:
+        return self._leg_vector(self._legs_now)
+
     def _leg_vector(self, legs: dict) -> np.ndarray:
         return np.concatenate([legs["right"], legs["left"]])
 
     def _get_rew(self, a: np.ndarray) -> tuple[float, dict[str, float]]:
         p = self.physics
         d = p.data
-        self._act = act = self.emg.activations(self._leg_vector(self._legs_now))
+        act = self._act
         q = d.qpos[p.human.qadr]
         t = self.k * self.dt
         self.standing = bool(t >= self.ref.end_time and q[1] < STAND_KNEE and q[2] < STAND_HIP

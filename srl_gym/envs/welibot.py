@@ -202,7 +202,8 @@ class WELiBotAssistEnv(SRLEnv):
     | ``start_noise``, ``torque_noise`` | 0.25 mm, 0.02 | start noise [m]; motor noise (x 0.1 x limit) |
     | ``frame_skip`` | 5 | physics steps (2 ms) per env step |
     | ``action_mode`` | ``"torque"`` | ``"torque"``, ``"joint_pd"``, ``"ee_delta"`` |
-    | ``pd_bandwidth_hz``, ``pd_damping_ratio``, ``ee_step`` | 4, 1, 0.02 | position modes |
+    | ``pd_kp``, ``pd_kd`` | 1500, 5 | PD gains of the position modes [N m/rad, N m s/rad] (Jiang Fig. 12's) |
+    | ``ee_step`` | 0.02 | largest cuff-goal move per step and axis in ``ee_delta`` [m] |
     | ``render_mode``, ``width``, ``height``, ``camera_name`` | None, 480, 480, ``"side"`` | rendering |
 
     ## Version history
@@ -223,8 +224,8 @@ class WELiBotAssistEnv(SRLEnv):
                  ctrl_weight: float = 0.05, tracking_scale: float = 0.01, hold_time: float = 0.5,
                  start_noise: float = 0.00025, torque_noise: float = 0.02, frame_skip: int = 5,
                  render_mode: str | None = None, width: int = 480, height: int = 480, camera_name: str = "side",
-                 action_mode: str = "torque", pd_bandwidth_hz: float = 4.0, pd_damping_ratio: float = 1.0,
-                 ee_step: float = 0.02, unassisted_emg: str = "episode"):
+                 action_mode: str = "torque", pd_kp: float = 1500.0, pd_kd: float = 5.0, ee_step: float = 0.02,
+                 unassisted_emg: str = "episode"):
         eid = self.env_id
         if motion not in (*MOTIONS, "random"):
             raise ValueError(f"{eid}: motion must be one of {[*MOTIONS, 'random']}, got {motion!r}")
@@ -238,8 +239,8 @@ class WELiBotAssistEnv(SRLEnv):
         self.w = {k: check_number(eid, f"{k}_weight", v, 0.0, 1e6)
                   for k, v in (("tracking", tracking_weight), ("emg", emg_weight), ("ctrl", ctrl_weight))}
         self.tracking_scale = check_number(eid, "tracking_scale", tracking_scale, 0.0, 1.0, low_open=True)
-        pd = (check_number(eid, "pd_bandwidth_hz", pd_bandwidth_hz, 0.0, 50.0, low_open=True),
-              check_number(eid, "pd_damping_ratio", pd_damping_ratio, 0.0, 10.0, low_open=True),
+        pd = (check_number(eid, "pd_kp", pd_kp, 0.0, 1e5, low_open=True),
+              check_number(eid, "pd_kd", pd_kd, 0.0, 1e4),
               check_number(eid, "ee_step", ee_step, 0.0, 0.5, low_open=True))
         if side not in SIDE_SUFFIX:
             raise ValueError(f"{eid}: side must be 'right' or 'left', got {side!r}")
@@ -256,7 +257,7 @@ class WELiBotAssistEnv(SRLEnv):
         arc = self.bot.p.rail_arc
         self.actuation = SRLActuation(p.model, p.data, p.srl, action_mode, peak=self._tau_max,
                                       end_effector=CuffPoint(self.bot, p.srl) if action_mode == "ee_delta" else None,
-                                      bandwidth_hz=pd[0], damping_ratio=pd[1], ee_step=pd[2],
+                                      gains=(pd[0], pd[1]), ee_step=pd[2],
                                       target_range=np.array([arc, (-np.pi, np.pi), arc]))
         self._arm_lim = p.human.torque_limits
         self.emg = EMGPair(self.human, tuple(j.removeprefix("human/") for j in arm), tuple(mu + s for mu in MUSCLES))
@@ -404,12 +405,15 @@ class WELiBotAssistEnv(SRLEnv):
     def _after_step(self) -> None:
         self.k += 1
 
+    def _effort_torque(self) -> np.ndarray:
+        return self.physics.human.torque
+
     def _get_rew(self, a: np.ndarray) -> tuple[float, dict[str, float]]:
         p = self.physics
         pos = p.cuff_position()
         p_ref, _ = self.reference_at(self.k)
         err = float(np.linalg.norm(pos - p_ref))
-        act = self.emg.activations(p.human.torque)
+        act = self._act
         tau_u = p.unassisted_torque()
         act_ref = self.emg.unassisted_activations(tau_u)
         u = self.actuation.torque_fraction()

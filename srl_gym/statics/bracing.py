@@ -44,18 +44,49 @@ def external_load(mass: float, d_w: float, beta: float, g: float = G) -> np.ndar
 
 def optimal_srl_torques(J_H: np.ndarray, J_R: np.ndarray, F_ext: np.ndarray, tau_max: np.ndarray):
     """SRL torques minimising ||tau_H||^2 = ||J_H^T (F_ext - J_R^-T tau_R)||^2 with |tau_R| <= tau_max
-    (Parietti eqs. 12-14), by bounded linear least squares (at least as good as the Lagrange cases of
-    App. D). Returns (tau_R, tau_H). Unconstrained optimum: tau_R = J_R^T F_ext (App. B)."""
-    from scipy.optimize import lsq_linear
-
+    (Parietti eqs. 12-14): a bounded linear least-squares problem, solved exactly by enumerating which torques sit
+    at a limit (the Lagrange cases of App. D, all 3^n of them for n joints; no iterative solver). Returns
+    (tau_R, tau_H). Unconstrained optimum: tau_R = J_R^T F_ext (App. B)."""
     A = J_H.T @ np.linalg.inv(J_R.T)
     b = J_H.T @ F_ext
     free = J_R.T @ F_ext
+    tau_max = np.asarray(tau_max, float)
     if np.all(np.abs(free) <= tau_max + 1e-12):
         tau_r = free
     else:
-        tau_r = lsq_linear(A, b, bounds=(-tau_max, tau_max), method="bvls", tol=1e-12).x
+        tau_r = bounded_least_squares(A, b, -tau_max, tau_max)
     return tau_r, b - A @ tau_r
+
+
+def bounded_least_squares(A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """argmin ||A x - b||^2 s.t. lo <= x <= hi for a few variables, exactly: for every subset F of free variables and
+    every assignment of the others to a bound, the free ones solve the normal equations with the others fixed; the
+    best feasible candidate is the optimum (the convex problem's KKT point is among them). One solve per subset."""
+    import itertools
+
+    n = len(lo)
+    G, c = A.T @ A, A.T @ b
+    best, best_f = np.clip(np.zeros(n), lo, hi), np.inf
+    for k in range(n + 1):
+        for F in itertools.combinations(range(n), k):
+            F = list(F)
+            X = [i for i in range(n) if i not in F]
+            fixed = (np.array(list(itertools.product(*[(lo[i], hi[i]) for i in X])), dtype=float) if X
+                     else np.zeros((1, 0)))
+            cand = np.empty((len(fixed), n))
+            cand[:, X] = fixed
+            if F:
+                rhs = c[F][:, None] - G[np.ix_(F, X)] @ fixed.T  # (|F|, m)
+                cand[:, F] = np.linalg.solve(G[np.ix_(F, F)], rhs).T
+                ok = np.all((cand[:, F] >= lo[F] - 1e-12) & (cand[:, F] <= hi[F] + 1e-12), axis=1)
+                cand = cand[ok]
+            if not len(cand):
+                continue
+            f = np.sum((cand @ A.T - b) ** 2, axis=1)
+            j = int(np.argmin(f))
+            if f[j] < best_f - 1e-12 * max(1.0, best_f if np.isfinite(best_f) else 1.0):
+                best, best_f = cand[j].copy(), float(f[j])
+    return best
 
 
 def srl_ik_to_point(lengths, base: np.ndarray, target: np.ndarray) -> list[tuple[float, float]]:

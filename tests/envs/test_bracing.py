@@ -58,3 +58,20 @@ def test_tau_h_follows_parietti_eq12():
     F = external_load(u.pm.mass_total, u.pm.d_w, u.posture[2], u.pm.g)
     expected = u.pm.J_H(u.posture).T @ (F - np.linalg.solve(u.J_R.T, tau_r))
     np.testing.assert_allclose(info["tau_h"], expected, atol=1e-9)
+
+
+def test_bounded_least_squares_equals_scipy_bvls_without_scipy_in_the_env():
+    """Parietti eqs. 12-14 under torque limits: the exact enumeration (`bounded_least_squares`) reaches the optimum
+    of SciPy's BVLS (a test-only reference) on random problems whose free optimum breaks the limits."""
+    from scipy.optimize import lsq_linear
+
+    from srl_gym.statics.bracing import bounded_least_squares
+
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        A, b = rng.normal(size=(3, 3)), 3.0 * rng.normal(size=3)
+        hi = rng.uniform(0.1, 2.0, 3)
+        x = bounded_least_squares(A, b, -hi, hi)
+        y = lsq_linear(A, b, bounds=(-hi, hi), method="bvls", tol=1e-12).x
+        assert np.all(np.abs(x) <= hi + 1e-12)
+        assert np.sum((A @ x - b) ** 2) <= np.sum((A @ y - b) ** 2) + 1e-10

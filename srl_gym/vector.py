@@ -1,0 +1,219 @@
+"""N copies of one srl-gym task in one process, with the EMG proxy solved for all copies at once.
+
+``SRLVectorEnv(env_id, num_envs, **env_kwargs)`` is a ``gymnasium.vector.VectorEnv``: it steps each copy's physics,
+then solves the EMG proxy of every copy together (`srl_gym.emg.EMGProxy.activations_many`: each copy's active-set
+step from its own warm start, the rest in one batched semismooth-Newton solve), and writes observations, rewards and flags into preallocated
+arrays. Episodes end at the id's registered step limit (truncation) or when a copy terminates; finished copies are
+reset in the same step (``autoreset_mode = SAME_STEP``: the last observation and info are in
+``infos["final_obs"]`` / ``infos["final_info"]``, as Gymnasium's ``SyncVectorEnv`` does in that mode).
+
+``SB3VecEnv(vector_env)`` is the thin adapter for Stable-Baselines3 (``VecEnv``: ``terminal_observation`` and
+``TimeLimit.truncated`` in each info). ``make_sb3_vec_env(env_id, n, seed, **kwargs)`` builds both.
+
+The copies are the single-agent env classes themselves, so every copy's trajectory is that env's (the EMG solve
+agrees with the per-copy solve to its tolerance, 1e-8 of the torque); copy i is seeded ``seed + i``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from srl_gym.emg import EMGProxy
+from srl_gym.envs.base import DIVERGENCE_REWARD, checked_action, physics_diverged
+
+
+class SRLVectorEnv(VectorEnv):
+    """``num_envs`` copies of ``env_id`` (an srl-gym single-agent id) stepped together; see the module docstring."""
+
+    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
+
+    def __init__(self, env_id: str, num_envs: int, **env_kwargs):
+        from srl_gym.envs.base import SRLEnv, check_number
+
+        check_number("SRLVectorEnv", "num_envs", num_envs, 1, 4096, integer=True)
+        self.env_id = env_id
+        self.spec_max_steps = gym.spec(env_id).max_episode_steps
+        self.envs = [gym.make(env_id, **env_kwargs).unwrapped for _ in range(int(num_envs))]
+        if not isinstance(self.envs[0], SRLEnv):
+            raise ValueError(f"SRLVectorEnv: {env_id} is not a single-agent srl-gym task env "
+                             f"({type(self.envs[0]).__name__}); use gymnasium.vector.SyncVectorEnv")
+        self.num_envs = int(num_envs)
+        e0 = self.envs[0]
+        self.single_observation_space = e0.observation_space
+        self.single_action_space = e0.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._obs = np.zeros((self.num_envs,) + self.single_observation_space.shape, dtype=np.float64)
+        self._rew = np.zeros(self.num_envs)
+        self._term = np.zeros(self.num_envs, dtype=bool)
+        self._trunc = np.zeros(self.num_envs, dtype=bool)
+        self._steps = np.zeros(self.num_envs, dtype=int)
+        self._emg = e0.emg.assisted if e0.emg is not None else None
+        if self._emg is not None:
+            self._cols = e0.emg._cols
+            self._mus = e0.emg._mus
+
+    def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
+        seeds = ([None] * self.num_envs if seed is None else
+                 [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed))
+        infos: list[dict] = []
+        for i, (env, s) in enumerate(zip(self.envs, seeds)):
+            obs, info = env.reset(seed=s, options=options)
+            self._obs[i] = obs
+            infos.append(info)
+        self._steps[:] = 0
+        return self._obs.copy(), self._stack_infos(infos)
+
+    def _stack_infos(self, infos: list[dict]) -> dict:
+        out: dict[str, Any] = {}
+        for i, info in enumerate(infos):
+            out = self._add_info(out, info, i)
+        return out
+
+    def step(self, actions):
+        obs, rew, term, trunc, infos, final = self.step_list(actions)
+        out = self._stack_infos(infos)
+        if final:
+            mask = np.zeros(self.num_envs, dtype=bool)
+            final_obs = np.empty(self.num_envs, dtype=object)
+            final_info = np.empty(self.num_envs, dtype=object)
+            for i, (o, info) in final.items():
+                mask[i], final_obs[i], final_info[i] = True, o, info
+            out["final_obs"], out["_final_obs"] = final_obs, mask
+            out["final_info"], out["_final_info"] = final_info, mask.copy()
+        return obs, rew, term, trunc, out
+
+    def step_list(self, actions):
+        """One step of every copy: (obs, rewards, terminated, truncated, infos as a list, {i: (final obs, final
+        info)} of the copies that ended and were reset)."""
+        actions = np.asarray(actions)
+        n = self.num_envs
+        alive = []
+        infos: list[dict] = [{} for _ in range(n)]
+        for i, env in enumerate(self.envs):
+            a = checked_action(env.env_id, env.action_space, actions[i])
+            env._control(a)
+            env.physics.step(env.frame_skip)
+            if physics_diverged(env.data):
+                self._obs[i] = np.nan_to_num(env._get_obs(), nan=0.0, posinf=0.0, neginf=0.0)
+                self._rew[i], self._term[i] = DIVERGENCE_REWARD, True
+                infos[i] = {"physics_diverged": True, "reward_diverged": DIVERGENCE_REWARD}
+                continue
+            env._after_step()
+            alive.append((i, a))
+        if self._emg is not None and alive:
+            idx = [i for i, _ in alive]
+            T = np.zeros((len(idx), len(self._emg.joint_names)))
+            for k, i in enumerate(idx):
+                T[k, self._cols] = self.envs[i]._effort_torque()
+            A = EMGProxy.activations_many([self.envs[i].emg.assisted for i in idx], T)[:, self._mus]
+            for k, i in enumerate(idx):
+                self.envs[i]._act = A[k]
+        for i, a in alive:
+            env = self.envs[i]
+            reward, terms = env._get_rew(a)
+            info = terms
+            info["physics_diverged"] = False
+            info.update(env._get_info())
+            info.update(env._emg_info())
+            self._obs[i] = env._get_obs()
+            self._rew[i], self._term[i] = reward, env._terminated()
+            infos[i] = info
+        self._steps += 1
+        self._trunc[:] = (self._steps >= self.spec_max_steps) & ~self._term if self.spec_max_steps else False
+        obs = self._obs.copy()
+        final = {}
+        for i in np.flatnonzero(self._term | self._trunc).tolist():
+            final[i] = (obs[i].copy(), infos[i])
+            obs[i], infos[i] = self.envs[i].reset()
+            self._obs[i] = obs[i]
+            self._steps[i] = 0
+        return obs, self._rew.copy(), self._term.copy(), self._trunc.copy(), infos, final
+
+    def episode_metrics(self, infos: list[dict]) -> dict:
+        """The task's end-of-episode metrics (`srl_gym.envs.base.SRLEnv.episode_metrics`)."""
+        return self.envs[0].episode_metrics(infos)
+
+    def close_extras(self, **kwargs):
+        for env in self.envs:
+            env.close()
+
+
+def _sb3_vec_env_base():
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+
+    return VecEnv
+
+
+class SB3VecEnv(_sb3_vec_env_base()):
+    """Stable-Baselines3 ``VecEnv`` over an :class:`SRLVectorEnv` (same-step resets, SB3's info conventions)."""
+
+    def __init__(self, venv: SRLVectorEnv):
+        self.venv = venv
+        super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
+        self._actions = None
+        self._seeds: list[int | None] = [None] * venv.num_envs
+
+    def reset(self):
+        seeds = self._seeds if any(s is not None for s in self._seeds) else None
+        obs = []
+        infos = []
+        for i, env in enumerate(self.venv.envs):
+            o, info = env.reset(seed=None if seeds is None else seeds[i],
+                                options=self._options[i] if self._options[i] else None)
+            obs.append(o)
+            infos.append(info)
+        self.venv._obs[:] = np.array(obs)
+        self.venv._steps[:] = 0
+        self._seeds = [None] * self.num_envs
+        self._reset_options()
+        self.reset_infos = infos
+        return self.venv._obs.copy()
+
+    def seed(self, seed: int | None = None):
+        if seed is None:
+            seed = int(np.random.randint(0, 2**31 - 1))
+        self._seeds = [seed + i for i in range(self.num_envs)]
+        return self._seeds
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = actions
+
+    def step_wait(self):
+        obs, rew, term, trunc, infos, final = self.venv.step_list(self._actions)
+        for i, (o, info) in final.items():
+            infos[i] = {**info, "terminal_observation": o, "TimeLimit.truncated": bool(trunc[i] and not term[i])}
+        return obs, rew.astype(np.float32), term | trunc, infos
+
+    def close(self) -> None:
+        self.venv.close()
+
+    def get_attr(self, attr_name: str, indices=None):
+        return [getattr(self.venv.envs[i], attr_name) for i in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
+        for i in self._get_indices(indices):
+            setattr(self.venv.envs[i], attr_name, value)
+
+    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs):
+        return [getattr(self.venv.envs[i], method_name)(*method_args, **method_kwargs)
+                for i in self._get_indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class, indices=None):
+        return [False for _ in self._get_indices(indices)]
+
+    def get_images(self):
+        return [env.render() for env in self.venv.envs]
+
+
+def make_sb3_vec_env(env_id: str, n_envs: int, seed: int | None = None, **env_kwargs) -> SB3VecEnv:
+    """An :class:`SB3VecEnv` of ``n_envs`` copies, seeded ``seed + i`` at the first reset."""
+    vec = SB3VecEnv(SRLVectorEnv(env_id, n_envs, **env_kwargs))
+    if seed is not None:
+        vec.seed(seed)
+    return vec

@@ -1,0 +1,57 @@
+"""The vector path (`srl_gym.vector`): copies are the single-agent envs, same-step autoreset, SB3 adapter."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import srl_gym  # noqa: F401
+from srl_gym.vector import SRLVectorEnv, make_sb3_vec_env
+
+
+@pytest.mark.parametrize("env_id", ["srl_gym/SitToStand-v0", "srl_gym/GraspReach-v0", "srl_gym/WELiBotAssist-v0"])
+def test_each_copy_is_the_single_env_with_its_seed(env_id):
+    vec = SRLVectorEnv(env_id, 3)
+    obs, _ = vec.reset(seed=10)
+    singles = [gym.make(env_id) for _ in range(3)]
+    ref = [e.reset(seed=10 + i)[0] for i, e in enumerate(singles)]
+    np.testing.assert_array_equal(obs, np.array(ref))
+    rng = np.random.default_rng(1)
+    for _ in range(25):
+        a = rng.uniform(-1, 1, vec.action_space.shape).astype(np.float32)
+        obs, rew, term, trunc, info = vec.step(a)
+        for i, e in enumerate(singles):
+            o, r, *_ = e.step(a[i])
+            np.testing.assert_allclose(obs[i], o, rtol=1e-9, atol=1e-9)
+            assert rew[i] == pytest.approx(r, rel=1e-9, abs=1e-9)
+    assert {k for k in info["emg"] if not k.startswith("_")} == set(singles[0].unwrapped.emg.muscles)
+    assert info["emg"][singles[0].unwrapped.emg.muscles[0]].shape == (3,)
+
+
+def test_same_step_autoreset_at_the_registered_limit_and_the_sb3_adapter():
+    limit = gym.spec("srl_gym/Bracing-v0").max_episode_steps
+    vec = SRLVectorEnv("srl_gym/Bracing-v0", 2)
+    vec.reset(seed=0)
+    zero = np.zeros(vec.action_space.shape, dtype=np.float32)
+    for k in range(limit):
+        obs, rew, term, trunc, info = vec.step(zero)
+        assert trunc.all() == (k == limit - 1)
+    assert info["_final_obs"].all() and info["final_obs"][0].shape == vec.single_observation_space.shape
+    assert not np.array_equal(obs[0], info["final_obs"][0])  # the new episode's first observation
+    sb = make_sb3_vec_env("srl_gym/Bracing-v0", 2, seed=0)
+    sb.reset()
+    for _ in range(limit):
+        _, _, dones, infos = sb.step(np.zeros((2,) + sb.action_space.shape, dtype=np.float32))
+    assert dones.all() and all(i["TimeLimit.truncated"] and "terminal_observation" in i for i in infos)
+
+
+def test_sb3_ppo_trains_on_the_vector_path():
+    from stable_baselines3 import PPO
+
+    sb = make_sb3_vec_env("srl_gym/SitToStand-v0", 2, seed=0)
+    model = PPO("MlpPolicy", sb, n_steps=32, batch_size=32, n_epochs=1, seed=0, device="cpu")
+    model.learn(64)
+    assert model.num_timesteps == 64
+    with pytest.raises(ValueError, match="num_envs"):
+        SRLVectorEnv("srl_gym/SitToStand-v0", 0)
+    with pytest.raises(ValueError, match="not a single-agent"):
+        SRLVectorEnv("srl_gym/HumanSRL-SitToStand-v0", 2)
