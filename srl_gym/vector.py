@@ -1,9 +1,9 @@
 """N copies of one srl-gym task in one process, with the EMG proxy solved for all copies at once.
 
 ``SRLVectorEnv(env_id, num_envs, **env_kwargs)`` is a ``gymnasium.vector.VectorEnv``: it steps each copy's physics,
-then solves the EMG proxy of every copy together (`srl_gym.emg.EMGProxy.activations_many`: each copy's active-set
-step from its own warm start, the rest in one batched semismooth-Newton solve), and writes observations, rewards and flags into preallocated
-arrays. Episodes end at the id's registered step limit (truncation) or when a copy terminates; finished copies are
+then solves the EMG proxy of every copy together (`srl_gym.emg.EMGProxy.activations_many`: each copy's
+active-set step from its own warm start, the rest in one batched semismooth-Newton solve), and writes
+observations, rewards and flags into preallocated arrays. Episodes end at the id's registered step limit (truncation) or when a copy terminates; finished copies are
 reset in the same step (``autoreset_mode = SAME_STEP``: the last observation and info are in
 ``infos["final_obs"]`` / ``infos["final_info"]``, as Gymnasium's ``SyncVectorEnv`` does in that mode).
 
@@ -177,7 +177,7 @@ class SB3VecEnv(_sb3_vec_env_base()):
 
     def seed(self, seed: int | None = None):
         if seed is None:
-            seed = int(np.random.randint(0, 2**31 - 1))
+            seed = int(np.random.default_rng().integers(0, 2**31 - 1))
         self._seeds = [seed + i for i in range(self.num_envs)]
         return self._seeds
 
