@@ -3,7 +3,8 @@
 ``SRLVectorEnv(env_id, num_envs, **env_kwargs)`` is a ``gymnasium.vector.VectorEnv``: it steps each copy's physics,
 then solves the EMG proxy of every copy together (`srl_gym.emg.EMGProxy.activations_many`: each copy's
 active-set step from its own warm start, the rest in one batched semismooth-Newton solve), and writes
-observations, rewards and flags into preallocated arrays. Episodes end at the id's registered step limit (truncation) or when a copy terminates; finished copies are
+observations, rewards and flags into preallocated arrays. Episodes end at the id's registered step limit
+(truncation) or when a copy terminates; finished copies are
 reset in the same step (``autoreset_mode = SAME_STEP``: the last observation and info are in
 ``infos["final_obs"]`` / ``infos["final_info"]``, as Gymnasium's ``SyncVectorEnv`` does in that mode).
 
