@@ -138,3 +138,24 @@ def test_subproc_vec_env_spawn(env_id):
     _, rew, _, info = venv.step(np.zeros((2, *venv.action_space.shape), dtype=np.float32))
     assert rew.shape == (2,) and "emg" in info[0]
     venv.close()
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_reseeding_repeats_bit_for_bit(env_id):
+    """reset(5), reset(11), reset(5): the two seed-5 episodes are identical (every warm start, filter and counter is
+    reset; Bracing's EMG warm start was not before the env layer)."""
+    env = gym.make(env_id)
+
+    def episode(seed):
+        obs, _ = env.reset(seed=seed)
+        env.action_space.seed(seed)
+        out = [obs]
+        for _ in range(40):
+            obs, r, term, trunc, info = env.step(env.action_space.sample())
+            out.append(np.concatenate([obs, [r], list(info["emg"].values())]))
+            if term or trunc:
+                break
+        return out
+
+    a, _, c = episode(5), episode(11), episode(5)
+    assert len(a) == len(c) and all(np.array_equal(x, y) for x, y in zip(a, c))

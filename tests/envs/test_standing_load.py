@@ -1,0 +1,53 @@
+"""The standing envs' human carries the SRL (issue 17: loads reach the human in every task): the pelvis weld's load
+goes through the stance legs (`srl_gym.envs.physics.StanceLegs`), so GraspReach's EMG proxy sees the SRL."""
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+import srl_gym  # noqa: F401
+from srl_gym.policy import scripted_controller
+
+
+def test_stance_legs_carry_everything_the_ground_holds_and_a_forward_load_needs_plantar_and_hip_extension():
+    env = gym.make("srl_gym/GraspReach-v0")
+    env.reset(seed=0)
+    p = env.unwrapped.physics
+    m, d = p.model, p.data
+    for forward, sign in ((np.pi / 2, -1.0), (-np.pi / 2, 1.0)):  # q2 turns the horizontal limb forward / backward
+        mujoco.mj_resetDataKeyframe(m, d, 0)
+        d.qpos[p.srl.qadr] = [np.pi / 2, forward, 0.0, 0.0]
+        mujoco.mj_forward(m, d)
+        d.qacc[:] = 0.0  # static
+        legs = p.stance.torques(m, d, p.stance.hanging_torques(m, d, d.qfrc_bias - d.qfrc_passive))
+        W = p.stance.ground_wrench(m, d)
+        assert W[5] > 0.95 * p.weight  # the feet hold (almost) everything: the objects rest on the table
+        srl_x = d.subtree_com[m.body("srl/base").id][0]
+        assert np.sign(srl_x) == -sign
+        for tau in legs:  # hip flexion, hip abduction, knee flexion, ankle dorsiflexion
+            assert np.sign(tau[0]) == sign and np.sign(tau[3]) == sign  # forward load: hip extension, plantarflexion
+            assert abs(tau[3]) > 1.0
+
+
+def test_grasp_reach_emg_with_the_srl_differs_from_unassisted_in_the_statics_direction():
+    env = gym.make("srl_gym/GraspReach-v0", design="huo2025_optimal")
+    ctrl = scripted_controller(env)
+    obs, _ = env.reset(seed=1)
+    ctrl.reset()
+    u = env.unwrapped
+    srl = u.model.body("srl/base").id
+    infos, moment = [], []
+    for _ in range(200):
+        obs, r, term, trunc, info = env.step(ctrl.predict(obs)[0])
+        infos.append(info)
+        # statics: the SRL's weight about the ankles (x = 0), positive when ahead of them
+        moment.append(u.model.body_subtreemass[srl] * u.gravity * u.data.subtree_com[srl][0])
+        if term or trunc:
+            break
+    m = u.episode_metrics(infos)
+    ext = [k for k in ("gluteus_maximus_r", "gluteus_maximus_l", "soleus_r", "soleus_l")]
+    with_srl = sum(m["emg_mean"][k] for k in ext)
+    alone = sum(m["emg_unassisted_mean"][k] for k in ext)
+    assert np.mean(moment) > 1.0  # the reaching SRL's weight is ahead of the ankles on average
+    assert with_srl > alone + 1e-3  # so the hip extensors and plantarflexors work more than without it
+    assert any(abs(v) > 5.0 for v in m["emg_change_pct"].values())
