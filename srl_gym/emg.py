@@ -87,17 +87,24 @@ class EMGProxy:
         A single torque vector warm-starts from the previous call (env steps); a batch (offline
         analysis over time) is solved in one vectorised iteration.
         """
+        return np.minimum(self._unclipped(tau, tol, max_iter), 1.0)
+
+    def _unclipped(self, tau: np.ndarray, tol: float = 1e-8, max_iter: int = 50) -> np.ndarray:
+        """The static-optimisation activations before the clip at 1 (a group above 1 is asked for more than its
+        share of the MVC torque)."""
         tau = np.asarray(tau, dtype=float)
+        if tau.ndim == 0:
+            raise ValueError(f"expected {len(self.joint_names)} joint torques, got a scalar")
         if tau.shape[-1] != len(self.joint_names):
             raise ValueError(f"expected {len(self.joint_names)} joint torques, got {tau.shape[-1]}")
         if not np.isfinite(tau).all():
             raise ValueError("joint torques contain NaN or inf")
         if tau.ndim == 1:
             self._lam = self._solve_one(tau, self._lam, tol, max_iter)
-            return np.minimum(np.maximum(self._lam @ self.M, 0.0), 1.0)
+            return np.maximum(self._lam @ self.M, 0.0)
         T = tau.reshape(-1, tau.shape[-1])
         lam = self._solve(T, np.zeros_like(T), tol, max_iter)
-        a = np.minimum(np.maximum(lam @ self.M, 0.0), 1.0)
+        a = np.maximum(lam @ self.M, 0.0)
         return a.reshape(tau.shape[:-1] + (len(self.muscle_names),))
 
     def _solve_one(self, tau: np.ndarray, lam: np.ndarray, tol: float, max_iter: int) -> np.ndarray:
@@ -170,3 +177,86 @@ class EMGProxy:
 
     def as_dict(self, a: np.ndarray) -> dict[str, float]:
         return {n: float(v) for n, v in zip(self.muscle_names, a)}
+
+
+# ------------------------------------------------------------------------------ the common EMG-model contract
+EMG_MODELS = ("torque_share", "musculoskeletal")
+
+
+def _as_joint_list(human: Human, joints) -> tuple[str, ...] | None:
+    if joints is None:
+        return None
+    joints = (joints,) if isinstance(joints, str) else tuple(joints)
+    for j in joints:
+        if j not in human.joints:
+            raise ValueError(f"unknown human joint {j!r}; allowed: {', '.join(human.joints)}")
+    if len(set(joints)) != len(joints):
+        raise ValueError(f"joints must not repeat, got {list(joints)}")
+    return joints
+
+
+class TorqueShareEMG:
+    """The torque-share proxy (:class:`EMGProxy`) behind the contract of :func:`make_emg_proxy`.
+
+    ``activations(tau, q=None, qd=None) -> (a, reserve)``: ``tau`` holds the torques of ``joint_names`` (the
+    other human joints get zero torque); ``q``/``qd`` are accepted for the common contract and ignored (the
+    model has no posture dependence). ``reserve`` [N m] is the torque the saturated groups would have had to
+    add above their MVC share (M (a_unclipped - a)), zero when no group saturates."""
+
+    model = "torque_share"
+
+    def __init__(self, human: Human, joints=None, table: str | os.PathLike = "muscles"):
+        self.human = human
+        self.proxy = EMGProxy(human, table)
+        self._table = table
+        self.joint_names = _as_joint_list(human, joints) or self.proxy.joint_names
+        self._idx = np.array([self.proxy.joint_names.index(j) for j in self.joint_names])
+        self.muscle_names = self.proxy.muscle_names
+
+    def activations(self, tau, q=None, qd=None) -> tuple[np.ndarray, np.ndarray]:
+        tau = np.asarray(tau, dtype=float)
+        J = len(self.joint_names)
+        if tau.ndim == 0 or tau.shape[-1] != J:
+            raise ValueError(f"tau must have shape (..., {J}) for the joints {', '.join(self.joint_names)}; "
+                             f"got shape {tau.shape}")
+        for name, x in (("q", q), ("qd", qd)):
+            if x is not None and np.shape(x) != tau.shape:
+                raise ValueError(f"{name} must have the shape of tau {tau.shape}, got {np.shape(x)}")
+        full = np.zeros(tau.shape[:-1] + (len(self.proxy.joint_names),))
+        full[..., self._idx] = tau
+        raw = self.proxy._unclipped(full)
+        a = np.minimum(raw, 1.0)
+        reserve = ((raw - a) @ self.proxy.M.T)[..., self._idx]
+        return a, reserve
+
+    def reset(self) -> None:
+        self.proxy._lam[:] = 0.0
+
+    def twin(self) -> TorqueShareEMG:
+        """A second proxy of the same model with its own warm start (e.g. for the unassisted reference)."""
+        return TorqueShareEMG(self.human, self.joint_names, self._table)
+
+    def index(self, name: str) -> int:
+        return self.muscle_names.index(name)
+
+    def as_dict(self, a: np.ndarray) -> dict[str, float]:
+        return {n: float(v) for n, v in zip(self.muscle_names, a)}
+
+
+def make_emg_proxy(human: Human, model: str = "torque_share", joints=None, **kwargs):
+    """The EMG proxy the envs use: ``model`` = ``"torque_share"`` (fixed shares of joint MVC, :class:`EMGProxy`)
+    or ``"musculoskeletal"`` (static optimisation over MyoSuite's MyoLeg / MyoArm geometry,
+    :mod:`srl_gym.musculoskeletal`). ``joints``: the human joints whose torques (and angles, velocities) the
+    caller passes, in its order (default: every joint the model covers).
+
+    Both return an object with ``joint_names``, ``muscle_names``, ``index(name)``, ``as_dict(a)``, ``reset()``,
+    ``twin()`` and ``activations(tau, q=None, qd=None) -> (a, reserve)`` for one sample (warm-started) or a batch
+    ``(..., n_joints)``; the musculoskeletal model needs ``q`` [rad] and uses ``qd`` [rad/s] for its
+    force-velocity curve when given. Muscle keys are shared where both models have the muscle."""
+    if model == "torque_share":
+        return TorqueShareEMG(human, joints, **kwargs)
+    if model == "musculoskeletal":
+        from srl_gym.musculoskeletal import MusculoskeletalProxy
+
+        return MusculoskeletalProxy(human, _as_joint_list(human, joints), **kwargs)
+    raise ValueError(f"emg model = {model!r}; allowed: {', '.join(EMG_MODELS)}")

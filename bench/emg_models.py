@@ -1,0 +1,103 @@
+"""Per-solve cost of the two EMG proxy models, side by side in one run.
+
+Run: ``.venv/bin/python bench/emg_models.py`` (``--steps``, ``--repeats``). For both legs (8 joints) and one arm
+(5 joints) replays a smooth joint trajectory with torques up to 40 % of the human's strength, one warm-started
+call per step (as an env step does), and prints per call:
+  - ``musculoskeletal``: ``make_emg_proxy(human, "musculoskeletal", joints)`` (MyoLeg / MyoArm geometry + QP),
+    and the geometry alone,
+  - ``torque_share``: ``make_emg_proxy(human, "torque_share", joints)`` (the same torques),
+  - the ratio musculoskeletal / torque_share (target: one musculoskeletal solve <= 0.3 ms),
+  - the env pair: assisted + unassisted solve at the same posture (the second from ``twin()``, which reuses the
+    geometry), both models.
+Each figure is the best of ``--repeats`` passes over the trajectory (the least disturbed by other processes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from srl_gym.emg import make_emg_proxy
+from srl_gym.human import make_human
+
+LIMBS = {
+    "both legs": tuple(j + s for s in ("_r", "_l") for j in ("hip_flex", "hip_abd", "knee_flex", "ankle_flex")),
+    "right arm": tuple(j + "_r" for j in ("shoulder_flex", "shoulder_abd", "shoulder_rot", "elbow_flex",
+                                            "wrist_flex")),
+}
+
+
+def trajectory(human, joints, steps: int):
+    t = np.arange(steps)[:, None] * 0.01
+    lo = np.array([human.joints[j].range[0] for j in joints])
+    hi = np.array([human.joints[j].range[1] for j in joints])
+    mid, amp = 0.5 * (lo + hi), 0.25 * (hi - lo)
+    ph = np.arange(len(joints))
+    q = mid + amp * np.sin(2 * np.pi * 0.8 * t + ph)
+    qd = amp * 2 * np.pi * 0.8 * np.cos(2 * np.pi * 0.8 * t + ph)
+    cap = np.array([min(human.joints[j].torque_limits) for j in joints])
+    tau = 0.4 * cap * np.sin(2 * np.pi * 0.5 * t + 0.7 * ph)
+    return q, qd, tau
+
+
+def best_time(fn, repeats: int) -> float:
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def bench_limb(human, label: str, joints: tuple[str, ...], n: int, repeats: int) -> None:
+    q, qd, tau = trajectory(human, joints, n)
+    ms = make_emg_proxy(human, "musculoskeletal", joints)
+    ms_ref = ms.twin()
+    ts = make_emg_proxy(human, "torque_share", joints)
+    ts_ref = ts.twin()
+    part = next(iter(ms.parts.values()))
+
+    def run(proxy, ref=None):
+        def go():
+            proxy.reset()
+            if ref is not None:
+                ref.reset()
+            for i in range(n):
+                proxy.activations(tau[i], q[i], qd[i])
+                if ref is not None:
+                    ref.activations(0.8 * tau[i], q[i], qd[i])
+        return go
+
+    def run_geom():
+        for i in range(n):
+            part._geometry_one(q[i], qd[i])
+
+    t_ms, t_geom, t_ts = (best_time(f, repeats) / n for f in (run(ms), run_geom, run(ts)))
+    t_msp, t_tsp = (best_time(f, repeats) / n for f in (run(ms, ms_ref), run(ts, ts_ref)))
+    ms.reset()
+    reserve_steps = sum(bool(np.any(ms.activations(tau[i], q[i], qd[i])[1] != 0)) for i in range(n))
+    print(f"{label:10s} {'musculoskeletal':16s} {t_ms * 1e6:14.1f}   "
+          f"{len(part.myo_muscles)} muscles; geometry alone {t_geom * 1e6:.1f} us; "
+          f"target <= 300 us: {'met' if t_ms <= 300e-6 else 'NOT met'}; steps with a reserve: {reserve_steps}/{n}")
+    print(f"{label:10s} {'torque_share':16s} {t_ts * 1e6:14.1f}   {len(ts.muscle_names)} groups, all human joints")
+    print(f"{label:10s} {'ratio ms/ts':16s} {t_ms / t_ts:14.2f}")
+    print(f"{label:10s} {'env pair ms':16s} {t_msp * 1e6:14.1f}   assisted + unassisted (twin, shared geometry)")
+    print(f"{label:10s} {'env pair ts':16s} {t_tsp * 1e6:14.1f}   ratio {t_msp / t_tsp:.2f}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=500)
+    ap.add_argument("--repeats", type=int, default=5)
+    args = ap.parse_args(argv)
+    human = make_human()
+    print(f"{'limb':10s} {'model':16s} {'per call [us]':>14s}   notes")
+    for label, joints in LIMBS.items():
+        bench_limb(human, label, joints, args.steps, args.repeats)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

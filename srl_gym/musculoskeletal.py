@@ -1,0 +1,708 @@
+"""Musculoskeletal EMG proxy: static optimisation over MyoSuite's MyoLeg (Rajagopal et al. 2016) and MyoArm
+(Holzbaur et al. 2005 / Saul et al. 2015) muscle geometry, from the ``myo-sim`` package.
+
+For the srl_gym human's joint torques ``tau`` at joint angles ``q`` (and, optionally, velocities ``qd``) of one
+limb, :meth:`MusculoskeletalEMG.activations` returns named muscle-group activations (0..1) and the reserve torque
+per joint. Per call:
+
+1. the srl_gym joint angles are mapped onto the MyoSuite coordinates (``configs/human/myo_muscles.yaml``; the
+   shoulder's three hinges become the MyoArm Y-X-Y humerus orientation), clamped to the model's ranges; the
+   coordinates driven by equality polynomials (knee translations and patella, shoulder girdle) are set from them;
+2. MuJoCo gives every muscle's length and tendon Jacobian; the moment arm about an srl_gym joint is
+   r = -dL/dq along the coupled motion (chain rule through the polynomials, and through the humerus angular
+   velocity for the shoulder);
+3. each muscle's maximal active force at its current fibre length is F0 FL(l) FV(v) (MuJoCo's muscle curves with
+   the model's own parameters; FV = 1 without ``qd``) and its passive force F0 FP(l);
+4. static optimisation, min sum_i a_i^2 subject to R^T (F_max a + F_passive) + reserve = tau, 0 <= a <= 1, with
+   the reserve the smallest (in MVC-normalised Euclidean norm) that makes the torque producible: zero when the
+   muscles can produce tau, exactly tau minus the nearest producible torque otherwise.
+
+The QP is solved on its dual (a = clip(M^T lam, 0, 1)) by a semismooth Newton iteration with a tiny ridge (which
+is the reserve penalty) and backtracking, warm-started from the previous call for a single sample; the active set
+it finds is then polished exactly (the free muscles' normal equations, their null space being the reserve). No
+generic solver runs per call. Scaling: moment arms scale with the limb length (human / model), forces with body
+mass (and the sex ratio and the side's strength factor of the human's MVC table). Assumptions, values and sources:
+``docs/paper_mapping.md``, section "Musculoskeletal EMG proxy".
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import os
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Literal, NamedTuple
+
+import mujoco
+import numpy as np
+from scipy.linalg.lapack import dposv as _dposv
+
+from srl_gym.config import from_mapping, load_yaml, resolve_config_path
+from srl_gym.errors import ConfigError
+from srl_gym.human import SIDE_SUFFIX, Human, JointTable
+from srl_gym.models.myo import load_myo_model
+
+Limb = Literal["legs", "right_leg", "left_leg", "right_arm", "left_arm"]
+LIMBS: tuple[str, ...] = ("legs", "right_leg", "left_leg", "right_arm", "left_arm")
+_MYO_SIDE = {"right": "_r", "left": "_l"}
+RIDGE = 1e-10  # dual ridge in MVC-normalised units: the reserve's quadratic penalty is 1 / RIDGE
+ELEVATION_FLOOR = 1e-3  # rad: humerus elevations below this are lifted to it (Y-X-Y gimbal lock at the hanging arm)
+
+
+# ------------------------------------------------------------------------------------------ config
+@dataclass(frozen=True)
+class MyoLimbTable:
+    model: str
+    sides: tuple[str, ...]
+    coordinates: MappingProxyType[str, tuple[str, float]]
+    locked_deg: MappingProxyType[str, float]
+    length_segments: tuple[str, ...]
+    model_segments: tuple[tuple[str, str], ...]
+    groups: MappingProxyType[str, tuple[str, ...]]
+    shoulder: tuple[str, str, str] | None = None
+
+    def __post_init__(self) -> None:
+        for base, (_, sign) in self.coordinates.items():
+            if sign not in (-1.0, 1.0):
+                raise ConfigError(f"coordinate {base}: sign must be +1 or -1, got {sign!r}")
+        for s in self.sides:
+            if s not in _MYO_SIDE:
+                raise ConfigError(f"sides: {s!r} is not 'right' or 'left'")
+        if len(self.length_segments) != len(self.model_segments):
+            raise ConfigError("length_segments and model_segments must have the same length")
+
+
+@dataclass(frozen=True)
+class MyoTable:
+    reference_mass: float
+    legs: MyoLimbTable
+    arm: MyoLimbTable
+
+    def __post_init__(self) -> None:
+        if not 20.0 <= self.reference_mass <= 200.0:
+            raise ConfigError(f"reference_mass = {self.reference_mass} kg is outside [20, 200] kg")
+
+
+def load_myo_table(name: str | os.PathLike = "myo_muscles") -> MyoTable:
+    path = resolve_config_path(name, "human")
+    return from_mapping(MyoTable, load_yaml(path), where=str(path))
+
+
+class MuscleGeometry(NamedTuple):
+    """Per-sample muscle geometry, scaled to the human: arrays (..., n_muscles[, n_joints])."""
+
+    moment_arms: np.ndarray  # (..., n_muscles, n_joints) [m]: torque about joint j per newton of tension
+    max_force: np.ndarray  # (..., n_muscles) [N]: maximal active force at the current length (and velocity)
+    passive_force: np.ndarray  # (..., n_muscles) [N]: passive fibre force at the current length
+    fibre_length: np.ndarray  # (..., n_muscles): normalised fibre length l / l_opt
+
+
+class MuscleSolution(NamedTuple):
+    muscles: np.ndarray  # (..., n_muscles) activations of the MyoSuite muscles (``myo_muscles``)
+    groups: np.ndarray  # (..., n_groups) activations of the named groups (``muscle_names``)
+    reserve: np.ndarray  # (..., n_joints) [N m] reserve torque (0 where the muscles produce tau)
+    passive_torque: np.ndarray  # (..., n_joints) [N m] torque of the passive fibre forces
+
+
+# ------------------------------------------------------------------------------------------ helpers
+def _rot3(axis: tuple[float, float, float], angle: float) -> list[list[float]]:
+    x, y, z = axis
+    c, s = math.cos(angle), math.sin(angle)
+    C = 1.0 - c
+    return [[c + x * x * C, x * y * C - z * s, x * z * C + y * s],
+            [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
+            [z * x * C - y * s, z * y * C + x * s, c + z * z * C]]
+
+
+def _mul3(A: list[list[float]], B: list[list[float]]) -> list[list[float]]:
+    return [[A[i][0] * B[0][j] + A[i][1] * B[1][j] + A[i][2] * B[2][j] for j in range(3)] for i in range(3)]
+
+
+def _mv3(A: list[list[float]], v) -> tuple[float, float, float]:
+    return (A[0][0] * v[0] + A[0][1] * v[1] + A[0][2] * v[2], A[1][0] * v[0] + A[1][1] * v[1] + A[1][2] * v[2],
+            A[2][0] * v[0] + A[2][1] * v[1] + A[2][2] * v[2])
+
+
+def _solve3(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """A^-1 B for a 3x3 A (adjugate; a singular A raises)."""
+    (a, b, c), (d, e, f), (g, h, i) = A.tolist()
+    co = [[e * i - f * h, c * h - b * i, b * f - c * e],
+          [f * g - d * i, a * i - c * g, c * d - a * f],
+          [d * h - e * g, b * g - a * h, a * e - b * d]]
+    det = a * co[0][0] + b * co[1][0] + c * co[2][0]
+    if abs(det) < 1e-300:
+        raise np.linalg.LinAlgError("singular 3x3 matrix")
+    return (np.array(co) / det) @ B
+
+
+# ------------------------------------------------------------------------------------------ QP
+def _dual(lam, b, z, rho):
+    psi = np.where(z < 0.0, 0.0, np.where(z > 1.0, z - 0.5, 0.5 * z * z))
+    return lam @ b - psi.sum(-1) - 0.5 * rho * (lam @ lam)
+
+
+FEASIBLE_RIDGE_RESIDUAL = 1e-8  # max |rho lam| (MVC-normalised) under which the free muscles span every joint
+CONTINUATION = (1e-2, 1e-4, 1e-6, 1e-8)  # ridges walked down to RIDGE when the warm-started Newton stalls
+
+
+def _polish(M: np.ndarray, b: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Exact solution on the active set of the dual point z = M^T lam: saturated muscles (z > 1) at 1, inactive
+    ones (z < 0) at 0, the free ones from their normal equations; the part of the torque their columns cannot span
+    is the reserve s (exactly 0 when they span every joint). Returns (a, s, lam_r), lam_r the free muscles'
+    multipliers (the dual point of the ridge problem is lam_r + s / rho)."""
+    sat = z > 1.0
+    free = ~sat & (z >= 0.0)
+    c = b - M @ sat
+    Mf = M * free
+    mu, V = np.linalg.eigh(Mf @ M.T)
+    keep = mu > 1e-12 * max(float(mu[-1]), 1e-300)
+    Vk = V[:, keep]
+    lam_r = Vk @ ((Vk.T @ c) / mu[keep])
+    s = np.zeros_like(b)
+    if not keep.all():
+        Vn = V[:, ~keep]
+        s = Vn @ (Vn.T @ c)
+    a = np.where(sat, 1.0, np.where(free, np.minimum(np.maximum(lam_r @ M, 0.0), 1.0), 0.0))
+    return a, s, lam_r
+
+
+def _line_max(lam, d, z, w, b, rho) -> float:
+    """Exact maximiser t > 0 of the concave piecewise-quadratic D(lam + t d) (z = M^T lam, w = M^T d). Its
+    derivative is c0 - c1 t - sum_i w_i clip(z_i + t w_i, 0, 1): piecewise linear, muscle i adding slope -w_i^2
+    while z_i + t w_i is inside [0, 1]; walk the sorted kinks to its zero."""
+    nz = w != 0.0
+    zi, wi = z[nz], w[nz]
+    t0, t1 = -zi / wi, (1.0 - zi) / wi
+    lo, hi = np.maximum(np.minimum(t0, t1), 0.0), np.maximum(t0, t1)  # where muscle i is inside the band, t >= 0
+    inside = hi > lo
+    lo, hi, w2 = lo[inside], hi[inside], (wi * wi)[inside]
+    c1 = rho * (d @ d)
+    s0 = d @ (b - rho * lam) - np.minimum(np.maximum(zi, 0.0), 1.0) @ wi  # D' at t = 0
+    events = np.concatenate([lo, hi])
+    order = np.argsort(events, kind="stable")
+    te = events[order]
+    dslope = np.concatenate([w2, -w2])[order]
+    slope = c1 + np.cumsum(dslope)  # -D'' just after each event
+    prev_slope = np.concatenate([[c1], slope[:-1]])
+    dt = np.diff(np.concatenate([[0.0], te]))
+    val = s0 - np.cumsum(prev_slope * dt)  # D' at each event
+    k = int(np.argmax(val <= 0.0)) if len(val) and val[-1] <= 0.0 else len(val)
+    if k == len(val):  # past the last kink only the ridge curves D
+        t_last, v_last = (te[-1], val[-1]) if len(val) else (0.0, s0)
+        return t_last + v_last / c1 if c1 > 0.0 else max(t_last, 1.0)
+    t_prev, v_prev = (0.0, s0) if k == 0 else (te[k - 1], val[k - 1])
+    sl = prev_slope[k]
+    return t_prev + v_prev / sl if sl > 0.0 else te[k]
+
+
+def _spd_solve(H: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """H^-1 g for a symmetric positive definite H: LAPACK's Cholesky solve (dposv) called directly, a fraction of
+    numpy.linalg.solve's per-call overhead on 8x8 systems; LU if H is not positive definite."""
+    _, x, info = _dposv(H, g)
+    if info != 0:
+        return np.linalg.solve(H, g)
+    return x
+
+
+def _newton(M: np.ndarray, b: np.ndarray, lam: np.ndarray, rho: float, max_iter: int):
+    """Semismooth Newton ascent on the concave dual D(lam) = lam.b - sum psi(M^T lam) - rho/2 |lam|^2 of the ridge
+    problem; a full step that keeps the active set lands on its exact optimum (D is quadratic on each active set),
+    otherwise an exact line search along the step. Returns (lam, z, Hf, converged), Hf = M_free M_free^T of the
+    final active set."""
+    MT = M.T
+    diag = np.arange(len(b))
+    z = lam @ M
+    for _ in range(max_iter):
+        on, sat = z >= 0.0, z > 1.0
+        g = b - M @ np.minimum(np.maximum(z, 0.0), 1.0) - rho * lam
+        Hf = (M * (on ^ sat)) @ MT
+        H = Hf.copy()
+        H[diag, diag] += rho
+        step = _spd_solve(H, g)
+        w = step @ M
+        zc = z + w
+        if ((zc >= 0.0) == on).all() and ((zc > 1.0) == sat).all():
+            return lam + step, zc, Hf, True
+        t = _line_max(lam, step, z, w, b, rho)
+        if not t > 0.0:
+            return lam, z, None, False
+        lam = lam + t * step
+        z = lam @ M
+    return lam, z, None, False
+
+
+def solve_box_qp(M: np.ndarray, b: np.ndarray, lam: np.ndarray, rho: float = RIDGE,
+                 max_iter: int = 12) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """min 1/2 |a|^2 + 1/(2 rho) |s|^2  s.t.  M a + s = b, 0 <= a <= 1, for one sample (M: (J, N)) from the dual
+    point lam, then the exact active-set polish. Returns (a, s, lam), lam being the warm start of the next call.
+
+    As rho -> 0 this is the lexicographic problem (smallest reserve, then min sum a^2); the polish returns its exact
+    solution on the active set found. A tiny ridge makes the dual nearly piecewise linear along a reserve, where a
+    warm-started Newton may stall; it then restarts from lam = 0 on a ridge continuation (1e-2 ... RIDGE), each
+    stage warm-started from the previous stage's polish (lam_r + s / rho)."""
+    lam = np.array(lam, dtype=float)
+    lam, z, Hf, ok = _newton(M, b, lam, rho, max_iter)
+    if not ok:
+        lam = np.zeros_like(b)
+        for r in (*CONTINUATION, rho):
+            lam, z, Hf, ok = _newton(M, b, lam, r, 50)
+    sat = z > 1.0
+    if ok and np.abs(rho * lam).max() <= FEASIBLE_RIDGE_RESIDUAL:  # feasible: one exact solve on the active set
+        _, lam_e, info = _dposv(Hf, b - M @ sat)
+        if info == 0:
+            free = ~sat & (z >= 0.0)
+            a = np.where(sat, 1.0, np.where(free, np.minimum(np.maximum(lam_e @ M, 0.0), 1.0), 0.0))
+            return a, np.zeros_like(b), lam
+    a, s, _ = _polish(M, b, z)
+    return a, s, lam
+
+
+# ------------------------------------------------------------------------------------------ model
+class MusculoskeletalEMG:
+    """Muscle activations of one limb of a :class:`Human` by static optimisation over MyoSuite geometry.
+
+    ``limb``: ``"legs"`` (both legs, one model), ``"right_leg"``, ``"left_leg"``, ``"right_arm"``, ``"left_arm"``.
+    ``joint_names``: the srl_gym joints covered (torques and angles are passed in this order);
+    ``muscle_names``: the named groups returned by :meth:`activations` (``configs/human/myo_muscles.yaml``);
+    ``myo_muscles``: the MyoSuite muscles of the optimisation. ``passive=False`` leaves out the passive fibre
+    forces (then R^T F_max a + reserve = tau).
+    """
+
+    def __init__(self, human: Human, limb: Limb = "legs", *, passive: bool = True,
+                 table: str | os.PathLike = "myo_muscles"):
+        if limb not in LIMBS:
+            raise ValueError(f"limb = {limb!r}; allowed: {', '.join(LIMBS)}")
+        self.human = human
+        self.limb = limb
+        self.passive = bool(passive)
+        tab = load_myo_table(table)
+        spec = tab.arm if limb.endswith("arm") else tab.legs
+        self._spec = spec
+        srl_sides = ("right", "left") if limb == "legs" else (limb.split("_")[0],)
+        is_arm = spec.shoulder is not None
+        # (srl_gym side, MyoSuite coordinate suffix, MyoSuite muscle suffix)
+        if is_arm:  # the right-arm model (coordinates *_r, muscles unsuffixed) serves either arm
+            myo_sides = [(s, "_r", "") for s in srl_sides]
+        else:
+            myo_sides = [(s, _MYO_SIDE[s], _MYO_SIDE[s]) for s in srl_sides]
+
+        # ---- independent MyoSuite coordinates and the srl_gym joints they stand for
+        ind, joints, signs = [], [], []
+        for side, ms, _ in myo_sides:
+            ss = SIDE_SUFFIX[side]
+            if is_arm:
+                ind += [c + ms for c in spec.shoulder]
+                joints += ["shoulder_flex" + ss, "shoulder_abd" + ss, "shoulder_rot" + ss]
+                signs += [np.nan] * 3
+            for base, (myo, sign) in spec.coordinates.items():
+                ind.append(myo + ms)
+                joints.append(base + ss)
+                signs.append(sign)
+        for jn in joints:
+            if jn not in human.joints:
+                raise ConfigError(f"{table}: srl_gym human has no joint {jn!r}")
+        self.joint_names = tuple(joints)
+        self._signs_filled = np.where(np.isnan(signs), 1.0, signs)  # the shoulder block is mapped separately
+        model = load_myo_model(spec.model, tuple(ind))
+        self.model, self.data = model, mujoco.MjData(model)
+        m = model
+
+        def jid(name: str) -> int:
+            j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
+            if j < 0:
+                raise ConfigError(f"{table}: myo-sim model {spec.model!r} has no joint {name!r}")
+            return j
+
+        ind_j = np.array([jid(c) for c in ind])
+        self._ind_qadr = m.jnt_qposadr[ind_j]
+        self._ind_range = m.jnt_range[ind_j].copy()
+        ind_dof = m.jnt_dofadr[ind_j]
+
+        # ---- locked coordinates and the reference posture
+        base_q = m.qpos0.copy()
+        for _side, ms, _ in myo_sides:
+            for name, deg in spec.locked_deg.items():
+                base_q[m.jnt_qposadr[jid(name + ms)]] = np.deg2rad(deg)
+        self._qpos = base_q
+
+        # ---- equality-coupled coordinates: q_dep = q_dep0 + poly(q_ind - q_ind0)
+        pos = {int(j): k for k, j in enumerate(ind_j)}
+        dep_j, dep_k, coef = [], [], []
+        for e in range(m.neq):
+            if m.eq_type[e] != mujoco.mjtEq.mjEQ_JOINT or not m.eq_active0[e]:
+                continue
+            j1, j2 = int(m.eq_obj1id[e]), int(m.eq_obj2id[e])
+            if j2 not in pos:
+                if j2 >= 0 and m.jnt_dofadr[j1] in ind_dof:
+                    raise ConfigError(f"a mapped coordinate is driven by an unmapped one (equality {e})")
+                continue
+            dep_j.append(j1)
+            dep_k.append(pos[j2])
+            coef.append(m.eq_data[e, :5].copy())
+        dep_j = np.array(dep_j, dtype=int)
+        self._dep_qadr = m.jnt_qposadr[dep_j] if len(dep_j) else np.zeros(0, int)
+        self._dep_k = np.array(dep_k, dtype=int)
+        self._dep_coef = np.array(coef).reshape(-1, 5)
+        self._dep_q0 = m.qpos0[self._dep_qadr]
+        self._ind_q0 = m.qpos0[self._ind_qadr]
+        dep_dof = m.jnt_dofadr[dep_j] if len(dep_j) else np.zeros(0, int)
+        used = np.concatenate([ind_dof, dep_dof])
+        col = {int(d): i for i, d in enumerate(used)}
+        self._n_used = len(used)
+        self._C = np.zeros((len(used), len(ind)))
+        self._C[np.arange(len(ind)), np.arange(len(ind))] = 1.0
+        self._dep_rows = len(ind) + np.arange(len(dep_dof))
+
+        # ---- muscles: tendon rows of the sparse tendon Jacobian that touch the used dofs
+        if not np.all(m.actuator_trntype == mujoco.mjtTrn.mjTRN_TENDON):
+            raise ConfigError(f"myo-sim model {spec.model!r}: every actuator must be a tendon muscle")
+        self.myo_muscles = tuple(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, u) for u in range(m.nu))
+        self._tendon = m.actuator_trnid[:, 0].copy()
+        if not np.all(m.actuator_gear[:, 0] == 1.0):
+            raise ConfigError(f"myo-sim model {spec.model!r}: muscle gears other than 1 are not supported")
+        if np.any(m.actuator_actearly) or np.any(m.actuator_forcelimited):
+            raise ConfigError(f"myo-sim model {spec.model!r}: force-limited or act-early muscles are not supported")
+        t2u = {int(t): u for u, t in enumerate(self._tendon)}
+        rows = np.repeat(np.arange(m.ntendon), m.ten_J_rownnz)
+        sel = [k for k in range(m.nJten) if int(m.ten_J_colind[k]) in col and int(rows[k]) in t2u]
+        self._jsel = np.array(sel, dtype=int)
+        self._jrow = np.array([t2u[int(rows[k])] for k in sel], dtype=int)
+        self._jcol = np.array([col[int(m.ten_J_colind[k])] for k in sel], dtype=int)
+        self._Jc = np.zeros((m.nu, len(used)))
+        prm = m.actuator_gainprm[:, :9].copy()
+        if np.any(prm[:, 2] <= 0):
+            raise ConfigError(f"myo-sim model {spec.model!r}: every muscle needs an explicit force (gainprm[2] > 0)")
+        self._prm = prm
+        lr = m.actuator_lengthrange
+        self._L0 = (lr[:, 1] - lr[:, 0]) / np.maximum(prm[:, 1] - prm[:, 0], 1e-15)  # optimal fibre length
+        self._lr0 = lr[:, 0].copy()
+        self.f0 = prm[:, 2].copy()  # [N] the model's maximal isometric forces
+
+        # ---- scaling to the human
+        d = self.data
+        d.qpos[:] = self._qpos
+        mujoco.mj_kinematics(m, d)
+        model_len = sum(float(np.linalg.norm(d.xanchor[jid(a + myo_sides[0][1])] - d.xanchor[jid(b + myo_sides[0][1])]))
+                        for a, b in spec.model_segments)
+        ss0 = SIDE_SUFFIX[srl_sides[0]]
+        human_len = sum(human.segments[s + ss0].length for s in spec.length_segments)
+        self.length_scale = human_len / model_len
+        jtab = from_mapping(JointTable, load_yaml(resolve_config_path(human.config.joints, "human")),
+                            where=human.config.joints)
+        sex = 1.0 if human.config.sex == "male" else jtab.female_strength_ratio
+        self.force_scale = human.mass / tab.reference_mass * sex  # before the side's strength factor
+        strength = np.empty(m.nu)
+        for u, name in enumerate(self.myo_muscles):
+            if is_arm:
+                strength[u] = human.config.strength(srl_sides[0])
+            else:
+                strength[u] = human.config.strength("right" if name.endswith("_r") else "left")
+        self._f_active = self.f0 * self.force_scale * strength  # [N] F0 of the human, with its strength
+        self._f_passive = self.f0 * self.force_scale  # [N] passive tissue keeps its stiffness
+
+        # ---- named groups: F0-weighted means of their muscles
+        names, W = [], []
+        mi = {n: i for i, n in enumerate(self.myo_muscles)}
+        for side, _, ms in myo_sides:
+            for g, members in spec.groups.items():
+                w = np.zeros(m.nu)
+                for mu in members:
+                    if mu + ms not in mi:
+                        raise ConfigError(f"{table}: group {g}: myo-sim model {spec.model!r} has no muscle "
+                                          f"{mu + ms!r} crossing the mapped joints")
+                    w[mi[mu + ms]] = self.f0[mi[mu + ms]]
+                names.append(g + SIDE_SUFFIX[side])
+                W.append(w / w.sum())
+        self.muscle_names = tuple(names)
+        self.group_matrix = np.array(W)  # (n_groups, n_muscles)
+
+        # ---- shoulder: srl_gym hinge axes and the map into the MyoArm thorax
+        self._arm = is_arm
+        if is_arm:
+            self._sh_cols = np.arange(3)
+            cs = myo_sides[0][1]
+            self._humerus = int(m.jnt_bodyid[jid(spec.shoulder[2] + cs)])
+            self._sh_axes_t = tuple(tuple(float(v) for v in human.joints[n + "_r"].axis)  # right-side axes serve
+                                    for n in ("shoulder_flex", "shoulder_abd", "shoulder_rot"))  # either arm
+            u1 = d.xaxis[jid(spec.shoulder[0] + cs)].copy()  # plane-of-elevation axis = thorax vertical
+            u2 = d.xaxis[jid(spec.shoulder[1] + cs)].copy()  # elevation axis at plane 0 (points backwards)
+            u1 /= np.linalg.norm(u1)
+            u2 = u2 - (u2 @ u1) * u1
+            u2 /= np.linalg.norm(u2)
+            self._B = np.column_stack([u2, u1, np.cross(u2, u1)])  # Y-X-Y basis of the MyoArm shoulder
+            P = np.array([[-1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]])  # srl (fwd, left, up) -> basis
+            self._perm = [int(np.flatnonzero(row)[0]) for row in P]
+            self._perm_sign = [float(row[k]) for row, k in zip(P, self._perm)]
+            self._Q = self._B @ P  # srl torso frame -> MuJoCo world of the MyoArm model
+            self._jacr = np.zeros((3, m.nv))
+            self._jac_used = used
+            self._plane0 = 0.0
+            self._plane0 = float(self._shoulder(np.array([0.5, 0.0, 0.0]))[0][0])  # plane of pure flexion
+
+        self._sigma = np.array([float(max(human.joints[j].mvc)) for j in self.joint_names])
+        self._lam = np.zeros(len(self.joint_names))
+        self._cache: dict = {}  # last posture's geometry, shared with twins (same q, qd -> same matrices)
+
+    def twin(self) -> MusculoskeletalEMG:
+        """A proxy of the same limb and human with its own warm start that shares this one's model, MjData and
+        geometry cache: the assisted and the unassisted torques of one env step are at the same posture, so the
+        second solve reuses the first one's muscle geometry."""
+        other = copy.copy(self)
+        other._lam = np.zeros_like(self._lam)
+        return other
+
+    # ------------------------------------------------------------------------------ geometry
+    def _shoulder(self, qs: np.ndarray) -> tuple[list[float], np.ndarray]:
+        """srl_gym (flex, abd, rot) -> MyoArm (plane of elevation, elevation, axial rotation) by the Y-X-Y
+        decomposition of the humerus orientation, and the hinges' current axes in the MyoArm world (columns).
+        Plain floats: numpy's per-call overhead dominates 3x3 algebra."""
+        a1, a2, a3 = self._sh_axes_t
+        R1 = _rot3(a1, float(qs[0]))
+        R12 = _mul3(R1, _rot3(a2, float(qs[1])))
+        R = _mul3(R12, _rot3(a3, float(qs[2])))
+        e1, e2 = _mv3(R1, a2), _mv3(R12, a3)
+        p_, sg = self._perm, self._perm_sign  # Rb = P R P^T with P a signed permutation
+        Rb = [[sg[i] * sg[j] * R[p_[i]][p_[j]] for j in range(3)] for i in range(3)]
+        e = math.acos(min(max(Rb[1][1], -1.0), 1.0))
+        if math.sin(e) < ELEVATION_FLOOR:  # hanging arm: the plane is undefined; take the flexion plane
+            p = self._plane0
+            e = max(e, ELEVATION_FLOOR)
+        else:
+            p = math.atan2(Rb[0][1], Rb[2][1])
+        cp, sp = math.cos(p), math.sin(p)
+        phi = math.atan2(cp * Rb[0][2] - sp * Rb[2][2], cp * Rb[0][0] - sp * Rb[2][0])  # row 0 of Ry(p)^T Rb
+        E = np.array([a1, e1, e2]).T
+        return [p, e, phi + p], self._Q @ E
+
+    def _myo_coordinates(self, q: np.ndarray) -> tuple[np.ndarray, list]:
+        qi = self._signs_filled * q
+        blocks = []
+        lo, hi = self._ind_range[:, 0], self._ind_range[:, 1]
+        if self._arm:
+            for k in range(0, len(q), 5):
+                ang, E = self._shoulder(q[k : k + 3])
+                for cand in (ang[2], ang[2] - 2 * math.pi, ang[2] + 2 * math.pi):  # axial rotation into the range
+                    if lo[k + 2] <= cand <= hi[k + 2]:
+                        ang[2] = cand
+                        break
+                qi[k : k + 3] = ang
+                blocks.append((k, E))
+        return np.minimum(np.maximum(qi, lo), hi), blocks
+
+    def _geometry_one(self, q: np.ndarray, qd: np.ndarray | None):
+        """Unscaled moment arms (n_muscles, n_joints) [m], FL*FV and FP (multiples of F0) and the normalised
+        fibre lengths of one posture."""
+        m, d = self.model, self.data
+        qi, blocks = self._myo_coordinates(q)
+        qpos = self._qpos.copy()
+        qpos[self._ind_qadr] = qi
+        C = self._C
+        if len(self._dep_k):
+            x = qi[self._dep_k] - self._ind_q0[self._dep_k]
+            c = self._dep_coef
+            qpos[self._dep_qadr] = self._dep_q0 + c[:, 0] + x * (c[:, 1] + x * (c[:, 2] + x * (c[:, 3] + x * c[:, 4])))
+            C[self._dep_rows, self._dep_k] = c[:, 1] + x * (2 * c[:, 2] + x * (3 * c[:, 3] + x * 4 * c[:, 4]))
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_tendon(m, d)
+        Jc = self._Jc
+        Jc[self._jrow, self._jcol] = d.ten_J[self._jsel]
+        G = (Jc @ C) * self._signs_filled  # dL/dq_srl for the one-to-one coordinates (chain rule through C)
+        if blocks:
+            mujoco.mj_jacBody(m, d, None, self._jacr, self._humerus)
+            A = self._jacr[:, self._jac_used] @ C[:, self._sh_cols]  # humerus angular velocity per coordinate
+            for k, E in blocks:
+                G[:, k : k + 3] = G[:, k : k + 3] @ _solve3(A, E)
+        L = d.ten_length[self._tendon]
+        d.actuator_length[:] = L
+        d.actuator_velocity[:] = 0.0 if qd is None else G @ qd
+        # MuJoCo's own muscle curves: force = -F0 (FL FV act + FP)
+        d.act[:] = 0.0
+        d.ctrl[:] = 0.0
+        mujoco.mj_fwdActuation(m, d)
+        fp = -d.actuator_force / self.f0
+        d.act[:] = 1.0
+        d.ctrl[:] = 1.0
+        mujoco.mj_fwdActuation(m, d)
+        flv = -d.actuator_force / self.f0 - fp
+        lnorm = self._prm[:, 0] + (L - self._lr0) / self._L0
+        return -G, flv, fp, lnorm
+
+    def _check(self, name: str, x, shape=None) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        J = len(self.joint_names)
+        if x.ndim == 0 or x.shape[-1] != J:
+            raise ValueError(f"{name} must have shape (..., {J}) for the joints {', '.join(self.joint_names)}; "
+                             f"got shape {x.shape}")
+        if shape is not None and x.shape != shape:
+            raise ValueError(f"{name} must have the shape of tau {shape}, got {x.shape}")
+        if not np.isfinite(x).all():
+            bad = np.argwhere(~np.isfinite(x.reshape(-1, J)))[0]
+            raise ValueError(f"{name} contains NaN or inf (joint {self.joint_names[bad[1]]}, sample {bad[0]}); "
+                             "allowed: finite values")
+        return x
+
+    def geometry(self, q, qd=None) -> MuscleGeometry:
+        """Moment arms [m], maximal active and passive forces [N] and normalised fibre lengths at angles q
+        (..., n_joints) [rad] (and velocities qd [rad/s]), scaled to the human."""
+        q = self._check("q", q)
+        qd = None if qd is None else self._check("qd", qd, q.shape)
+        Q = q.reshape(-1, q.shape[-1])
+        Qd = None if qd is None else qd.reshape(Q.shape)
+        n, N, J = len(Q), len(self.myo_muscles), Q.shape[1]
+        R, F, P, L = np.empty((n, N, J)), np.empty((n, N)), np.empty((n, N)), np.empty((n, N))
+        for i in range(n):
+            r, flv, fp, ln = self._geometry_one(Q[i], None if Qd is None else Qd[i])
+            R[i], F[i], P[i], L[i] = r * self.length_scale, flv * self._f_active, fp * self._f_passive, ln
+        lead = q.shape[:-1]
+        return MuscleGeometry(R.reshape(lead + (N, J)), F.reshape(lead + (N,)), P.reshape(lead + (N,)),
+                              L.reshape(lead + (N,)))
+
+    def moment_arms(self, q) -> np.ndarray:
+        """(..., n_muscles, n_joints) moment arms [m] at angles q, scaled to the human."""
+        return self.geometry(q).moment_arms
+
+    # ------------------------------------------------------------------------------ solve
+    def _system(self, r: np.ndarray, flv: np.ndarray, fp: np.ndarray, tau: np.ndarray):
+        R = r * self.length_scale
+        M = R.T * (flv * self._f_active)  # (J, N) [N m per unit activation]
+        tp = R.T @ (fp * self._f_passive) if self.passive else np.zeros(len(tau))
+        return M / self._sigma[:, None], (tau - tp) / self._sigma, tp
+
+    def solve(self, tau, q, qd=None) -> MuscleSolution:
+        """Static optimisation for torques tau (..., n_joints) [N m] at angles q [rad] (velocities qd [rad/s],
+        optional: with them the force-velocity curve applies). One sample warm-starts from the previous call."""
+        tau = self._check("tau", tau)
+        q = self._check("q", q, tau.shape)
+        qd = None if qd is None else self._check("qd", qd, tau.shape)
+        J = len(self.joint_names)
+        if tau.ndim == 1:
+            key = q.tobytes() + (b"" if qd is None else qd.tobytes())
+            if self._cache.get("key") != key:
+                self._cache["key"], self._cache["geom"] = None, self._geometry_one(q, qd)
+                self._cache["key"] = key
+            r, flv, fp, _ = self._cache["geom"]
+            Mn, bn, tp = self._system(r, flv, fp, tau)
+            a, s, self._lam = solve_box_qp(Mn, bn, self._lam)
+            return MuscleSolution(a, self.group_matrix @ a, s * self._sigma, tp)
+        T, Q = tau.reshape(-1, J), q.reshape(-1, J)
+        Qd = None if qd is None else qd.reshape(-1, J)
+        n, N = len(T), len(self.myo_muscles)
+        A, S, tps = np.empty((n, N)), np.empty((n, J)), np.empty((n, J))
+        lam = np.zeros(J)  # a batch warm-starts along its rows from zero: independent of earlier calls
+        for i in range(n):
+            r, flv, fp, _ = self._geometry_one(Q[i], None if Qd is None else Qd[i])
+            Mn, bn, tps[i] = self._system(r, flv, fp, T[i])
+            A[i], S[i], lam = solve_box_qp(Mn, bn, lam)
+        lead = tau.shape[:-1]
+        return MuscleSolution(A.reshape(lead + (N,)), (A @ self.group_matrix.T).reshape(lead + (-1,)),
+                              (S * self._sigma).reshape(lead + (J,)), tps.reshape(lead + (J,)))
+
+    def activations(self, tau, q, qd=None) -> tuple[np.ndarray, np.ndarray]:
+        """(group activations (..., n_groups) in [0, 1], reserve torques (..., n_joints) [N m])."""
+        sol = self.solve(tau, q, qd)
+        return sol.groups, sol.reserve
+
+    def reset(self) -> None:
+        """Forget the warm start (start of an episode)."""
+        self._lam[:] = 0.0
+
+    def index(self, name: str) -> int:
+        return self.muscle_names.index(name)
+
+    def as_dict(self, a: np.ndarray) -> dict[str, float]:
+        return {n: float(v) for n, v in zip(self.muscle_names, a)}
+
+
+class MusculoskeletalProxy:
+    """The musculoskeletal EMG model behind the contract of :func:`srl_gym.emg.make_emg_proxy`: one
+    :class:`MusculoskeletalEMG` per limb the ``joints`` touch (both legs share one), torques/angles in the caller's
+    joint order. Covered joints the caller does not pass are held at 0 rad with zero torque; ``reserve`` is
+    returned for the passed joints."""
+
+    model = "musculoskeletal"
+
+    def __init__(self, human: Human, joints: tuple[str, ...] | None = None, *, passive: bool = True,
+                 table: str | os.PathLike = "myo_muscles", _parts: dict | None = None):
+        self.human = human
+        if joints is None:
+            joints = tuple(j for j in human.joints if _limb_of(j) is not None)
+        limbs = []
+        for j in joints:
+            lb = _limb_of(j)
+            if lb is None:
+                raise ValueError(f"joint {j!r} has no counterpart in the musculoskeletal model (MyoLeg / MyoArm "
+                                 f"cover hip, knee, ankle, shoulder, elbow, wrist); use model='torque_share' or "
+                                 f"leave it out")
+            if lb not in limbs:
+                limbs.append(lb)
+        self.joint_names = tuple(joints)
+        self.parts = _parts if _parts is not None else {
+            lb: MusculoskeletalEMG(human, lb, passive=passive, table=table) for lb in limbs}
+        self._maps = []
+        for lb in limbs:
+            part = self.parts[lb]
+            own = [i for i, j in enumerate(self.joint_names) if j in part.joint_names]
+            self._maps.append((part, np.array(own), np.array([part.joint_names.index(self.joint_names[i])
+                                                              for i in own])))
+        self.muscle_names = tuple(n for lb in limbs for n in self.parts[lb].muscle_names)
+
+    def activations(self, tau, q=None, qd=None) -> tuple[np.ndarray, np.ndarray]:
+        J = len(self.joint_names)
+        tau = np.asarray(tau, dtype=float)
+        if tau.ndim == 0 or tau.shape[-1] != J:
+            raise ValueError(f"tau must have shape (..., {J}) for the joints {', '.join(self.joint_names)}; "
+                             f"got shape {tau.shape}")
+        if q is None:
+            raise ValueError("the musculoskeletal EMG model needs the joint angles q [rad] of the joints "
+                             f"{', '.join(self.joint_names)}")
+        q = np.asarray(q, dtype=float)
+        if q.shape != tau.shape:
+            raise ValueError(f"q must have the shape of tau {tau.shape}, got {q.shape}")
+        if qd is not None:
+            qd = np.asarray(qd, dtype=float)
+            if qd.shape != tau.shape:
+                raise ValueError(f"qd must have the shape of tau {tau.shape}, got {qd.shape}")
+        groups, reserve = [], np.zeros(tau.shape)
+        lead = tau.shape[:-1]
+        for part, own, theirs in self._maps:
+            n = len(part.joint_names)
+            if len(own) == n and np.array_equal(theirs, np.arange(n)):
+                t, qq, qv = tau[..., own], q[..., own], None if qd is None else qd[..., own]
+            else:
+                t, qq = np.zeros(lead + (n,)), np.zeros(lead + (n,))
+                t[..., theirs], qq[..., theirs] = tau[..., own], q[..., own]
+                qv = None
+                if qd is not None:
+                    qv = np.zeros(lead + (n,))
+                    qv[..., theirs] = qd[..., own]
+            a, r = part.activations(t, qq, qv)
+            groups.append(a)
+            reserve[..., own] = r[..., theirs]
+        return (groups[0] if len(groups) == 1 else np.concatenate(groups, axis=-1)), reserve
+
+    def reset(self) -> None:
+        for part in self.parts.values():
+            part.reset()
+
+    def twin(self) -> MusculoskeletalProxy:
+        """Same limbs, own warm starts, shared models and geometry caches (see :meth:`MusculoskeletalEMG.twin`)."""
+        return MusculoskeletalProxy(self.human, self.joint_names,
+                                    _parts={lb: p.twin() for lb, p in self.parts.items()})
+
+    def index(self, name: str) -> int:
+        return self.muscle_names.index(name)
+
+    def as_dict(self, a: np.ndarray) -> dict[str, float]:
+        return {n: float(v) for n, v in zip(self.muscle_names, a)}
+
+
+def _limb_of(joint: str) -> str | None:
+    base, side = joint[:-2], joint[-2:]
+    if base in ("hip_flex", "hip_abd", "knee_flex", "ankle_flex"):
+        return "legs"
+    if base in ("shoulder_flex", "shoulder_abd", "shoulder_rot", "elbow_flex", "wrist_flex"):
+        return {"_r": "right_arm", "_l": "left_arm"}[side]
+    return None
