@@ -1,8 +1,9 @@
 """Per-solve cost of the two EMG proxy models, side by side in one run.
 
-Run: ``.venv/bin/python bench/emg_models.py`` (``--steps``, ``--repeats``). For both legs (8 joints) and one arm
-(5 joints) replays a smooth joint trajectory with torques up to 40 % of the human's strength, one warm-started
-call per step (as an env step does), and prints per call:
+Run: ``.venv/bin/python bench/emg_models.py`` (``--steps``, ``--repeats``, ``--load``). For both legs (8 joints) and
+one arm (5 joints) replays a smooth joint trajectory (``trajectory``: every joint +/- 15 % of its range about 35 % of
+it at 0.5 Hz, torques up to ``--load`` = 25 % of the human's strength), one warm-started call per step (as an env
+step does), and prints per call:
   - ``musculoskeletal``: ``make_emg_proxy(human, "musculoskeletal", joints)`` (MyoLeg / MyoArm geometry + QP),
     and the geometry alone,
   - ``torque_share``: ``make_emg_proxy(human, "torque_share", joints)`` (the same torques),
@@ -29,16 +30,19 @@ LIMBS = {
 }
 
 
-def trajectory(human, joints, steps: int):
-    t = np.arange(steps)[:, None] * 0.01
+def trajectory(human, joints, steps: int, load: float = 0.25, freq: float = 0.5):
+    """Every joint oscillating about 35 % of its range (+/- 15 % of the range at ``freq`` Hz, 20 ms steps: the arm
+    between hanging and a forward reach, away from srl_gym's shoulder singularity at 90 deg abduction) with torques
+    up to ``load`` x the weaker direction's strength."""
+    t = np.arange(steps)[:, None] * 0.02
     lo = np.array([human.joints[j].range[0] for j in joints])
     hi = np.array([human.joints[j].range[1] for j in joints])
-    mid, amp = 0.5 * (lo + hi), 0.25 * (hi - lo)
+    mid, amp = lo + 0.35 * (hi - lo), 0.15 * (hi - lo)
     ph = np.arange(len(joints))
-    q = mid + amp * np.sin(2 * np.pi * 0.8 * t + ph)
-    qd = amp * 2 * np.pi * 0.8 * np.cos(2 * np.pi * 0.8 * t + ph)
+    q = mid + amp * np.sin(2 * np.pi * freq * t + ph)
+    qd = amp * 2 * np.pi * freq * np.cos(2 * np.pi * freq * t + ph)
     cap = np.array([min(human.joints[j].torque_limits) for j in joints])
-    tau = 0.4 * cap * np.sin(2 * np.pi * 0.5 * t + 0.7 * ph)
+    tau = load * cap * np.sin(2 * np.pi * 0.7 * freq * t + 0.7 * ph)
     return q, qd, tau
 
 
@@ -51,8 +55,8 @@ def best_time(fn, repeats: int) -> float:
     return best
 
 
-def bench_limb(human, label: str, joints: tuple[str, ...], n: int, repeats: int) -> None:
-    q, qd, tau = trajectory(human, joints, n)
+def bench_limb(human, label: str, joints: tuple[str, ...], n: int, repeats: int, load: float) -> None:
+    q, qd, tau = trajectory(human, joints, n, load)
     ms = make_emg_proxy(human, "musculoskeletal", joints)
     ms_ref = ms.twin()
     ts = make_emg_proxy(human, "torque_share", joints)
@@ -91,11 +95,12 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=500)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--load", type=float, default=0.25, help="peak torque as a fraction of the human's strength")
     args = ap.parse_args(argv)
     human = make_human()
     print(f"{'limb':10s} {'model':16s} {'per call [us]':>14s}   notes")
     for label, joints in LIMBS.items():
-        bench_limb(human, label, joints, args.steps, args.repeats)
+        bench_limb(human, label, joints, args.steps, args.repeats, args.load)
     return 0
 
 

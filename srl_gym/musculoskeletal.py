@@ -224,6 +224,10 @@ def _newton(M: np.ndarray, b: np.ndarray, lam: np.ndarray, rho: float, max_iter:
         zc = z + w
         if ((zc >= 0.0) == on).all() and ((zc > 1.0) == sat).all():
             return lam + step, zc, Hf, True
+        cand = lam + step
+        if _dual(cand, b, zc, rho) >= _dual(lam, b, z, rho):  # the unit step ascends: take it
+            lam, z = cand, zc
+            continue
         t = _line_max(lam, step, z, w, b, rho)
         if not t > 0.0:
             return lam, z, None, False
@@ -378,6 +382,7 @@ class MusculoskeletalEMG:
         self._L0 = (lr[:, 1] - lr[:, 0]) / np.maximum(prm[:, 1] - prm[:, 0], 1e-15)  # optimal fibre length
         self._lr0 = lr[:, 0].copy()
         self.f0 = prm[:, 2].copy()  # [N] the model's maximal isometric forces
+        self._neg_inv_f0 = -1.0 / self.f0
 
         # ---- scaling to the human
         d = self.data
@@ -441,6 +446,10 @@ class MusculoskeletalEMG:
             self._plane0 = float(self._shoulder(np.array([0.5, 0.0, 0.0]))[0][0])  # plane of pure flexion
 
         self._sigma = np.array([float(max(human.joints[j].mvc)) for j in self.joint_names])
+        self._inv_sigma = 1.0 / self._sigma
+        self._inv_sigma_col = self._inv_sigma[:, None]
+        self._ka = self._f_active * self.length_scale  # [N m / m]: moment arm (unscaled) -> torque per activation
+        self._kp = self._f_passive * self.length_scale
         self._lam = np.zeros(len(self.joint_names))
         self._cache: dict = {}  # last posture's geometry, shared with twins (same q, qd -> same matrices)
 
@@ -491,11 +500,12 @@ class MusculoskeletalEMG:
         return np.minimum(np.maximum(qi, lo), hi), blocks
 
     def _geometry_one(self, q: np.ndarray, qd: np.ndarray | None):
-        """Unscaled moment arms (n_muscles, n_joints) [m], FL*FV and FP (multiples of F0) and the normalised
-        fibre lengths of one posture."""
+        """Unscaled moment arms (n_muscles, n_joints) [m] and FL*FV, FP (multiples of F0) of one posture; leaves
+        the posture's muscle lengths in ``self.data``."""
         m, d = self.model, self.data
         qi, blocks = self._myo_coordinates(q)
-        qpos = self._qpos.copy()
+        qpos = d.qpos
+        qpos[:] = self._qpos
         qpos[self._ind_qadr] = qi
         C = self._C
         if len(self._dep_k):
@@ -503,7 +513,6 @@ class MusculoskeletalEMG:
             c = self._dep_coef
             qpos[self._dep_qadr] = self._dep_q0 + c[:, 0] + x * (c[:, 1] + x * (c[:, 2] + x * (c[:, 3] + x * c[:, 4])))
             C[self._dep_rows, self._dep_k] = c[:, 1] + x * (2 * c[:, 2] + x * (3 * c[:, 3] + x * 4 * c[:, 4]))
-        d.qpos[:] = qpos
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
         mujoco.mj_tendon(m, d)
@@ -515,20 +524,19 @@ class MusculoskeletalEMG:
             A = self._jacr[:, self._jac_used] @ C[:, self._sh_cols]  # humerus angular velocity per coordinate
             for k, E in blocks:
                 G[:, k : k + 3] = G[:, k : k + 3] @ _solve3(A, E)
-        L = d.ten_length[self._tendon]
-        d.actuator_length[:] = L
+        d.actuator_length[:] = d.ten_length[self._tendon]
         d.actuator_velocity[:] = 0.0 if qd is None else G @ qd
-        # MuJoCo's own muscle curves: force = -F0 (FL FV act + FP)
+        # MuJoCo's own muscle curves (actearly off: the force uses act): force = -F0 (FL FV act + FP)
         d.act[:] = 0.0
-        d.ctrl[:] = 0.0
         mujoco.mj_fwdActuation(m, d)
-        fp = -d.actuator_force / self.f0
+        fp = d.actuator_force * self._neg_inv_f0
         d.act[:] = 1.0
-        d.ctrl[:] = 1.0
         mujoco.mj_fwdActuation(m, d)
-        flv = -d.actuator_force / self.f0 - fp
-        lnorm = self._prm[:, 0] + (L - self._lr0) / self._L0
-        return -G, flv, fp, lnorm
+        return -G, d.actuator_force * self._neg_inv_f0 - fp, fp
+
+    def _fibre_length(self) -> np.ndarray:
+        """Normalised fibre lengths l / l_opt of the posture last set by :meth:`_geometry_one` (rigid tendon)."""
+        return self._prm[:, 0] + (self.data.actuator_length - self._lr0) / self._L0
 
     def _check(self, name: str, x, shape=None) -> np.ndarray:
         x = np.asarray(x, dtype=float)
@@ -538,7 +546,7 @@ class MusculoskeletalEMG:
                              f"got shape {x.shape}")
         if shape is not None and x.shape != shape:
             raise ValueError(f"{name} must have the shape of tau {shape}, got {x.shape}")
-        if not np.isfinite(x).all():
+        if not math.isfinite(x.sum()) and not np.isfinite(x).all():  # the sum is the cheap test (NaN/inf carry)
             bad = np.argwhere(~np.isfinite(x.reshape(-1, J)))[0]
             raise ValueError(f"{name} contains NaN or inf (joint {self.joint_names[bad[1]]}, sample {bad[0]}); "
                              "allowed: finite values")
@@ -554,8 +562,9 @@ class MusculoskeletalEMG:
         n, N, J = len(Q), len(self.myo_muscles), Q.shape[1]
         R, F, P, L = np.empty((n, N, J)), np.empty((n, N)), np.empty((n, N)), np.empty((n, N))
         for i in range(n):
-            r, flv, fp, ln = self._geometry_one(Q[i], None if Qd is None else Qd[i])
-            R[i], F[i], P[i], L[i] = r * self.length_scale, flv * self._f_active, fp * self._f_passive, ln
+            r, flv, fp = self._geometry_one(Q[i], None if Qd is None else Qd[i])
+            R[i], F[i], P[i], L[i] = r * self.length_scale, flv * self._f_active, fp * self._f_passive, \
+                self._fibre_length()
         lead = q.shape[:-1]
         return MuscleGeometry(R.reshape(lead + (N, J)), F.reshape(lead + (N,)), P.reshape(lead + (N,)),
                               L.reshape(lead + (N,)))
@@ -566,10 +575,12 @@ class MusculoskeletalEMG:
 
     # ------------------------------------------------------------------------------ solve
     def _system(self, r: np.ndarray, flv: np.ndarray, fp: np.ndarray, tau: np.ndarray):
-        R = r * self.length_scale
-        M = R.T * (flv * self._f_active)  # (J, N) [N m per unit activation]
-        tp = R.T @ (fp * self._f_passive) if self.passive else np.zeros(len(tau))
-        return M / self._sigma[:, None], (tau - tp) / self._sigma, tp
+        """The normalised problem: M = R^T diag(F_max) / sigma (J, N), b = (tau - tau_passive) / sigma, and
+        tau_passive [N m]."""
+        rT = r.T
+        M = (rT * self._inv_sigma_col) * (flv * self._ka)  # length scale, forces and 1 / sigma folded in
+        tp = rT @ (fp * self._kp) if self.passive else np.zeros(len(tau))
+        return M, (tau - tp) * self._inv_sigma, tp
 
     def solve(self, tau, q, qd=None) -> MuscleSolution:
         """Static optimisation for torques tau (..., n_joints) [N m] at angles q [rad] (velocities qd [rad/s],
@@ -583,7 +594,7 @@ class MusculoskeletalEMG:
             if self._cache.get("key") != key:
                 self._cache["key"], self._cache["geom"] = None, self._geometry_one(q, qd)
                 self._cache["key"] = key
-            r, flv, fp, _ = self._cache["geom"]
+            r, flv, fp = self._cache["geom"]
             Mn, bn, tp = self._system(r, flv, fp, tau)
             a, s, self._lam = solve_box_qp(Mn, bn, self._lam)
             return MuscleSolution(a, self.group_matrix @ a, s * self._sigma, tp)
@@ -593,7 +604,7 @@ class MusculoskeletalEMG:
         A, S, tps = np.empty((n, N)), np.empty((n, J)), np.empty((n, J))
         lam = np.zeros(J)  # a batch warm-starts along its rows from zero: independent of earlier calls
         for i in range(n):
-            r, flv, fp, _ = self._geometry_one(Q[i], None if Qd is None else Qd[i])
+            r, flv, fp = self._geometry_one(Q[i], None if Qd is None else Qd[i])
             Mn, bn, tps[i] = self._system(r, flv, fp, T[i])
             A[i], S[i], lam = solve_box_qp(Mn, bn, lam)
         lead = tau.shape[:-1]
