@@ -18,9 +18,9 @@ per joint. Per call:
    muscles can produce tau, exactly tau minus the nearest producible torque otherwise.
 
 The QP is solved on its dual (a = clip(M^T lam, 0, 1)) by a semismooth Newton iteration with a tiny ridge (which
-is the reserve penalty) and backtracking, warm-started from the previous call for a single sample; the active set
-it finds is then polished exactly (the free muscles' normal equations, their null space being the reserve). No
-generic solver runs per call. Scaling: moment arms scale with the limb length (human / model), forces with body
+is the reserve penalty) and an exact line search (the dual is piecewise quadratic), warm-started from the previous
+call for a single sample; the active set it finds is then solved exactly (the free muscles' normal equations, the
+part of the torque they cannot span being the reserve). No generic solver runs per call. Scaling: moment arms scale with the limb length (human / model), forces with body
 mass (and the sex ratio and the side's strength factor of the human's MVC table). Assumptions, values and sources:
 ``docs/paper_mapping.md``, section "Musculoskeletal EMG proxy".
 """
@@ -242,9 +242,10 @@ def solve_box_qp(M: np.ndarray, b: np.ndarray, lam: np.ndarray, rho: float = RID
     point lam, then the exact active-set polish. Returns (a, s, lam), lam being the warm start of the next call.
 
     As rho -> 0 this is the lexicographic problem (smallest reserve, then min sum a^2); the polish returns its exact
-    solution on the active set found. A tiny ridge makes the dual nearly piecewise linear along a reserve, where a
-    warm-started Newton may stall; it then restarts from lam = 0 on a ridge continuation (1e-2 ... RIDGE), each
-    stage warm-started from the previous stage's polish (lam_r + s / rho)."""
+    solution on the active set found. Should the warm-started Newton not settle within ``max_iter`` iterations, it
+    restarts from lam = 0 on a ridge continuation (1e-2 ... RIDGE, each stage from the previous one's lam). Should
+    even that end off an active set (never seen in the tests), whatever M a misses of b goes to the reserve, so
+    M a + s = b holds in every case."""
     lam = np.array(lam, dtype=float)
     lam, z, Hf, ok = _newton(M, b, lam, rho, max_iter)
     if not ok:
@@ -259,6 +260,8 @@ def solve_box_qp(M: np.ndarray, b: np.ndarray, lam: np.ndarray, rho: float = RID
             a = np.where(sat, 1.0, np.where(free, np.minimum(np.maximum(lam_e @ M, 0.0), 1.0), 0.0))
             return a, np.zeros_like(b), lam
     a, s, _ = _polish(M, b, z)
+    if not ok:
+        s = b - M @ a
     return a, s, lam
 
 

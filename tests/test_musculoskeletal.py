@@ -403,3 +403,15 @@ def test_make_emg_proxy_errors():
     ms = make_emg_proxy(HUMAN, "musculoskeletal", ("knee_flex_r",))
     with pytest.raises(ValueError, match="needs the joint angles q"):
         ms.activations(np.array([-10.0]))
+
+
+def test_single_legs_and_no_passive():
+    right = MusculoskeletalEMG(HUMAN, "right_leg", passive=False)
+    assert right.joint_names == LEG_JOINTS[:4] and len(right.myo_muscles) == 40
+    assert all(n.endswith("_r") for n in right.myo_muscles + right.muscle_names)
+    q = _q(right, hip_flex_r=90, knee_flex_r=90)
+    sol = right.solve(_tau(right, knee_flex_r=-50.0), q)
+    assert np.all(sol.passive_torque == 0.0)
+    g = right.geometry(q)
+    np.testing.assert_allclose((g.moment_arms.T * g.max_force) @ sol.muscles, _tau(right, knee_flex_r=-50.0),
+                               atol=1e-9)
