@@ -10,7 +10,7 @@ step does), and prints per call:
   - the ratio musculoskeletal / torque_share (target: one musculoskeletal solve <= 0.3 ms),
   - the env pair: assisted + unassisted solve at the same posture (the second from ``twin()``, which reuses the
     geometry), both models.
-Each figure is the best of ``--repeats`` passes over the trajectory (the least disturbed by other processes).
+Each figure is the best of ``--repeats`` passes over the trajectory in CPU time of the benchmark process.
 """
 
 from __future__ import annotations
@@ -47,11 +47,13 @@ def trajectory(human, joints, steps: int, load: float = 0.25, freq: float = 0.5)
 
 
 def best_time(fn, repeats: int) -> float:
+    """Best of ``repeats`` runs of ``fn`` in CPU seconds of this process (``time.process_time``: on a shared
+    machine the wall clock also counts other processes' time slices; with the machine to itself both agree)."""
     best = np.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.process_time() - t0)
     return best
 
 
@@ -98,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--load", type=float, default=0.25, help="peak torque as a fraction of the human's strength")
     args = ap.parse_args(argv)
     human = make_human()
-    print(f"{'limb':10s} {'model':16s} {'per call [us]':>14s}   notes")
+    print(f"{'limb':10s} {'model':16s} {'per call [us]':>14s}   notes (CPU time per call, best of {args.repeats})")
     for label, joints in LIMBS.items():
         bench_limb(human, label, joints, args.steps, args.repeats, args.load)
     return 0
