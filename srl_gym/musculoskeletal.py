@@ -20,9 +20,10 @@ per joint. Per call:
 The QP is solved on its dual (a = clip(M^T lam, 0, 1)) by a semismooth Newton iteration with a tiny ridge (which
 is the reserve penalty) and an exact line search (the dual is piecewise quadratic), warm-started from the previous
 call for a single sample; the active set it finds is then solved exactly (the free muscles' normal equations, the
-part of the torque they cannot span being the reserve). No generic solver runs per call. Scaling: moment arms scale with the limb length (human / model), forces with body
-mass (and the sex ratio and the side's strength factor of the human's MVC table). Assumptions, values and sources:
-``docs/paper_mapping.md``, section "Musculoskeletal EMG proxy".
+part of the torque they cannot span being the reserve). No generic solver runs per call. Scaling: moment arms scale
+with the limb length (human / model), forces with body mass (and the sex ratio and the side's strength factor of
+the human's MVC table). Assumptions, values and sources: ``docs/paper_mapping.md``, section "Musculoskeletal EMG
+proxy".
 """
 
 from __future__ import annotations
@@ -341,8 +342,9 @@ class MusculoskeletalEMG:
                 continue
             j1, j2 = int(m.eq_obj1id[e]), int(m.eq_obj2id[e])
             if j2 not in pos:
-                if j2 >= 0 and m.jnt_dofadr[j1] in ind_dof:
-                    raise ConfigError(f"a mapped coordinate is driven by an unmapped one (equality {e})")
+                if j2 >= 0 and (m.jnt_dofadr[j1] in ind_dof or base_q[m.jnt_qposadr[j2]] != m.qpos0[m.jnt_qposadr[j2]]):
+                    raise ConfigError(f"{table}: equality {e} of {spec.model!r} couples a mapped or locked coordinate "
+                                      "to one the mapping does not drive")
                 continue
             dep_j.append(j1)
             dep_k.append(pos[j2])
