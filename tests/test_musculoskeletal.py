@@ -415,3 +415,26 @@ def test_single_legs_and_no_passive():
     g = right.geometry(q)
     np.testing.assert_allclose((g.moment_arms.T * g.max_force) @ sol.muscles, _tau(right, knee_flex_r=-50.0),
                                atol=1e-9)
+
+
+def test_hip_mapping_reproduces_the_femur_orientation(legs):
+    """srl_gym's hip flex-abd hinges -> MyoLeg's hip_flexion, -hip_adduction (same rotation order): the femur takes
+    the srl_gym thigh's orientation (MuJoCo world of MyoLeg: x left, y backward, z up), to the model's own axis
+    tilts (< 0.003)."""
+    m, d = legs.model, legs.data
+    Q = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # srl_gym (forward, left, up) -> MyoLeg world
+    d.qpos[:] = legs._qpos
+    mujoco.mj_kinematics(m, d)
+    femur = {s: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "femur" + s) for s in ("_r", "_l")}
+    R0 = {s: d.xmat[b].reshape(3, 3).copy() for s, b in femur.items()}
+    rng = np.random.default_rng(2)
+    for _ in range(4):
+        q = np.zeros(8)
+        q[[0, 4]] = rng.uniform(-0.4, 1.8, 2)
+        q[[1, 5]] = rng.uniform(-0.4, 0.7, 2)
+        legs._geometry_one(q, None)
+        for s, k in (("_r", 0), ("_l", 4)):
+            a1, a2 = HUMAN.joints["hip_flex" + s].axis, HUMAN.joints["hip_abd" + s].axis
+            Rs = np.array(_mul3(_rot3(tuple(a1), q[k]), _rot3(tuple(a2), q[k + 1])))
+            Rw = d.xmat[femur[s]].reshape(3, 3) @ R0[s].T
+            assert np.abs(Rw - Q @ Rs @ Q.T).max() < 3e-3
