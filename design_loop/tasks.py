@@ -33,7 +33,7 @@ def emg_reduction(prefix: str | tuple[str, ...]) -> Callable[[dict], float]:
     prefixes = (prefix,) if isinstance(prefix, str) else tuple(prefix)
 
     def score(rep: dict) -> float:
-        ch = [v for k, v in rep.get("emg_change_pct", {}).items() if k.startswith(prefixes)]
+        ch = [v for k, v in rep.get("emg_change_pct", {}).items() if k.startswith(prefixes) and v is not None]
         if not ch:
             raise ValueError(f"the evaluation has no EMG proxy for muscle groups {'*, '.join(prefixes)}*")
         return -float(np.mean(ch))

@@ -107,6 +107,11 @@ def evaluate_controller(env_id: str, episodes: int = 10, design: str | None = No
     return out
 
 
+def fmt_pct(v: float | None) -> str:
+    """A % change for printing; ``n/a`` where it is undefined (unassisted activity below 0.5 % MVC)."""
+    return "n/a" if v is None else f"{v:+.1f}%"
+
+
 def _print(rep: dict) -> None:
     print(f"{rep['env']} ({rep['algo']}), design {rep.get('design')}: {rep['episodes']} episodes")
     print(f"  success rate {format_rate(rep['success_rate'])}, "
@@ -117,7 +122,7 @@ def _print(rep: dict) -> None:
     if "emg_change_pct" in rep:
         active = sorted(rep["emg_mean"], key=lambda k: -rep["emg_mean"][k])[:8]
         print("  EMG proxy, % vs unassisted (the same motion without the device, inverse dynamics; most active "
-              "groups): " + ", ".join(f"{k} {rep['emg_change_pct'][k]:+.1f}%" for k in active))
+              "groups): " + ", ".join(f"{k} {fmt_pct(rep['emg_change_pct'][k])}" for k in active))
     _print_final(rep, "  ")
     _print_assistance(rep)
     for name, sub in rep.get("variants", {}).items():

@@ -36,7 +36,8 @@ def plot_episode(path: str | Path, env, record, n_muscles: int = 6) -> str:
         order = np.lexsort((-A.mean(axis=0), -np.round(diff, 4)))[:n_muscles]
         tt = t[: len(A)]
         for c, j in enumerate(order):
-            ax.plot(tt, A[:, j], c=f"C{c}", lw=1.6, label=f"{names[j]} ({m['emg_change_pct'][names[j]]:+.0f} %)")
+            pct = m["emg_change_pct"][names[j]]
+            ax.plot(tt, A[:, j], c=f"C{c}", lw=1.6, label=f"{names[j]} ({'n/a' if pct is None else f'{pct:+.0f} %'})")
             ax.plot(tt, U[:, j], c=f"C{c}", lw=1.2, ls="--")
         ax.set_ylabel("activation (fraction of MVC)")
         ax.set_ylim(bottom=0.0)

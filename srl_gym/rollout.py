@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from srl_gym.envs.base import percent_change
+
 #: end-of-episode metrics averaged over the episodes (dicts key by key)
 _MEAN_KEYS = ("grf_peak", "cop_metrics", "stance_overlap", "tracking_rms", "tau_h_sq_mean", "eta", "distance_final",
               "distance_mean")
@@ -96,7 +98,7 @@ def aggregate(per_episode: list[dict]) -> dict:
         a = {k: float(np.dot(steps, [m["emg_mean"][k] for m in emg]) / steps.sum()) for k in names}
         u = {k: float(np.dot(steps, [m["emg_unassisted_mean"][k] for m in emg]) / steps.sum()) for k in names}
         out["emg_mean"], out["emg_unassisted_mean"] = a, u
-        out["emg_change_pct"] = {k: (100.0 * (a[k] - u[k]) / u[k] if u[k] > 1e-9 else 0.0) for k in names}
+        out["emg_change_pct"] = {k: percent_change(a[k], u[k]) for k in names}
     for k in _MEAN_KEYS:
         vals = [m[k] for m in per_episode if m.get(k) is not None]
         if vals:

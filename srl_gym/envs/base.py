@@ -160,10 +160,22 @@ class EMGPair:
         return dict(zip(self.muscles, a.tolist()))
 
 
+#: below this mean unassisted activation (0.5 % of MVC) a % change is not reported (None): a muscle the motion hardly
+#: needs without the device would show thousands of % for a tiny absolute change
+MIN_REFERENCE_ACTIVATION = 0.005
+
+
+def percent_change(value: float, reference: float) -> float | None:
+    """100 (value - reference) / reference, or None when the reference activation is below
+    ``MIN_REFERENCE_ACTIVATION``."""
+    return 100.0 * (value - reference) / reference if reference >= MIN_REFERENCE_ACTIVATION else None
+
+
 def emg_episode_summary(pair: EMGPair, infos: list[dict]) -> dict:
     """EMG-proxy means of an episode from its per-step ``info`` dicts: ``emg_mean`` (with the device),
     ``emg_unassisted_mean`` (the activations of the episode's ``tau_unassisted`` series, one batched solve) and
-    ``emg_change_pct`` = 100 (with - unassisted) / unassisted per muscle ("% vs unassisted", DESIGN.md decision 12)."""
+    ``emg_change_pct`` = 100 (with - unassisted) / unassisted per muscle ("% vs unassisted", DESIGN.md decision 12; None
+    where the unassisted mean is below ``MIN_REFERENCE_ACTIVATION``)."""
     rows = [i for i in infos if "emg" in i]
     if not rows:
         return {}
@@ -175,9 +187,8 @@ def emg_episode_summary(pair: EMGPair, infos: list[dict]) -> dict:
         U = pair.batch(np.array([i["tau_unassisted"] for i in rows]))
         U = U[:, [pair.muscles.index(k) for k in names]]
     a, u = A.mean(axis=0), U.mean(axis=0)
-    change = np.where(u > 1e-9, 100.0 * (a - u) / np.maximum(u, 1e-300), 0.0)
     return {"emg_mean": dict(zip(names, a.tolist())), "emg_unassisted_mean": dict(zip(names, u.tolist())),
-            "emg_change_pct": dict(zip(names, change.tolist())), "emg_steps": len(rows),
+            "emg_change_pct": dict(zip(names, map(percent_change, a.tolist(), u.tolist()))), "emg_steps": len(rows),
             "emg_series": A, "emg_unassisted_series": U}
 
 

@@ -174,7 +174,8 @@ class SitToStandEnv(SRLEnv):
     | ``chair_height`` | 0.43 | seat height [m], [0.2, 0.8] |
     | ``duration`` | 2.5 | reference rise time [s], [0.5, 10] |
     | ``contact_range`` | (-0.5, 0.5) | range of the contact offset c [m] |
-    | ``emg_weight``, ``power_weight``, ``success_weight`` | 1, 0.1, 1 | reward weights |
+    | ``emg_weight``, ``power_weight``, ``success_weight`` | 5, 0.05, 1 | reward weights (v0.1: 1, 0.1, 1 ranked the passive
+      SRL above the statics controller) |
     | ``power_scale`` | 100 | SRL power normaliser [W] |
     | ``human_bandwidth_hz`` | 3 | the human's tracking bandwidth |
     | ``frame_skip`` | 5 | physics steps (2 ms) per env step |
@@ -186,7 +187,9 @@ class SitToStandEnv(SRLEnv):
     | ``render_mode``, ``width``, ``height``, ``camera_name`` | None, 480, 360, ``"side"`` | rendering |
 
     ## Version history
-    - v0: initial version; the env-layer release kept v0's trajectories in torque mode.
+    - v0: initial version; the env-layer release kept v0's trajectories in torque mode and raised ``emg_weight`` to 5
+      and lowered ``power_weight`` to 0.05 (issue #15's reward audit: with 1 and 0.1 the zero action out-scored the
+      statics controller, 45.3 vs 40.5, because its power cost outweighed its vastus saving).
     """
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 100}
@@ -196,7 +199,7 @@ class SitToStandEnv(SRLEnv):
 
     def __init__(self, design: SRLDesign | str | np.ndarray | list | None = None, human: str | None = None,
                  strength: float | None = None, chair_height: float = 0.43, duration: float = 2.5,
-                 contact_range: tuple[float, float] = (-0.5, 0.5), emg_weight: float = 1.0, power_weight: float = 0.1,
+                 contact_range: tuple[float, float] = (-0.5, 0.5), emg_weight: float = 5.0, power_weight: float = 0.05,
                  success_weight: float = 1.0, power_scale: float = 100.0, human_bandwidth_hz: float = 3.0,
                  frame_skip: int = 5, render_mode: str | None = None, width: int = 480, height: int = 360,
                  camera_name: str = "side", robot: str = "srl_huo2025", with_srl: bool = True,

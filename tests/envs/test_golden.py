@@ -19,6 +19,11 @@ DELIBERATE = {
     ("srl_gym/HumanSRL-Handover-v0", "random", "reward"): "unassisted = inverse dynamics, stance legs",
     ("srl_gym/HumanSRL-Handover-v0", "scripted", "reward"): "unassisted = inverse dynamics, stance legs",
 }
+# issue #15's reward audit: SitToStand's EMG weight 1 -> 5 and power weight 0.1 -> 0.05 (the zero action out-scored
+# the statics controller); the HumanSRL view's SRL reward contains it
+for _id in ("srl_gym/SitToStand-v0", "srl_gym/HumanSRL-SitToStand-v0"):
+    for _pol in ("random", "scripted"):
+        DELIBERATE[(_id, _pol, "reward")] = "SitToStand reward weights"
 #: tolerance: the refactor reorders a few float operations (e.g. d / 0.1 instead of 10 d); contacts amplify them
 ATOL, RTOL = 1e-8, 1e-8
 
