@@ -174,8 +174,7 @@ class SitToStandEnv(SRLEnv):
     | ``chair_height`` | 0.43 | seat height [m], [0.2, 0.8] |
     | ``duration`` | 2.5 | reference rise time [s], [0.5, 10] |
     | ``contact_range`` | (-0.5, 0.5) | range of the contact offset c [m] |
-    | ``emg_weight``, ``power_weight``, ``success_weight`` | 5, 0.05, 1 | reward weights (v0.1: 1, 0.1, 1 ranked the passive
-      SRL above the statics controller) |
+    | ``emg_weight``, ``power_weight``, ``success_weight`` | 5, 0.05, 1 | reward weights (see Version history) |
     | ``power_scale`` | 100 | SRL power normaliser [W] |
     | ``human_bandwidth_hz`` | 3 | the human's tracking bandwidth |
     | ``frame_skip`` | 5 | physics steps (2 ms) per env step |
