@@ -79,30 +79,54 @@ def evaluate_run(run_dir: str | Path, episodes: int = 10, design: str | None = N
     return out
 
 
+def make_controller(env, controller: str = "scripted", agent: str | None = None):
+    """``"scripted"``: the id's scripted controller; ``"pretrained"``: the shipped pretrained agent (``agent`` names
+    one, default the id's)."""
+    if controller == "scripted":
+        return scripted_controller(env)
+    if controller == "pretrained":
+        from srl_gym.pretrained import load_agent
+
+        return load_agent(env, agent)
+    raise ConfigError(f"--controller must be 'scripted' or 'pretrained', got {controller!r}")
+
+
 def evaluate_controller(env_id: str, episodes: int = 10, design: str | None = None, env_kwargs: dict | None = None,
-                        seed: int = 1_000_000, video=None, plot=None) -> dict:
-    """Evaluate the env's scripted controller through the same loop as trained policies."""
+                        seed: int = 1_000_000, video=None, plot=None, controller: str = "scripted",
+                        agent: str | None = None) -> dict:
+    """Evaluate the env's scripted controller (or its shipped pretrained agent) through the same loop as trained
+    policies."""
     from srl_gym.media import write_media
 
     check_env_id(env_id)
     render = {"render_mode": "rgb_array"} if video else {}
-    env = gym.make(env_id, **(env_kwargs or {}), **design_kwargs(design), **render)
+    env_kwargs = dict(env_kwargs or {})
+    if controller == "pretrained" and not env_kwargs:
+        from srl_gym.pretrained import PretrainedAgent, agent_for
+
+        # the agent's own training env kwargs (e.g. its action mode), unless the caller gives some
+        name = agent or agent_for(env_id)
+        env_kwargs = dict(PretrainedAgent(name).manifest.get("env_kwargs") or {})
+        agent = name
+    env = gym.make(env_id, **env_kwargs, **design_kwargs(design), **render)
     frames = [] if video else None
     rec = EpisodeRecord() if plot else None
-    out = {"env": env_id, "algo": "scripted", "design": _env_design(env),
-           **run_episodes(env, ControllerPolicy(scripted_controller(env)), episodes, seed, frames, rec)}
+    ctrl = make_controller(env, controller, agent)
+    out = {"env": env_id, "algo": controller if controller == "scripted" else f"pretrained:{ctrl.name}",
+           "design": _env_design(env), **run_episodes(env, ControllerPolicy(ctrl), episodes, seed, frames, rec)}
     out["files"] = write_media(env, frames, rec, video, plot)
     if env_kwargs_no_device(env_id):  # e.g. SitToStand-v0: the same human without the SRL
-        out.update(compare_without_device(env_id, out, episodes, seed, env_kwargs))
+        out.update(compare_without_device(env_id, out, episodes, seed,
+                                          {k: v for k, v in env_kwargs.items() if k != "action_mode"}))
     variants = getattr(env.unwrapped, "EVAL_VARIANTS", {})
     for key, values in variants.items():  # e.g. WELiBot: one report per motion type
-        if key in (env_kwargs or {}):
+        if key in env_kwargs:
             continue
         out["variants"] = {}
         for v in values:
-            venv = gym.make(env_id, **{**(env_kwargs or {}), key: v}, **design_kwargs(design))
-            out["variants"][f"{key}={v}"] = run_episodes(venv, ControllerPolicy(scripted_controller(venv)), episodes,
-                                                         seed)
+            venv = gym.make(env_id, **{**env_kwargs, key: v}, **design_kwargs(design))
+            out["variants"][f"{key}={v}"] = run_episodes(venv, ControllerPolicy(make_controller(venv, controller,
+                                                                                                agent)), episodes, seed)
             venv.close()
     return out
 
@@ -171,7 +195,10 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m srl_gym.evaluate", description=__doc__.splitlines()[0])
     ap.add_argument("run", nargs="?", help="run folder of srl_gym.train")
     ap.add_argument("--model", default=None, help="same as RUN (a run folder)")
-    ap.add_argument("--controller", choices=["scripted"], default=None, help="evaluate a scripted controller")
+    ap.add_argument("--controller", choices=["scripted", "pretrained"], default=None,
+                    help="evaluate the env's scripted controller or its shipped pretrained agent")
+    ap.add_argument("--agent", default=None, help="with --controller pretrained: the agent's name "
+                                                  "(python -m srl_gym.pretrained list; default the env's)")
     ap.add_argument("--env", default=None, help="env id for --controller")
     ap.add_argument("--design", default=None, help="SRL design: preset or 'l1,l2,l3,l4,c'")
     ap.add_argument("--episodes", type=int, default=10, help="number of evaluation episodes (default 10)")
@@ -197,9 +224,9 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         if args.controller:
             if not args.env:
-                raise ConfigError("--controller scripted needs --env ID")
+                raise ConfigError(f"--controller {args.controller} needs --env ID")
             rep = evaluate_controller(args.env, args.episodes, args.design, seed=args.seed, video=args.video,
-                                      plot=args.plot)
+                                      plot=args.plot, controller=args.controller, agent=args.agent)
         else:
             run = args.run or args.model
             if not run:

@@ -34,6 +34,7 @@ SCRIPTED = {
 #: Wrappers over the task ids above (not tasks themselves, so not in ENVS and its contract tests).
 WRAPPER_ENVS = {
     "srl_gym/DesignConditioned-v0": "srl_gym.wrappers:make_design_conditioned",  # limits from the wrapped id
+    "srl_gym/Residual-v0": "srl_gym.wrappers:make_residual",  # residual learning over the scripted controller
 }
 
 

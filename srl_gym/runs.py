@@ -7,6 +7,7 @@ import difflib
 from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
 import yaml
 
 from srl_gym.errors import ConfigError
@@ -75,6 +76,39 @@ def run_env_kwargs(cfg: dict, design: str | None = None) -> dict:
     return env_kwargs
 
 
+NORMALIZATION = "vecnormalize.npz"
+
+
+def save_normalization(venv, path: str | Path) -> None:
+    """A ``VecNormalize``'s statistics and settings as arrays (``vecnormalize.npz``: loaded without unpickling)."""
+    np.savez(path, obs_mean=venv.obs_rms.mean, obs_var=venv.obs_rms.var, obs_count=np.array(venv.obs_rms.count),
+             ret_mean=np.array(venv.ret_rms.mean), ret_var=np.array(venv.ret_rms.var),
+             ret_count=np.array(venv.ret_rms.count), clip_obs=np.array(venv.clip_obs),
+             clip_reward=np.array(venv.clip_reward), gamma=np.array(venv.gamma), epsilon=np.array(venv.epsilon),
+             norm_obs=np.array(venv.norm_obs), norm_reward=np.array(venv.norm_reward))
+
+
+def load_normalization(path: str | Path, venv):
+    """A ``VecNormalize`` over ``venv`` with the statistics of :func:`save_normalization` (evaluation mode)."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            d = {k: z[k] for k in z.files}
+        vn = VecNormalize(venv, training=False, norm_obs=bool(d["norm_obs"]), norm_reward=False,
+                          clip_obs=float(d["clip_obs"]), clip_reward=float(d["clip_reward"]), gamma=float(d["gamma"]),
+                          epsilon=float(d["epsilon"]))
+        vn.obs_rms.mean, vn.obs_rms.var, vn.obs_rms.count = d["obs_mean"], d["obs_var"], float(d["obs_count"])
+        vn.ret_rms.mean, vn.ret_rms.var, vn.ret_rms.count = (float(d["ret_mean"]), float(d["ret_var"]),
+                                                             float(d["ret_count"]))
+    except (OSError, ValueError, KeyError) as exc:
+        raise ConfigError(f"{path}: not a normalisation file of srl_gym.train ({type(exc).__name__}: {exc})") from None
+    if vn.obs_rms.mean.shape != venv.observation_space.shape:
+        raise ConfigError(f"{path}: statistics for observations {vn.obs_rms.mean.shape}, the env gives "
+                          f"{venv.observation_space.shape}")
+    return vn
+
+
 def open_run(run_dir: str | Path, design: str | None = None, render_mode: str | None = None):
     """A run folder of ``srl_gym.train`` ready to roll out: ``(cfg, env, vec, policy)`` with ``vec`` the 1-env
     (normalised) VecEnv over ``env`` and ``policy(obs)`` the deterministic action of the saved model."""
@@ -87,8 +121,14 @@ def open_run(run_dir: str | Path, design: str | None = None, render_mode: str | 
     cfg = yaml.safe_load(cfg_path.read_text())
     render = {"render_mode": render_mode} if render_mode else {}
     env = gym.make(cfg["env"], **run_env_kwargs(cfg, design), **render)
+    if cfg.get("residual") is not None:
+        from srl_gym.wrappers import Residual
+
+        env = Residual(env, scale=float(cfg["residual"]))
     vec = DummyVecEnv([lambda: env])
-    if (run / "vecnormalize.pkl").exists():
+    if (run / NORMALIZATION).exists():  # arrays only: nothing is unpickled
+        vec = load_normalization(run / NORMALIZATION, vec)
+    elif (run / "vecnormalize.pkl").exists():  # a run folder from before vecnormalize.npz
         vec = VecNormalize.load(str(run / "vecnormalize.pkl"), vec)
         vec.training = False
         vec.norm_reward = False

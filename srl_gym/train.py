@@ -61,10 +61,15 @@ class TrainConfig:
     eval_freq: int = 10_000
     eval_episodes: int = 10
     checkpoint_freq: int = 50_000
+    residual: float | None = None  # scale of the learned correction over the scripted controller (Residual wrapper)
+    pretrain: str | None = None  # "bc": behaviour cloning of the scripted controller before RL
+    demos: int = 0  # demonstration episodes for --pretrain bc
+    bc_epochs: int = 20
+    vec_path: str = "sb3"  # "sb3" (make_vec_env) or "srl" (srl_gym.vector: EMG of all copies together)
 
 
 _ENTRY_KEYS = {"n_envs", "n_timesteps", "policy", "normalize", "policy_kwargs", "hyperparameters", "env_kwargs",
-               "eval_freq", "eval_episodes", "checkpoint_freq"}
+               "eval_freq", "eval_episodes", "checkpoint_freq", "residual", "pretrain", "demos", "bc_epochs"}
 
 
 def _check_value(where: str, key: str, value: Any) -> None:
@@ -126,10 +131,20 @@ def parse_env_kwargs(items: list[str]) -> dict:
     return out
 
 
+def make_env(cfg: TrainConfig, env_kwargs: dict | None = None) -> gym.Env:
+    """One env of the run: the id with its kwargs, under the residual wrapper when ``cfg.residual`` is set."""
+    env = gym.make(cfg.env, **{**cfg.env_kwargs, **(env_kwargs or {})})
+    if cfg.residual is not None:
+        from srl_gym.wrappers import Residual
+
+        env = Residual(env, scale=cfg.residual)
+    return env
+
+
 def make_env_fn(cfg: TrainConfig):
     def check():
         try:
-            env = gym.make(cfg.env, **cfg.env_kwargs)
+            env = make_env(cfg)
         except SRLGymError:
             raise
         except (TypeError, ValueError) as exc:
@@ -166,7 +181,28 @@ def build_config(args: argparse.Namespace) -> TrainConfig:
         vec_env=args.vec_env, device=args.device, eval_freq=int(_given(args.eval_freq, entry.get("eval_freq", 10_000))),
         eval_episodes=int(_given(args.eval_episodes, entry.get("eval_episodes", 10))),
         checkpoint_freq=int(entry.get("checkpoint_freq", 50_000)),
+        residual=_given(args.residual, entry.get("residual")), pretrain=_given(args.pretrain, entry.get("pretrain")),
+        demos=int(_given(args.demos, entry.get("demos", 0))), bc_epochs=int(_given(args.bc_epochs,
+                                                                                 entry.get("bc_epochs", 20))),
+        vec_path=args.vec_path,
     )
+    if cfg.residual is not None:
+        cfg.residual = float(cfg.residual)
+        if not (0.0 < cfg.residual <= 2.0):
+            raise ConfigError(f"--residual must be in (0, 2] (the correction's scale), got {cfg.residual}")
+    if cfg.pretrain not in (None, "bc"):
+        raise ConfigError(f"--pretrain must be 'bc', got {cfg.pretrain!r}")
+    if cfg.pretrain == "bc":
+        if cfg.residual is not None:
+            raise ConfigError("--pretrain bc and --residual exclude each other: a residual policy starts at the "
+                              "scripted controller already")
+        if cfg.demos < 1:
+            raise ConfigError(f"--pretrain bc needs --demos >= 1 (episodes of the scripted controller), got "
+                              f"{cfg.demos}")
+        if cfg.algo != "ppo":
+            raise ConfigError(f"--pretrain bc clones into PPO's policy; --algo {cfg.algo!r} is not supported")
+    if cfg.vec_path == "srl" and cfg.residual is not None:
+        raise ConfigError("--vec-path srl steps the task envs directly; it does not take --residual")
     for name, value in (("--n-envs", cfg.n_envs), ("--total-timesteps", cfg.n_timesteps),
                         ("--eval-freq", cfg.eval_freq), ("--eval-episodes", cfg.eval_episodes)):
         if value < 1:
@@ -195,11 +231,21 @@ def make_vec(cfg: TrainConfig, n: int, seed: int, env_kwargs: dict | None = None
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
+    kw = {**cfg.env_kwargs, **(env_kwargs or {})}
+    if cfg.vec_path == "srl":
+        from srl_gym.vector import make_sb3_vec_env
+
+        return make_sb3_vec_env(cfg.env, n, seed, **kw)
     cls = SubprocVecEnv if cfg.vec_env == "subproc" else DummyVecEnv
     kwargs = {"start_method": "spawn"} if cfg.vec_env == "subproc" else None
     env_id = "srl_gym:" + cfg.env if cfg.env.startswith("srl_gym/") else cfg.env
-    return make_vec_env(env_id, n_envs=n, seed=seed, vec_env_cls=cls, vec_env_kwargs=kwargs,
-                        env_kwargs={**cfg.env_kwargs, **(env_kwargs or {})})
+    wrapper = None
+    if cfg.residual is not None:
+        from srl_gym.wrappers import Residual
+
+        wrapper = Residual
+    return make_vec_env(env_id, n_envs=n, seed=seed, vec_env_cls=cls, vec_env_kwargs=kwargs, env_kwargs=kw,
+                        wrapper_class=wrapper, wrapper_kwargs={"scale": cfg.residual} if wrapper else None)
 
 
 def emg_eval_callback(**kwargs):
@@ -241,6 +287,20 @@ def emg_eval_callback(**kwargs):
     return EMGEvalCallback(**kwargs)
 
 
+def pretrain_from_demos(cfg: TrainConfig, model, venv=None) -> dict:
+    """``--pretrain bc``: ``cfg.demos`` episodes of the id's scripted controller (seeds 2,000,000 + e, apart from
+    training and evaluation), cloned into ``model``'s policy (`srl_gym.imitation.behaviour_clone`); ``venv``'s
+    normalisation statistics are set from the demonstrations."""
+    from srl_gym.imitation import behaviour_clone, collect_demonstrations
+    from srl_gym.policy import scripted_controller
+
+    env = make_env(cfg)
+    demos = collect_demonstrations(env, scripted_controller(env), cfg.demos, 2_000_000)
+    env.close()
+    return behaviour_clone(model, demos, venv, epochs=cfg.bc_epochs, seed=cfg.seed,
+                           log_std=cfg.policy_kwargs.get("log_std_init", -1.0))
+
+
 def train(cfg: TrainConfig, out: Path, progress: bool = True) -> dict:
     """Train, save and evaluate one run into ``out``; returns the final metrics."""
     import torch
@@ -264,6 +324,10 @@ def train(cfg: TrainConfig, out: Path, progress: bool = True) -> dict:
     model = algo_class(cfg.algo)(cfg.policy, venv, seed=cfg.seed, device=cfg.device, verbose=0,
                                  tensorboard_log=str(out / "tb"), policy_kwargs=cfg.policy_kwargs,
                                  **cfg.hyperparameters)
+    bc = None
+    if cfg.pretrain == "bc":
+        bc = pretrain_from_demos(cfg, model, venv if cfg.normalize else None)
+        (out / "bc.json").write_text(json.dumps(bc, indent=2))
     callbacks = CallbackList([
         emg_eval_callback(eval_env=eval_env, n_eval_episodes=cfg.eval_episodes,
                           eval_freq=max(cfg.eval_freq // cfg.n_envs, 1), best_model_save_path=str(out / "best"),
@@ -276,14 +340,19 @@ def train(cfg: TrainConfig, out: Path, progress: bool = True) -> dict:
     wall = time.perf_counter() - t0
     model.save(out / "model.zip")
     if cfg.normalize:
-        venv.save(str(out / "vecnormalize.pkl"))
+        from srl_gym.runs import save_normalization
+
+        venv.save(str(out / "vecnormalize.pkl"))  # SB3's format (rl-zoo, VecNormalize.load)
+        save_normalization(venv, out / "vecnormalize.npz")  # the same statistics as arrays (loaded without pickle)
     venv.close()
     eval_env.close()
     from srl_gym.evaluate import evaluate_run
 
     metrics = evaluate_run(out, episodes=cfg.eval_episodes)
-    metrics.update({"train_wall_time_s": wall, "train_steps": cfg.n_timesteps,
-                    "train_steps_per_s": cfg.n_timesteps / wall})
+    metrics.update({"train_wall_time_s": wall, "train_steps": int(model.num_timesteps),
+                    "train_steps_per_s": model.num_timesteps / wall})
+    if bc is not None:
+        metrics["bc"] = bc
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     return metrics
 
@@ -305,6 +374,15 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--eval-freq", type=int, default=None,
                     help="training steps between evaluations (default from the config, else 10000)")
     ap.add_argument("--out", default=None, help="run folder (default runs/<env>_<algo>_s<seed>)")
+    ap.add_argument("--residual", type=float, default=None, metavar="SCALE",
+                    help="learn a correction of the scripted controller's action (srl_gym.wrappers.Residual; the env "
+                         "gets clip(scripted + SCALE * action))")
+    ap.add_argument("--pretrain", choices=["bc"], default=None,
+                    help="behaviour cloning of the scripted controller into the policy before RL (PPO)")
+    ap.add_argument("--demos", type=int, default=None, help="demonstration episodes for --pretrain bc")
+    ap.add_argument("--bc-epochs", type=int, default=None, help="passes over the demonstrations (default 20)")
+    ap.add_argument("--vec-path", choices=["sb3", "srl"], default="sb3",
+                    help="sb3: SB3's make_vec_env; srl: srl_gym.vector (one process, EMG of all copies together)")
     ap.add_argument("--device", default="cpu", help="torch device")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     ma = ap.add_argument_group("multi-agent (human + SRL, srl_gym.multiagent.joint_train)")

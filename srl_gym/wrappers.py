@@ -151,3 +151,125 @@ class DesignConditioned(gym.Wrapper):
 def make_design_conditioned(env_id: str = "srl_gym/GraspReach-v0", **kwargs) -> DesignConditioned:
     """Entry point of ``srl_gym/DesignConditioned-v0`` (episode limits come from the wrapped id)."""
     return DesignConditioned(env_id, **kwargs)
+
+
+RESIDUAL_ID = "srl_gym/Residual-v0"
+
+
+class Residual(gym.Wrapper):
+    """Residual learning over the scripted controller (issue #15): the env receives
+    ``clip(a_scripted + scale * a, -1, 1)``, where ``a_scripted`` is the id's scripted controller's action
+    (`srl_gym.policy.scripted_controller`) and ``a`` in [-1, 1] the learned correction. With ``a = 0`` every episode is
+    the scripted controller's, exactly.
+
+    ``base_in_obs`` (default True) appends ``a_scripted`` to the observation, so the policy sees what it corrects.
+    ``info`` gains ``action_scripted`` and ``action_applied``. The controller follows the wrapped task env: a task env
+    the inner wrapper re-creates (`DesignConditioned` on an env without ``set_design``) gets a new controller.
+    """
+
+    def __init__(self, env: gym.Env, scale: float = 0.2, base_in_obs: bool = True):
+        super().__init__(env)
+        if not (isinstance(scale, (int, float)) and np.isfinite(scale) and 0.0 < scale <= 2.0):
+            raise ConfigError(f"{RESIDUAL_ID}: scale must be in (0, 2], got {scale!r}")
+        space = env.action_space
+        if not isinstance(space, spaces.Box) or not (np.all(space.low == -1) and np.all(space.high == 1)):
+            raise ConfigError(f"{RESIDUAL_ID}: needs a Box(-1, 1) action space, got {space}")
+        self.scale, self.base_in_obs = float(scale), bool(base_in_obs)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=space.shape, dtype=np.float32)
+        inner = env.observation_space
+        if self.base_in_obs:
+            n = space.shape[0]
+            self.observation_space = spaces.Box(np.concatenate([inner.low, -np.ones(n)]),
+                                                np.concatenate([inner.high, np.ones(n)]), dtype=np.float64)
+        self._ctrl, self._ctrl_env, self._base = None, None, np.zeros(space.shape)
+        self._spec = None
+
+    # As `DesignConditioned`: ``gym.make`` records the spec on ``env.unwrapped``; this wrapper is the registered env of
+    # its id, so it is its own ``unwrapped`` (the task env keeps its spec, which names its scripted controller).
+    @property
+    def unwrapped(self):
+        return self
+
+    @property
+    def spec(self):
+        return self._spec if self._spec is not None else self.env.spec
+
+    @spec.setter
+    def spec(self, value):
+        self._spec = value
+
+    @property
+    def _np_random(self):
+        return self.env.unwrapped._np_random
+
+    @property
+    def dt(self) -> float:
+        return self.env.unwrapped.dt
+
+    @property
+    def design(self):
+        return getattr(self.env.unwrapped, "design", None)
+
+    @property
+    def task_env(self):
+        """The wrapped task env (its unwrapped instance)."""
+        return self._task().unwrapped
+
+    def render(self):
+        return self.env.render()
+
+    def _task(self):
+        """The env the scripted controller is built for: the task env under a `DesignConditioned`, else this env."""
+        e = self.env
+        while isinstance(e, gym.Wrapper) and not isinstance(e, DesignConditioned):
+            e = e.env
+        return e.env if isinstance(e, DesignConditioned) else self.env
+
+    @property
+    def controller(self):
+        from srl_gym.policy import scripted_controller
+
+        task = self._task()
+        if self._ctrl is None or self._ctrl_env is not task.unwrapped:
+            self._ctrl, self._ctrl_env = scripted_controller(task), task.unwrapped
+        return self._ctrl
+
+    def _obs(self, obs: np.ndarray) -> np.ndarray:
+        if not self.base_in_obs:
+            return obs
+        return np.concatenate([np.asarray(obs, dtype=np.float64), self._base])
+
+    def _scripted_obs(self, obs: np.ndarray) -> np.ndarray:
+        """The task env's own observation (a DesignConditioned wrapper appends the design)."""
+        n = self._task().observation_space.shape[0]
+        return np.asarray(obs)[:n]
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        obs, info = self.env.reset(seed=seed, options=options)
+        ctrl = self.controller
+        ctrl.reset()
+        self._base = np.asarray(ctrl.predict(self._scripted_obs(obs))[0], dtype=np.float64)
+        return self._obs(obs), info
+
+    def step(self, action):
+        a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+        applied = np.clip(self._base + self.scale * a, -1.0, 1.0).astype(self.env.action_space.dtype)
+        obs, r, term, trunc, info = self.env.step(applied)
+        info = {**info, "action_scripted": self._base.copy(), "action_applied": applied}
+        if not (term or trunc):
+            self._base = np.asarray(self.controller.predict(self._scripted_obs(obs))[0], dtype=np.float64)
+        return self._obs(obs), r, term, trunc, info
+
+    def episode_metrics(self, infos: list[dict]) -> dict:
+        from srl_gym.rollout import episode_metrics
+
+        return episode_metrics(self.env, infos)
+
+
+def make_residual(env_id: str = "srl_gym/GraspReach-v0", scale: float = 0.2, base_in_obs: bool = True,
+                  **env_kwargs) -> Residual:
+    """Entry point of ``srl_gym/Residual-v0``: ``Residual(gym.make(env_id, **env_kwargs), scale)`` (episode limits
+    come from the wrapped id)."""
+    if env_id in (RESIDUAL_ID,):
+        raise ConfigError(f"{RESIDUAL_ID} cannot wrap itself; pass a task id such as srl_gym/GraspReach-v0")
+    return Residual(gym.make(env_id, **env_kwargs), scale=scale, base_in_obs=base_in_obs)

@@ -50,4 +50,6 @@ def test_grasp_reach_emg_with_the_srl_differs_from_unassisted_in_the_statics_dir
     alone = sum(m["emg_unassisted_mean"][k] for k in ext)
     assert np.mean(moment) > 1.0  # the reaching SRL's weight is ahead of the ankles on average
     assert with_srl > alone + 1e-3  # so the hip extensors and plantarflexors work more than without it
-    assert any(abs(v) > 5.0 for v in m["emg_change_pct"].values())
+    # the unassisted upright human needs almost no leg torque (its CoM is over the ankles), so % changes are mostly
+    # undefined (None); the absolute difference is what the SRL costs
+    assert max(abs(m["emg_mean"][k] - m["emg_unassisted_mean"][k]) for k in m["emg_mean"]) > 0.01

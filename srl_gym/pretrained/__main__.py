@@ -1,0 +1,171 @@
+"""``python -m srl_gym.pretrained {list,build,export}``: the shipped pretrained agents.
+
+    python -m srl_gym.pretrained list                          # names, ids, methods, measured scores
+    python -m srl_gym.pretrained build                         # retrain and export every recipe (hours on 2 cores)
+    python -m srl_gym.pretrained build --name sit_to_stand     # one recipe of configs/train/pretrained.yaml
+    python -m srl_gym.pretrained export RUN --name NAME        # a run folder of srl_gym.train -> an agent
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import yaml
+
+from srl_gym.errors import ConfigError, SRLGymError
+from srl_gym.pretrained import ROOT, available, export_policy
+from srl_gym.runs import NORMALIZATION
+
+RECIPE_KEYS = {"env", "algo", "n_timesteps", "seed", "env_kwargs", "residual", "pretrain", "demos", "bc_epochs",
+               "n_envs", "design_conditioned", "episodes", "note"}
+
+
+def git_revision() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True,
+                              cwd=Path(__file__).resolve().parents[2]).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def load_recipes(path: Path | None = None) -> dict[str, dict]:
+    from srl_gym.config import config_dir, load_yaml
+
+    path = path or config_dir() / "train" / "pretrained.yaml"
+    data = load_yaml(path)
+    for name, r in data.items():
+        unknown = set(r) - RECIPE_KEYS
+        if unknown:
+            raise ConfigError(f"{path}: {name}: unknown keys {sorted(unknown)} (allowed: {sorted(RECIPE_KEYS)})")
+    return data
+
+
+def train_args(recipe: dict, out: Path) -> list[str]:
+    """The ``python -m srl_gym.train`` arguments of a recipe."""
+    env = recipe["env"]
+    args = ["--env", env, "--algo", recipe.get("algo", "ppo"), "--seed", str(recipe.get("seed", 0)),
+            "--total-timesteps", str(recipe["n_timesteps"]), "--out", str(out), "--no-progress"]
+    kwargs = dict(recipe.get("env_kwargs") or {})
+    if recipe.get("n_envs"):
+        args += ["--n-envs", str(recipe["n_envs"])]
+    if recipe.get("residual") is not None:
+        args += ["--residual", str(recipe["residual"])]
+    if recipe.get("pretrain"):
+        args += ["--pretrain", recipe["pretrain"], "--demos", str(recipe["demos"])]
+        if recipe.get("bc_epochs"):
+            args += ["--bc-epochs", str(recipe["bc_epochs"])]
+    if kwargs:
+        args += ["--env-kwargs", *[f"{k}={json.dumps(v) if not isinstance(v, str) else v}" for k, v in kwargs.items()]]
+    return args
+
+
+def export_run(run: Path, name: str, command: str, recipe: dict, episodes: int = 20) -> dict:
+    """Export a run folder's final policy as the agent ``name`` and measure it beside the scripted controller on
+    the same seeded episodes (seeds 1,000,000 + e)."""
+    from srl_gym.runs import algo_class
+
+    cfg = yaml.safe_load((run / "config.yaml").read_text())
+    model = algo_class(cfg["algo"]).load(run / "model.zip", device="cpu")
+    vecnorm = None
+    if (run / NORMALIZATION).exists():
+        from stable_baselines3.common.vec_env import DummyVecEnv
+
+        from srl_gym.runs import load_normalization
+        from srl_gym.train import TrainConfig, make_env
+
+        tc = TrainConfig(**{k: v for k, v in cfg.items() if k in TrainConfig.__dataclass_fields__})
+        vecnorm = load_normalization(run / NORMALIZATION, DummyVecEnv([lambda: make_env(tc)]))
+    pk = dict(cfg.get("policy_kwargs") or {})
+    manifest = {
+        "name": name, "env_id": cfg["env"] if not recipe.get("design_conditioned") else
+        cfg["env_kwargs"]["env_id"], "train_env_id": cfg["env"], "env_kwargs": cfg.get("env_kwargs") or {},
+        "design_conditioned": bool(recipe.get("design_conditioned")), "residual": cfg.get("residual"),
+        "pretrain": cfg.get("pretrain"), "demos": cfg.get("demos"), "algo": cfg["algo"], "policy_kwargs": pk,
+        "obs_dim": int(model.observation_space.shape[0]), "act_dim": int(model.action_space.shape[0]),
+        "command": command, "seed": cfg["seed"], "n_timesteps": cfg["n_timesteps"], "git_revision": git_revision(),
+        "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        "note": recipe.get("note", ""),
+    }
+    export_policy(model, vecnorm, ROOT / name, manifest)
+    from srl_gym.evaluate import evaluate_controller
+
+    kw = {k: v for k, v in manifest["env_kwargs"].items() if k not in ("env_id",)}
+    rep = evaluate_controller(manifest["train_env_id"], episodes, env_kwargs=manifest["env_kwargs"] or None,
+                              controller="pretrained", agent=name)
+    ref = evaluate_controller(manifest["env_id"], episodes, env_kwargs=kw or None, controller="scripted")
+    manifest["score"] = score_summary(rep)
+    manifest["scripted_score"] = score_summary(ref)
+    manifest["evaluation"] = f"{episodes} episodes, seeds 1,000,000 + e, deterministic"
+    (ROOT / name / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
+    return manifest
+
+
+def score_summary(rep: dict) -> dict:
+    keep = ("success_rate", "return_mean", "return_std", "tracking_rms_mm", "stance_overlap", "tau_h_sq_mean")
+    out = {k: rep[k] for k in keep if rep.get(k) is not None}
+    if rep.get("emg_change_vs_no_device_pct"):
+        out["emg_change_vs_no_device_pct"] = rep["emg_change_vs_no_device_pct"]
+    if rep.get("emg_change_pct"):
+        out["emg_change_pct"] = rep["emg_change_pct"]
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m srl_gym.pretrained", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    sub.add_parser("list", help="the shipped agents and their measured scores")
+    b = sub.add_parser("build", help="train and export recipes of configs/train/pretrained.yaml")
+    b.add_argument("--name", action="append", default=None, help="recipe name (repeatable; default all)")
+    b.add_argument("--runs", default="runs/pretrained", help="folder for the training runs")
+    b.add_argument("--episodes", type=int, default=20, help="evaluation episodes for the manifest")
+    e = sub.add_parser("export", help="export a run folder of srl_gym.train as an agent")
+    e.add_argument("run")
+    e.add_argument("--name", required=True)
+    e.add_argument("--episodes", type=int, default=20)
+    args = ap.parse_args(argv)
+    try:
+        if args.cmd == "list":
+            for name, m in available().items():
+                method = f"residual x{m['residual']:g}" if m.get("residual") is not None else (
+                    "BC + RL" if m.get("pretrain") else "RL")
+                print(f"{name:28s} {m['env_id']:30s} {method:14s} {m['n_timesteps']:>8,} steps  "
+                      f"score {json.dumps(m.get('score', {}).get('success_rate'))} / return "
+                      f"{m.get('score', {}).get('return_mean', float('nan')):.2f} (scripted "
+                      f"{m.get('scripted_score', {}).get('return_mean', float('nan')):.2f})")
+            return 0
+        if args.cmd == "export":
+            m = export_run(Path(args.run), args.name, f"python -m srl_gym.pretrained export {args.run} --name "
+                           f"{args.name}", {}, args.episodes)
+            print(json.dumps(m["score"]))
+            return 0
+        from srl_gym.train import build_config, build_parser, train
+
+        recipes = load_recipes()
+        names = args.name or list(recipes)
+        for name in names:
+            if name not in recipes:
+                raise ConfigError(f"no recipe {name!r} (recipes: {', '.join(recipes)})")
+        for name in names:
+            r = recipes[name]
+            out = Path(args.runs) / name
+            targs = train_args(r, out)
+            print(f"[{name}] python -m srl_gym.train {' '.join(targs)}", flush=True)
+            cfg = build_config(build_parser().parse_args(targs))
+            train(cfg, out, progress=False)
+            m = export_run(out, name, "python -m srl_gym.pretrained build --name " + name, r,
+                           r.get("episodes", args.episodes))
+            print(f"[{name}] exported: {json.dumps(m['score'])} (scripted {json.dumps(m['scripted_score'])})",
+                  flush=True)
+    except SRLGymError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,98 @@
+"""Learned controllers (issue #15): residual learning over the scripted controllers, behaviour cloning, pretrained
+agents stored without pickle."""
+
+import pickle
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import srl_gym  # noqa: F401
+from srl_gym.errors import ConfigError
+from srl_gym.policy import scripted_controller
+from srl_gym.wrappers import Residual
+
+
+@pytest.mark.parametrize("env_id", ["srl_gym/GraspReach-v0", "srl_gym/SitToStand-v0", "srl_gym/WELiBotAssist-v0"])
+def test_residual_with_a_zero_policy_is_the_scripted_episode(env_id):
+    env = gym.make(env_id)
+    ctrl = scripted_controller(env)
+    obs, _ = env.reset(seed=7)
+    ctrl.reset()
+    ref_obs, ref_r = [obs], []
+    for _ in range(60):
+        obs, r, *_ = env.step(ctrl.predict(obs)[0])
+        ref_obs.append(obs)
+        ref_r.append(r)
+    res = gym.make("srl_gym/Residual-v0", env_id=env_id, scale=0.3)
+    n = env.observation_space.shape[0]
+    obs, _ = res.reset(seed=7)
+    got_obs, got_r = [obs[:n]], []
+    for _ in range(60):
+        obs, r, *_ = res.step(np.zeros(res.action_space.shape, np.float32))
+        got_obs.append(obs[:n])
+        got_r.append(r)
+    np.testing.assert_array_equal(np.array(got_obs), np.array(ref_obs))
+    assert got_r == ref_r
+    assert res.observation_space.shape == (n + env.action_space.shape[0],)  # the scripted action is observed
+
+
+def test_residual_adds_the_scaled_correction_and_rejects_bad_scales():
+    res = Residual(gym.make("srl_gym/SitToStand-v0"), scale=0.5)
+    obs, _ = res.reset(seed=0)
+    base = obs[-3:].copy()
+    _, _, _, _, info = res.step(np.array([1.0, -0.4, 0.2], np.float32))
+    np.testing.assert_allclose(info["action_applied"], np.clip(base + 0.5 * np.array([1.0, -0.4, 0.2]), -1, 1),
+                               rtol=1e-6)
+    for bad in (0.0, -1.0, 3.0, float("nan")):
+        with pytest.raises(ConfigError, match="scale must be in"):
+            Residual(gym.make("srl_gym/SitToStand-v0"), scale=bad)
+
+
+def test_behaviour_cloning_lowers_the_imitation_loss_on_held_out_demonstrations():
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from srl_gym.imitation import behaviour_clone, collect_demonstrations
+
+    env = gym.make("srl_gym/SitToStand-v0")
+    demos = collect_demonstrations(env, scripted_controller(env), 6, 2_000_000)
+    assert demos.episode_success.all() and demos.dones.sum() == 6
+    venv = VecNormalize(DummyVecEnv([lambda: gym.make("srl_gym/SitToStand-v0")]))
+    model = PPO("MlpPolicy", venv, policy_kwargs={"net_arch": [64, 64]}, seed=0, device="cpu")
+    r = behaviour_clone(model, demos, venv, epochs=60, held_out=0.34, seed=0)
+    assert r["held_out_steps"] == 2 * 350  # two whole episodes held out
+    assert r["nll_after"]["held_out"] < r["nll_before"]["held_out"] - 0.5
+    assert r["value_mse_after"]["held_out"] < r["value_mse_before"]["held_out"]
+    np.testing.assert_allclose(venv.obs_rms.mean, demos.obs.mean(axis=0), rtol=1e-6, atol=1e-3)  # stats from demos
+
+
+def test_shipped_agents_load_without_unpickling(monkeypatch, tmp_path):
+    from srl_gym import pretrained
+
+    agents = pretrained.available()
+    assert agents, "no pretrained agent is shipped"
+
+    def refuse(*a, **k):
+        raise AssertionError("pickle used while loading a pretrained agent")
+
+    monkeypatch.setattr(pickle, "load", refuse)
+    monkeypatch.setattr(pickle, "loads", refuse)
+    monkeypatch.setattr(pickle, "Unpickler", refuse)
+    for name, m in agents.items():
+        env = gym.make(m["train_env_id"] if not m.get("design_conditioned") else m["env_id"],
+                       **({} if m.get("design_conditioned") else m.get("env_kwargs") or {}))
+        if m.get("design_conditioned"):
+            env = gym.make("srl_gym/DesignConditioned-v0", **m["env_kwargs"])
+        agent = pretrained.load_agent(env, name)
+        obs, _ = env.reset(seed=0)
+        a, _ = agent.predict(obs)
+        assert env.action_space.contains(a.astype(env.action_space.dtype))
+    # a weights file with an object array (what a crafted pickle payload needs) is refused
+    bad = tmp_path / "evil"
+    bad.mkdir()
+    np.savez(bad / "policy.npz", x=np.array([object()], dtype=object))
+    (bad / "manifest.json").write_text('{"obs_dim": 1, "act_dim": 1}')
+    monkeypatch.setattr(pretrained, "ROOT", tmp_path)
+    with pytest.raises(ValueError, match="allow_pickle"):
+        pretrained.PretrainedAgent("evil")
