@@ -20,16 +20,35 @@ holds only complete rounds. Resuming replays the optimiser with the same seed an
 results instead of re-evaluating (deterministic optimisers ask for the same points), then continues:
 the final result equals an uninterrupted run and no row is written twice.
 Opening a file that is not an srl-gym study raises :class:`StoreError` and leaves the file untouched.
+
+Reliability (docs/bilevel.md, "Reliability"):
+- one writer per store: a writer holds an exclusive lock on ``STORE.lock`` (``flock``; the file names the holder's
+  pid, host and command). A second writer is refused with one line naming the holder; the kernel releases the lock
+  of a killed process, so a stale lock file is taken over (``stale_lock`` says whose it was). Worker processes of
+  the holder open the store with ``worker_of=<holder pid>`` and refuse to write once that process is gone;
+- ``PRAGMA quick_check`` must answer ``ok``, or the store is refused untouched;
+- ``readonly=True`` opens for reading only (``report``): no lock, no write, works on read-only files and folders;
+  a writer on a read-only file or folder is refused with one line before anything is read or replayed.
 """
 
 from __future__ import annotations
 
+import functools
 import json
 import os
+import socket
 import sqlite3
+import sys
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from urllib.parse import quote
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - Windows: no advisory lock (documented)
+    fcntl = None
 
 import numpy as np
 
@@ -74,7 +93,189 @@ CREATE TABLE IF NOT EXISTS artifacts (
 
 
 class StoreError(SRLGymError):
-    """The study file is missing, corrupt, foreign or from an incompatible version."""
+    """The study file is missing, corrupt, foreign, locked, read-only or from an incompatible version.
+
+    ``usage`` marks errors of the command line (a wrong path: exit code 2) as opposed to failures (exit code 1)."""
+
+    def __init__(self, msg: str, usage: bool = False):
+        super().__init__(msg)
+        self.usage = usage
+
+
+class StoreLockedError(StoreError):
+    """Another process holds the store's writer lock."""
+
+
+# ---------------------------------------------------------------------------------------------- the writer lock
+def _pid_alive(pid: int) -> bool:
+    """True if ``pid`` runs on this host (a zombie counts as ended)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except (OSError, IndexError):
+        return True
+
+
+def _openers(path: Path) -> list[int]:
+    """Pids of the processes on this host with ``path`` open (Linux ``/proc``; empty elsewhere)."""
+    target, out = str(path.resolve()), []
+    for d in Path("/proc").glob("[0-9]*"):
+        try:
+            if any(os.readlink(f).removesuffix(" (deleted)") == target for f in (d / "fd").iterdir()):
+                out.append(int(d.name))
+        except OSError:
+            continue
+    return sorted(out)
+
+
+def _describe(holder: dict) -> str:
+    return (f"pid {holder.get('pid')} on {holder.get('host')} ({holder.get('command') or 'unknown command'}, "
+            f"since {holder.get('started')})")
+
+
+class WriterLock:
+    """Exclusive ``flock`` on ``<store>.lock``; the file holds the holder's pid, host, command and start time.
+
+    The lock file is removed on release; one left behind by a killed process is stale (its ``flock`` died with
+    the process) and is taken over, ``previous`` holding what it said."""
+
+    def __init__(self, store_path: str | os.PathLike):
+        self.path = Path(str(store_path) + ".lock")
+        self.fd: int | None = None
+        self.previous: dict | None = None
+
+    @staticmethod
+    def _read(fd: int) -> dict | None:
+        try:
+            os.lseek(fd, 0, os.SEEK_SET)
+            text = os.read(fd, 4096).decode(errors="replace").strip()
+            return json.loads(text) if text else None
+        except (OSError, ValueError):
+            return None
+
+    def acquire(self, leftover_wait_s: float = 10.0) -> WriterLock:
+        deadline = time.monotonic() + leftover_wait_s
+        while True:
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            if fcntl is None:  # pragma: no cover
+                break
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                holder = self._read(fd) or {}
+                os.close(fd)
+                here = holder.get("host") == socket.gethostname()
+                pid = holder.get("pid")
+                if here and isinstance(pid, int) and not _pid_alive(pid):
+                    if time.monotonic() < deadline:  # its worker processes are still exiting
+                        time.sleep(0.2)
+                        continue
+                    left = _openers(self.path)
+                    raise StoreLockedError(
+                        f"{self.path.with_suffix('')} is locked by processes left by {_describe(holder)}, which is "
+                        f"no longer running; stop them (kill {' '.join(map(str, left)) or '...'}) and "
+                        f"rerun") from None
+                raise StoreLockedError(
+                    f"{self.path.with_suffix('')} is in use by another writer: {_describe(holder)}; two writers "
+                    f"would duplicate work. Wait for it to finish, stop it, or use another --out folder") from None
+            try:  # the previous holder may have removed the file between our open and our flock
+                same = os.stat(self.path).st_ino == os.fstat(fd).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                break
+            os.close(fd)
+        self.previous = self._read(fd)
+        me = {"pid": os.getpid(), "host": socket.gethostname(), "started": time.strftime("%Y-%m-%d %H:%M:%S"),
+              "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]])[:300] if sys.argv else ""}
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, (json.dumps(me) + "\n").encode(), 0)
+        self.fd = fd
+        return self
+
+    def release(self) -> None:
+        if self.fd is None:
+            return
+        try:
+            os.unlink(self.path)
+        except OSError:
+            pass
+        if fcntl is not None:
+            fcntl.flock(self.fd, fcntl.LOCK_UN)
+        os.close(self.fd)
+        self.fd = None
+
+
+#: Locks this process holds, by store path: [lock, number of open writers, owner pid] (writers in one process share).
+_HELD: dict[str, list] = {}
+
+
+def _acquire_shared(path: Path) -> WriterLock:
+    key = os.path.realpath(path)
+    held = _HELD.get(key)
+    if held is not None and held[2] == os.getpid():
+        held[1] += 1
+        return held[0]
+    lock = WriterLock(path).acquire()
+    _HELD[key] = [lock, 1, os.getpid()]
+    return lock
+
+
+def _release_shared(path: Path) -> None:
+    key = os.path.realpath(path)
+    held = _HELD.get(key)
+    if held is None or held[2] != os.getpid():
+        return
+    held[1] -= 1
+    if held[1] == 0:
+        held[0].release()
+        del _HELD[key]
+
+
+def _check_lock_held_by(path: Path, pid: int) -> None:
+    """A worker's check that ``pid`` (its parent) holds the writer lock of ``path``."""
+    lock_path = Path(str(path) + ".lock")
+    try:
+        fd = os.open(lock_path, os.O_RDWR)
+    except FileNotFoundError:
+        raise StoreError(f"{path}: no writer lock is held (expected one of pid {pid}); this worker does not "
+                         f"write") from None
+    try:
+        holder = WriterLock._read(fd) or {}
+        held = True
+        if fcntl is not None:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                held = False
+                fcntl.flock(fd, fcntl.LOCK_UN)
+            except BlockingIOError:
+                pass
+    finally:
+        os.close(fd)
+    if not held or holder.get("pid") != pid:
+        raise StoreError(f"{path}: the writer lock is not held by pid {pid} (lock file says "
+                         f"{holder.get('pid')!r}); this worker does not write")
+
+
+def _guard(method):
+    """SQLite (and decoding) errors of a store method become one-line :class:`StoreError`\\ s naming the file."""
+
+    @functools.wraps(method)
+    def wrapped(self, *args, **kwargs):
+        try:
+            return method(self, *args, **kwargs)
+        except (sqlite3.Error, ValueError) as exc:
+            raise StoreError(f"{self.path}: {type(exc).__name__}: {' '.join(str(exc).split())[:300]} (in "
+                             f"{method.__name__}; the store may be damaged or locked by another program; the "
+                             f"failed operation changed nothing)") from exc
+
+    return wrapped
 
 
 def package_versions() -> dict[str, str]:
@@ -109,19 +310,44 @@ def _loads(b: bytes | None) -> np.ndarray | None:
 
 
 class StudyStore:
-    """One study file. Safe for several processes (WAL journal, busy timeout)."""
+    """One study file. Writers are exclusive (``STORE.lock``), readers (``readonly=True``) run beside them (WAL).
 
-    def __init__(self, path: str | os.PathLike, create: bool = True):
+    ``worker_of=pid``: a worker process writing under the lock its parent ``pid`` holds; it refuses every write
+    once that parent is gone (it was killed: the worker must not write after it)."""
+
+    def __init__(self, path: str | os.PathLike, create: bool = True, readonly: bool = False,
+                 worker_of: int | None = None):
         self.path = Path(path)
+        self.readonly, self.worker_of = bool(readonly), worker_of
+        self.stale_lock: dict | None = None
+        self._locked = False
+        self.conn = None
+        if self.path.is_dir():
+            raise StoreError(f"{self.path} is a folder, not a study file (give {self.path / 'study.sqlite'})",
+                             usage=True)
         exists = self.path.exists() and self.path.stat().st_size > 0
-        if not exists and not create:
-            raise StoreError(f"study file {self.path} does not exist")
+        if not self.path.exists() and (not create or readonly):
+            raise StoreError(f"study file {self.path} does not exist", usage=True)
+        if self.path.exists() and not exists and (not create or readonly):
+            raise StoreError(f"{self.path} is an empty file (0 bytes), not a study store; it was left untouched",
+                             usage=True)
         if exists:
             self._check_header()
+        if readonly:
+            self._open_readonly()
+            return
+        self._check_writable()
+        if worker_of is not None:
+            _check_lock_held_by(self.path, int(worker_of))
         else:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.conn = sqlite3.connect(self.path, timeout=60.0, isolation_level=None)
+            lock = _acquire_shared(self.path)
+            self._locked = True
+            self.stale_lock = lock.previous
         try:
+            exists = self.path.exists() and self.path.stat().st_size > 0  # again, under the lock
+            if exists:
+                self._check_header()
+            self.conn = sqlite3.connect(self.path, timeout=60.0, isolation_level=None)
             self.conn.execute("PRAGMA busy_timeout = 60000")
             if exists:
                 self._check_schema()
@@ -135,9 +361,58 @@ class StudyStore:
             # WAL + NORMAL: a committed round survives a killed process (SIGKILL); only an OS crash or
             # power loss can drop the last rounds, which a resume then recomputes.
             self.conn.execute("PRAGMA synchronous = NORMAL")
-        except sqlite3.DatabaseError as exc:
-            self.conn.close()
-            raise StoreError(f"{self.path} is not a readable srl-gym study store: {exc}") from exc
+        except BaseException as exc:
+            self.close()
+            if isinstance(exc, sqlite3.DatabaseError):
+                raise StoreError(f"{self.path} is not a readable srl-gym study store: {exc}") from exc
+            raise
+        self._tables = {"inner_evals", "artifacts"}
+
+    def _check_writable(self) -> None:
+        """Refuse a read-only file or folder before anything is read, replayed or computed."""
+        folder = self.path.parent if str(self.path.parent) else Path(".")
+        hint = "copy the study folder somewhere writable to resume it, or read it with python -m design_loop.report"
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            fd, probe = tempfile.mkstemp(prefix=".srl-gym-write-test-", dir=folder)
+            os.close(fd)
+            os.unlink(probe)
+        except OSError as exc:
+            raise StoreError(f"folder {folder} is not writable ({exc.strerror or exc}); a study store writes "
+                             f"{self.path.name}, its -wal, -shm and .lock files there: {hint}") from None
+        if self.path.exists():
+            try:
+                os.close(os.open(self.path, os.O_RDWR))
+            except OSError as exc:
+                raise StoreError(f"{self.path} is read-only ({exc.strerror or exc}); it cannot be resumed or "
+                                 f"written: {hint}") from None
+
+    def _open_readonly(self) -> None:
+        uri = "file:" + quote(str(self.path.resolve()))
+        wal = Path(str(self.path) + "-wal")
+        try:
+            try:
+                self.conn = sqlite3.connect(uri + "?mode=ro", uri=True, timeout=60.0, isolation_level=None)
+                self.conn.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()
+            except sqlite3.OperationalError:
+                # A read-only folder without the -shm file: read the main file as immutable, which is only right
+                # when no writes wait in the -wal file.
+                if self.conn is not None:
+                    self.conn.close()
+                self.conn = None
+                if wal.exists() and wal.stat().st_size > 0:
+                    raise StoreError(f"{self.path} cannot be read in place: its folder is read-only and {wal.name} "
+                                     f"holds writes not yet in the main file; copy the folder somewhere writable "
+                                     f"and read the copy") from None
+                self.conn = sqlite3.connect(uri + "?mode=ro&immutable=1", uri=True, isolation_level=None)
+            self.conn.execute("PRAGMA busy_timeout = 60000")
+            self._check_schema()
+            self._tables = {r[0] for r in self.conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+        except BaseException as exc:
+            self.close()
+            if isinstance(exc, sqlite3.DatabaseError):
+                raise StoreError(f"{self.path} is not a readable srl-gym study store: {exc}") from exc
+            raise
 
     def _check_header(self) -> None:
         with open(self.path, "rb") as fh:
@@ -158,7 +433,15 @@ class StudyStore:
         if int(rows.get("schema_version", -1)) != SCHEMA_VERSION:
             raise StoreError(f"{self.path} has schema version {rows.get('schema_version')}, this srl-gym reads "
                              f"version {SCHEMA_VERSION}")
-        self.conn.execute("PRAGMA quick_check").fetchone()
+        try:
+            check = [r[0] for r in self.conn.execute("PRAGMA quick_check").fetchall()]
+        except sqlite3.DatabaseError as exc:
+            check = [str(exc)]
+        if check != ["ok"]:
+            found = "; ".join(" ".join(c.split()) for c in check[:3]) + ("; ..." if len(check) > 3 else "")
+            raise StoreError(f"{self.path} failed SQLite's integrity check ({found}); it was left untouched. "
+                             f"Restore a copy, or salvage what is readable with: sqlite3 {self.path} .recover | "
+                             f"sqlite3 recovered.sqlite")
 
     def _create(self) -> None:
         with self.transaction():
@@ -171,21 +454,49 @@ class StudyStore:
 
     # ------------------------------------------------------------------------------ helpers
     def transaction(self):
+        """``with store.transaction() as conn``: one write transaction (refused on a read-only store and in a
+        worker whose parent, the lock holder, is gone)."""
         store = self
+        if self.readonly:
+            raise StoreError(f"{self.path} was opened read-only; it cannot be written")
+        if self.worker_of is not None and os.getppid() != self.worker_of:
+            raise StoreError(f"{self.path}: the process holding the store (pid {self.worker_of}) is gone; this "
+                             f"worker (pid {os.getpid()}) stops without writing")
 
         class _Tx:
             def __enter__(self):
-                store.conn.execute("BEGIN IMMEDIATE")
+                try:
+                    store.conn.execute("BEGIN IMMEDIATE")
+                except sqlite3.Error as exc:
+                    raise StoreError(f"{store.path}: cannot start a write ({exc})") from exc
                 return store.conn
 
             def __exit__(self, exc_type, exc, tb):
-                store.conn.execute("ROLLBACK" if exc_type else "COMMIT")
+                try:
+                    store.conn.execute("ROLLBACK" if exc_type else "COMMIT")
+                except sqlite3.Error as err:
+                    if exc_type is None:
+                        raise StoreError(f"{store.path}: the write could not be committed ({err})") from err
                 return False
 
         return _Tx()
 
     def close(self) -> None:
-        self.conn.close()
+        if self.conn is not None:
+            self.conn.close()
+            self.conn = None
+        if self._locked:
+            self._locked = False
+            _release_shared(self.path)
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # noqa: BLE001 - interpreter shutdown
+            pass
+
+    def _has(self, table: str) -> bool:
+        return table in self._tables or table in ("runs", "evaluations", "iterations", "meta")
 
     def __enter__(self):
         return self
@@ -194,18 +505,33 @@ class StudyStore:
         self.close()
 
     # ------------------------------------------------------------------------------ runs
+    def _match_run(self, conn, study: str, algorithm: str, variant: str, seed: int, cfg: str) -> int | None:
+        row = conn.execute("SELECT run_id, config FROM runs WHERE study=? AND algorithm=? AND variant=? AND seed=?",
+                           (study, algorithm, variant, int(seed))).fetchone()
+        if row is None:
+            return None
+        if row[1] != cfg:
+            old, new = json.loads(row[1]), json.loads(cfg)
+            diff = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+            raise StoreError(
+                f"run ({study}, {algorithm}, {variant}, seed {seed}) exists in {self.path} with a different "
+                f"configuration (changed: {', '.join(diff) or 'formatting'}); nothing was written. Use a new --out "
+                f"folder to run a changed study", usage=True)
+        return int(row[0])
+
+    @_guard
+    def find_run(self, study: str, algorithm: str, variant: str, seed: int, config: dict) -> int | None:
+        """The stored run with this identity (None if there is none); raises if its configuration differs.
+        Reads only: the resume check before anything is written."""
+        return self._match_run(self.conn, study, algorithm, variant, seed, json.dumps(config, sort_keys=True))
+
+    @_guard
     def get_or_create_run(self, study: str, algorithm: str, variant: str, seed: int, config: dict) -> int:
         cfg = json.dumps(config, sort_keys=True)
         with self.transaction() as c:
-            row = c.execute("SELECT run_id, config FROM runs WHERE study=? AND algorithm=? AND variant=? AND seed=?",
-                            (study, algorithm, variant, int(seed))).fetchone()
-            if row is not None:
-                if row[1] != cfg:
-                    raise StoreError(
-                        f"run ({study}, {algorithm}, {variant}, seed {seed}) exists in {self.path} with a different "
-                        f"configuration; use a new --out folder to run a changed study"
-                    )
-                return int(row[0])
+            run_id = self._match_run(c, study, algorithm, variant, seed, cfg)
+            if run_id is not None:
+                return run_id
             cur = c.execute(
                 "INSERT INTO runs (study, algorithm, variant, seed, config, versions, status, created) "
                 "VALUES (?, ?, ?, ?, ?, ?, 'running', ?)",
@@ -213,13 +539,16 @@ class StudyStore:
             )
             return int(cur.lastrowid)
 
+    @_guard
     def run_status(self, run_id: int) -> str:
         return self.conn.execute("SELECT status FROM runs WHERE run_id=?", (run_id,)).fetchone()[0]
 
+    @_guard
     def finish_run(self, run_id: int) -> None:
         with self.transaction() as c:
             c.execute("UPDATE runs SET status='complete', finished=? WHERE run_id=?", (time.time(), run_id))
 
+    @_guard
     def runs(self, study: str | None = None) -> list[dict]:
         q = "SELECT run_id, study, algorithm, variant, seed, config, versions, status FROM runs"
         rows = self.conn.execute(q + (" WHERE study=?" if study else "") + " ORDER BY run_id",
@@ -228,12 +557,14 @@ class StudyStore:
         return [dict(zip(keys, r)) for r in rows]
 
     # ------------------------------------------------------------------------------ evaluations
+    @_guard
     def stored_evaluations(self, run_id: int) -> list[StoredEval]:
         rows = self.conn.execute(
             "SELECT x, cost, objectives, status FROM evaluations WHERE run_id=? ORDER BY eval_index", (run_id,)
         ).fetchall()
         return [StoredEval(_loads(x), float("inf") if c is None else float(c), _loads(o), s) for x, c, o, s in rows]
 
+    @_guard
     def write_round(self, run_id: int, first_index: int, iteration: int, rnd: int, X: np.ndarray, cost: np.ndarray,
                     F: np.ndarray | None, status: list[str], wall_time: float,
                     completed_iteration: tuple[int, float, np.ndarray, int, float] | None = None) -> None:
@@ -251,12 +582,14 @@ class StudyStore:
                 c.execute("INSERT INTO iterations VALUES (?, ?, ?, ?, ?, ?)",
                           (run_id, it, None if not np.isfinite(best) else float(best), _dumps(xb), n_evals, wt))
 
+    @_guard
     def write_iteration(self, run_id: int, iteration: int, best: float, xb, n_evals: int, wall_time: float) -> None:
         with self.transaction() as c:
             c.execute("INSERT OR IGNORE INTO iterations VALUES (?, ?, ?, ?, ?, ?)",
                       (run_id, iteration, None if not np.isfinite(best) else float(best), _dumps(xb), n_evals,
                        wall_time))
 
+    @_guard
     def iterations(self, run_id: int) -> list[tuple[int, float, np.ndarray | None, int, float]]:
         rows = self.conn.execute(
             "SELECT iteration, best_cost, best_x, n_evals, wall_time FROM iterations WHERE run_id=? ORDER BY iteration",
@@ -265,10 +598,13 @@ class StudyStore:
         return [(i, float("inf") if b is None else b, _loads(x), n, w) for i, b, x, n, w in rows]
 
     # ------------------------------------------------------------------------------ bi-level inner evaluations
+    @_guard
     def get_inner(self, keys) -> dict[str, dict]:
         """Stored inner results by key (only the keys present)."""
         keys = list(keys)
         out: dict[str, dict] = {}
+        if not self._has("inner_evals"):
+            return out
         for i in range(0, len(keys), 500):
             part = keys[i : i + 500]
             q = ("SELECT key, status, reason, score, metrics, provenance, attempts, wall_time FROM inner_evals "
@@ -278,6 +614,7 @@ class StudyStore:
                           "provenance": json.loads(p), "attempts": a, "wall_time": w}
         return out
 
+    @_guard
     def put_inner(self, study: str, job: dict, result: dict, attempts: int = 1) -> bool:
         """Store one inner result (its own transaction); returns False if the key was already stored."""
         score = result.get("score")
@@ -290,7 +627,18 @@ class StudyStore:
                  int(attempts), float(result.get("wall_time", 0.0)), time.time()))
             return cur.rowcount == 1
 
+    @_guard
+    def delete_failed_inner(self, study: str, mode: str) -> int:
+        """Remove the ``failed`` inner results of ``mode`` (a study stopped because all of them failed: they record
+        a broken setup, not outcomes of designs, and a rerun after the fix must compute them). Returns how many."""
+        with self.transaction() as c:
+            return c.execute("DELETE FROM inner_evals WHERE study=? AND mode=? AND status='failed'",
+                             (study, mode)).rowcount
+
+    @_guard
     def inner_rows(self, study: str | None = None) -> list[dict]:
+        if not self._has("inner_evals"):
+            return []
         q = ("SELECT key, study, task, mode, x, job, status, reason, score, metrics, provenance, attempts, wall_time "
              "FROM inner_evals" + (" WHERE study=?" if study else "") + " ORDER BY created, key")
         rows = self.conn.execute(q, (study,) if study else ()).fetchall()
@@ -298,10 +646,14 @@ class StudyStore:
                  "reason": r, "score": sc, "metrics": json.loads(me), "provenance": json.loads(p), "attempts": a,
                  "wall_time": w} for k, st, t, m, x, j, s, r, sc, me, p, a, w in rows]
 
+    @_guard
     def get_artifact(self, key: str) -> dict | None:
+        if not self._has("artifacts"):
+            return None
         row = self.conn.execute("SELECT kind, path, sha256, info FROM artifacts WHERE key=?", (key,)).fetchone()
         return None if row is None else {"kind": row[0], "path": row[1], "sha256": row[2], "info": json.loads(row[3])}
 
+    @_guard
     def put_artifact(self, key: str, kind: str, path: str, sha256: str, info: dict) -> None:
         with self.transaction() as c:
             c.execute("INSERT OR REPLACE INTO artifacts VALUES (?, ?, ?, ?, ?, ?)",
@@ -310,4 +662,6 @@ class StudyStore:
     def count(self, table: str) -> int:
         if table not in ("runs", "evaluations", "iterations", "inner_evals", "artifacts"):
             raise ValueError(table)
+        if not self._has(table):
+            return 0
         return int(self.conn.execute(f"SELECT COUNT(*) FROM {table}").fetchone()[0])

@@ -39,7 +39,7 @@ def smoke_config(tmp: Path, mode: str, executor: str = "process", **inner) -> Pa
 
 def results(store_path: Path) -> dict:
     """key -> (status, score, returns) of every inner evaluation in a store."""
-    with StudyStore(store_path, create=False) as s:
+    with StudyStore(store_path, readonly=True) as s:
         return {r["key"]: (r["status"], r["score"], r["metrics"].get("returns")) for r in s.inner_rows()}
 
 
@@ -118,7 +118,7 @@ def test_killed_study_resumes_without_duplicate_or_lost_evaluations(studies, tmp
     while time.time() < deadline and proc.poll() is None:
         time.sleep(0.3)
         if db.exists():
-            with StudyStore(db, create=False) as s:
+            with StudyStore(db, readonly=True) as s:
                 n_before = sum(r["mode"] == "scripted" for r in s.inner_rows())
             if n_before >= 3:
                 break
