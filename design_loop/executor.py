@@ -7,15 +7,23 @@ the evaluations in flight). A job whose worker process dies (killed, out of memo
 on. ``fn`` itself must not raise (``design_loop.inner.run_inner_job`` catches and reports its errors).
 
 The process pool uses the ``spawn`` start method (no forked torch / MuJoCo state) and keeps its workers, and
-their caches of loaded policies and envs, for the whole study. Ray (``pip install srl-gym[ray]``): a local
-instance with ``workers`` CPUs, or ``ray.init(address=...)`` for a cluster; tasks are submitted with
-``max_retries`` (Ray re-runs a task whose worker died) and one CPU each.
+their caches of loaded policies and envs, for the whole study. Its workers die with the study process
+(:func:`die_with_parent`: ``PR_SET_PDEATHSIG`` on Linux plus a watchdog thread), ignore Ctrl-C (the study process
+stops them: ``close(kill=True)``) and never outlive it by more than about a second. Ray (``pip install
+srl-gym[ray]``): a local instance with ``workers`` CPUs, or ``ray.init(address=...)`` for a cluster; one CPU per
+task; a task whose worker died is resubmitted by the driver up to ``max_retries`` times, so the stored
+``attempts`` is the real number of runs.
 """
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing as mp
 import os
+import signal
+import sys
+import threading
+import time
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -32,7 +40,48 @@ def _lost(job, reason: str) -> dict:
             "wall_time": 0.0}
 
 
-def _init_worker() -> None:
+def die_with_parent(parent_pid: int, poll_s: float = 0.5) -> None:
+    """Make this (worker) process end when ``parent_pid`` does: Linux's parent-death signal (SIGKILL, immediate)
+    and a watchdog thread polling the parent pid (every platform); Ctrl-C is left to the parent, which stops
+    its workers itself. Call first thing in a worker."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):  # pragma: no cover - no prctl
+            pass
+    if os.getppid() != parent_pid:  # the parent died before the signal was armed
+        os._exit(1)
+
+    def watch():
+        while True:
+            time.sleep(poll_s)
+            if os.getppid() != parent_pid:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="die-with-parent", daemon=True).start()
+
+
+def kill_pool(pool) -> None:
+    """Stop a ``ProcessPoolExecutor`` now: kill its workers (running tasks included) and shut it down."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    for proc in procs:
+        try:
+            proc.kill()
+        except (OSError, ValueError, AttributeError):
+            pass
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        try:
+            proc.join(5)
+        except (OSError, ValueError, AssertionError, AttributeError):
+            pass
+
+
+def _init_worker(parent_pid: int | None = None) -> None:
+    if parent_pid is not None:
+        die_with_parent(parent_pid)
     os.environ.setdefault("MUJOCO_GL", "egl")
     try:
         import torch
@@ -52,7 +101,7 @@ class SerialExecutor:
         for i, job in enumerate(jobs):
             on_result(i, fn(job), 1)
 
-    def close(self) -> None:
+    def close(self, kill: bool = False) -> None:
         pass
 
 
@@ -69,7 +118,7 @@ class ProcessExecutor:
     def _get_pool(self) -> ProcessPoolExecutor:
         if self._pool is None:
             self._pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("spawn"),
-                                             initializer=_init_worker)
+                                             initializer=_init_worker, initargs=(os.getpid(),))
         return self._pool
 
     def map(self, fn, jobs: list, on_result: OnResult) -> None:
@@ -103,9 +152,13 @@ class ProcessExecutor:
                 self._pool = None
             todo.sort()
 
-    def close(self) -> None:
+    def close(self, kill: bool = False) -> None:
+        """Shut the pool down; ``kill=True`` (Ctrl-C, an error) kills the workers instead of waiting for them."""
         if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
+            if kill:
+                kill_pool(self._pool)
+            else:
+                self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
 
 
@@ -142,24 +195,34 @@ class RayExecutor:
 
     def map(self, fn, jobs: list, on_result: OnResult) -> None:
         ray = self.ray
-        if self._remote is None:
-            self._remote = ray.remote(num_cpus=1, max_retries=self.max_retries)(_apply)
+        if self._remote is None:  # retries by the driver (below), which counts them
+            self._remote = ray.remote(num_cpus=1, max_retries=0)(_apply)
         fn_ref = ray.put(fn)  # any picklable callable (functools.partial included), shipped once
+        attempts = [1] * len(jobs)
         refs = {self._remote.remote(fn_ref, job): i for i, job in enumerate(jobs)}
         pending = list(refs)
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
             for ref in done:
-                i = refs[ref]
+                i = refs.pop(ref)
                 try:
                     res = ray.get(ref)
-                except Exception as exc:  # noqa: BLE001 - retries exhausted (worker crashed) or task error
-                    on_result(i, _lost(jobs[i], f"ray task failed after {self.max_retries} retries: "
-                                                f"{type(exc).__name__}: {exc}"), self.max_retries + 1)
+                except ray.exceptions.RayTaskError as exc:  # fn raised (it should not): no retry
+                    on_result(i, _lost(jobs[i], f"ray task raised {type(exc).__name__}: {exc}"), attempts[i])
                     continue
-                on_result(i, res, 1)
+                except Exception as exc:  # noqa: BLE001 - the worker or its node died
+                    if attempts[i] <= self.max_retries:
+                        attempts[i] += 1
+                        new = self._remote.remote(fn_ref, jobs[i])
+                        refs[new] = i
+                        pending.append(new)
+                        continue
+                    on_result(i, _lost(jobs[i], f"ray worker died {attempts[i]} times: {type(exc).__name__}: "
+                                                f"{exc}"), attempts[i])
+                    continue
+                on_result(i, res, attempts[i])
 
-    def close(self) -> None:
+    def close(self, kill: bool = False) -> None:
         if self._owns and self.ray.is_initialized():
             self.ray.shutdown()
         self._owns = False
