@@ -7,8 +7,10 @@ the range, before anything is trained or written.
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass, field, fields, is_dataclass
+from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Literal
 
@@ -22,9 +24,18 @@ MODES = ("conditioned", "finetune", "scratch", "scripted")
 MULTI_OBJECTIVE = ("nsga2", "mscfa")
 
 
+#: Seeds go to ``np.random.seed`` / ``env.reset(seed=...)`` (SB3 and Gymnasium): 0 .. 2**32 - 1.
+SEED_MAX = 2**32 - 1
+
+
 def _at_least(where: str, value, low) -> None:
     if value < low:
         raise ConfigError(f"{where} = {value!r} must be >= {low}")
+
+
+def _in_range(where: str, value, low, high) -> None:
+    if not low <= value <= high:
+        raise ConfigError(f"{where} = {value!r} must be in [{low}, {high}]")
 
 
 @dataclass(frozen=True)
@@ -67,6 +78,22 @@ class OptimizerConfig:
             raise ConfigError(f"optimizer.name = {self.name!r} is not one of {list(OPTIMIZERS)}")
         _at_least("optimizer.pop", self.pop, 2)
         _at_least("optimizer.iterations", self.iterations, 1)
+        _in_range("optimizer.seed", self.seed, 0, SEED_MAX)
+        for k, v in self.params.items():
+            if isinstance(v, float) and not math.isfinite(v):
+                raise ConfigError(f"optimizer.params.{k} = {v!r} must be a finite number")
+        import numpy as np
+
+        from design_loop.optimizers import make_optimizer
+        from srl_gym.design import DESIGN_LB, DESIGN_UB
+
+        try:  # unknown or out-of-range optimiser parameters, before anything is written
+            opt = make_optimizer(self.name, 5, DESIGN_LB.copy(), DESIGN_UB.copy(), self.pop,
+                                 np.random.default_rng(0), self.iterations, **dict(self.params))
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"optimizer {self.name} with params {dict(self.params)}: {exc}") from exc
+        if hasattr(opt, "close"):
+            opt.close()
 
 
 @dataclass(frozen=True)
@@ -86,6 +113,10 @@ class InnerConfig:
 
     def __post_init__(self) -> None:
         _at_least("inner.episodes", self.episodes, 1)
+        _in_range("inner.train_seed", self.train_seed, 0, SEED_MAX)
+        _in_range("inner.eval_seed", self.eval_seed, 0, SEED_MAX - self.episodes + 1)  # episode e: eval_seed + e
+        if self.pretrained is not None and not (Path(self.pretrained) / "model.zip").is_file():
+            raise ConfigError(f"inner.pretrained = {self.pretrained!r} is not a run folder (no model.zip in it)")
         for k in ("pretrain_timesteps", "finetune_timesteps", "scratch_timesteps"):
             _at_least(f"inner.{k}", getattr(self, k), 1)
         if self.n_envs is not None:
@@ -144,10 +175,17 @@ class BilevelConfig:
         if self.objective == "both" and self.optimizer.name not in MULTI_OBJECTIVE:
             raise ConfigError(f"objective 'both' needs an optimiser that uses objective vectors "
                               f"({', '.join(MULTI_OBJECTIVE)}), got optimizer.name = {self.optimizer.name!r}")
+        if self.inner.pretrained is not None and len(self.tasks) > 1:
+            raise ConfigError(f"inner.pretrained names one run folder; it cannot serve the {len(self.tasks)} tasks "
+                              f"{names}")
         from srl_gym.design import SRLDesign
 
         for d in self.reference_designs:
             SRLDesign.preset(d)
+        try:  # an existing configs/design/<static>.yaml, checked before any folder or store is created
+            resolve_config_path(self.static, "design")
+        except ConfigError as exc:
+            raise ConfigError(f"static = {self.static!r}: {exc}") from None
 
     @classmethod
     def load(cls, name_or_path: str | os.PathLike, overrides: dict | None = None) -> BilevelConfig:

@@ -15,10 +15,9 @@ policy hash; the optimiser is replayed with its seed, ``design_loop.study.run_st
 
 from __future__ import annotations
 
-import argparse
 import hashlib
 import json
-import sys
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,11 +26,13 @@ import numpy as np
 import yaml
 
 from design_loop.bilevel_config import BilevelConfig
+from design_loop.cli import ArgumentParser, run_main
 from design_loop.executor import make_executor
 from design_loop.inner import InnerJob, file_sha256, pretrain, run_inner_job
 from design_loop.problems.objectives import Objective
 from design_loop.store import StoreError, StudyStore, package_versions
-from design_loop.study import run_stored
+from design_loop.study import run_config, run_stored
+from design_loop.tasks import score_label
 from srl_gym.config import resolve_config_path
 from srl_gym.design import DESIGN_LB, DESIGN_UB, SRLDesign
 from srl_gym.errors import ConfigError, SRLGymError
@@ -56,8 +57,16 @@ def loop_config(cfg: BilevelConfig) -> dict:
     return {**{k: d[k] for k in ("study", "tasks", "objective", "optimizer", "static")}, "inner": used}
 
 
+class StudyFailedError(SRLGymError):
+    """Every inner evaluation of a mode failed: the study stops instead of optimising penalties."""
+
+
 @dataclass
 class StudyResult:
+    """What a run of the study did. Inner evaluations: ``computed + cached`` were requested (``failed`` of them
+    failed or diverged and were penalised); designs: the optimiser proposed ``proposed`` (``replayed`` of them
+    read back from the store by the resume replay), plus ``references`` reference designs."""
+
     out: Path
     store_path: Path
     x_best: np.ndarray
@@ -68,6 +77,9 @@ class StudyResult:
     failed: int = 0
     wall_time_s: float = 0.0
     policies: dict = field(default_factory=dict)
+    proposed: int = 0
+    replayed: int = 0
+    references: int = 0
 
 
 class BilevelStudy:
@@ -75,17 +87,26 @@ class BilevelStudy:
 
     def __init__(self, cfg: BilevelConfig, out: str | Path, job_fn=run_inner_job, executor=None, log=print):
         self.cfg, self.out, self.job_fn, self.log = cfg, Path(out), job_fn, log
-        self.out.mkdir(parents=True, exist_ok=True)
-        self.store = StudyStore(self.out / STORE_NAME)
-        ex = cfg.execution
-        self.executor = executor or make_executor(ex.executor, ex.workers, ex.max_retries, ex.ray_address)
         from design_loop.problems.srl_huo2025 import SRLDesignProblem
 
+        # everything that can be checked without writing is checked before the folder and the store exist
         self.static_path = resolve_config_path(cfg.static, "design")
         self.static_hash = hashlib.sha256(self.static_path.read_bytes()).hexdigest()[:16]
         self.problem = SRLDesignProblem(cfg.static)
+        self.store = StudyStore(self.out / STORE_NAME)  # the writer lock: one process writes a study at a time
+        if self.store.stale_lock:
+            h = self.store.stale_lock
+            self.log(f"note: the last writer of {self.store.path} (pid {h.get('pid')} on {h.get('host')}) ended "
+                     f"without closing it; its stale lock was taken over")
+        try:
+            ex = cfg.execution
+            self.executor = executor or make_executor(ex.executor, ex.workers, ex.max_retries, ex.ray_address)
+        except BaseException:
+            self.store.close()
+            raise
         self.policies: dict[str, tuple[str, str]] = {}
         self.computed = self.cached = self.failed = 0
+        self._usable: dict[str, bool] = {}  # mode -> some evaluation of this run came back ok or diverged
 
     # -------------------------------------------------------------------------------- policies
     def ensure_policies(self) -> None:
@@ -137,12 +158,16 @@ class BilevelStudy:
                                     n_envs=inner.n_envs))
         return out
 
-    def run_jobs(self, jobs: list[InnerJob]) -> dict[str, dict]:
-        """Results by key: stored ones read back, the others computed (each stored as soon as it is done)."""
+    def run_jobs(self, jobs: list[InnerJob], count: bool = True) -> dict[str, dict]:
+        """Results by key: stored ones read back, the others computed (each stored as soon as it is done).
+        ``count=False``: a look-up of results this run already counted (the shortlist's ranking)."""
         unique = {j.key: j for j in jobs}
         have = self.store.get_inner(unique)
         missing = [j for k, j in unique.items() if k not in have]
-        self.cached += len(unique) - len(missing)
+        # every requested evaluation is either computed now or read from the store (a design asked for twice in
+        # one batch is computed once and read once), so computed + cached = the number of requests
+        if count:
+            self.cached += len(jobs) - len(missing)
 
         def on_result(i, res, attempts):
             job = missing[i]
@@ -153,19 +178,40 @@ class BilevelStudy:
             have[job.key] = res
             self.computed += 1
             if res["status"] != "ok":
-                self.failed += 1
                 self.log(f"  {job.mode} {job.task} x={np.round(job.x, 3).tolist()}: {res['status']}: {res['reason']}")
 
         if missing:
             self.executor.map(self.job_fn, missing, on_result)
+        if count:
+            self.failed += sum(1 for j in jobs if have[j.key]["status"] != "ok")
+        self._check_usable(jobs, have)
         return have
 
-    def learned(self, X: np.ndarray, mode: str | None = None) -> tuple[np.ndarray, list[str]]:
+    def _check_usable(self, jobs: list[InnerJob], have: dict[str, dict]) -> None:
+        """Stop the study when every evaluation of a mode failed so far (a broken setup, not a design's outcome):
+        the failed rows are removed from the store so a rerun after the fix computes them again."""
+        if not jobs:
+            return
+        mode = jobs[0].mode
+        if self._usable.get(mode):
+            return
+        results = [have[j.key] for j in jobs]
+        if any(r["status"] in ("ok", "diverged") for r in results):
+            self._usable[mode] = True
+            return
+        removed = self.store.delete_failed_inner(self.cfg.study, mode)
+        first = results[0].get("reason") or results[0]["status"]
+        raise StudyFailedError(
+            f"every inner evaluation in mode {mode} failed ({len(results)} of {len(results)}; the first: {first}); "
+            f"the study stops instead of optimising penalties. The {removed} failed results were removed from "
+            f"{self.store.path} so a rerun after the fix computes them again")
+
+    def learned(self, X: np.ndarray, mode: str | None = None, count: bool = True) -> tuple[np.ndarray, list[str]]:
         """Weighted learned score per design (penalty for failed / diverged parts) and a status per design."""
         mode = mode or self.cfg.inner.mode
         X = np.atleast_2d(X)
         jobs = self.jobs(X, mode)
-        res = self.run_jobs(jobs)
+        res = self.run_jobs(jobs, count)
         n_t = len(self.cfg.tasks)
         scores, status = np.zeros(len(X)), []
         for d in range(len(X)):
@@ -219,18 +265,22 @@ class BilevelStudy:
 
     # -------------------------------------------------------------------------------- the study
     def run(self) -> StudyResult:
-        cfg = self.cfg
+        cfg, o = self.cfg, self.cfg.optimizer
         t0 = time.perf_counter()
-        (self.out / "config.yaml").write_text(yaml.safe_dump(cfg.as_dict(), sort_keys=False))
         try:
+            objective = self.objective()
+            run_cfg = run_config(objective, o.name, o.seed, o.pop, o.iterations, "", dict(o.params), loop_config(cfg))
+            # the resume check reads only; the config is written once the store accepted it
+            self.store.find_run(cfg.study, o.name, "", o.seed, run_cfg)
+            _write_text_atomic(self.out / "config.yaml", yaml.safe_dump(cfg.as_dict(), sort_keys=False))
             self.ensure_policies()
-            o = cfg.optimizer
 
-            def on_iteration(it):
-                self.log(f"iteration {it}/{o.iterations}: {self.computed} evaluations computed, {self.cached} read "
-                         f"from the store, {self.failed} failed")
+            def on_iteration(it, n, replayed):
+                self.log(f"iteration {it}/{o.iterations}: {n} designs proposed ({replayed} replayed from the store, "
+                         f"{n - replayed} evaluated now); inner evaluations: {self.computed} computed + {self.cached} "
+                         f"read from the store, {self.failed} failed or diverged")
 
-            summ = run_stored(self.store, cfg.study, self.objective(), o.name, o.seed, o.pop, o.iterations,
+            summ = run_stored(self.store, cfg.study, objective, o.name, o.seed, o.pop, o.iterations,
                               params=dict(o.params), config=loop_config(cfg), on_iteration=on_iteration)
             refs = np.array([SRLDesign.preset(n).to_vector() for n in cfg.reference_designs]).reshape(-1, 5)
             if len(refs):
@@ -238,11 +288,20 @@ class BilevelStudy:
                 self.learned(refs)
             if cfg.shortlist.top_k:
                 self.shortlist(cfg.shortlist.top_k)
-        finally:
-            self.executor.close()
-        n = len({tuple(r["x"]) for r in self.store.inner_rows(cfg.study) if r["mode"] == "static"})
+            n = len({tuple(r["x"]) for r in self.store.inner_rows(cfg.study) if r["mode"] == "static"})
+        except BaseException:
+            self.executor.close(kill=True)  # Ctrl-C or an error: stop the workers now, do not wait for them
+            self.close()
+            raise
+        self.close()
         return StudyResult(self.out, self.out / STORE_NAME, summ.x_best, summ.f_best, n, self.computed, self.cached,
-                           self.failed, time.perf_counter() - t0, dict(self.policies))
+                           self.failed, time.perf_counter() - t0, dict(self.policies), summ.n_evals,
+                           summ.replayed_evals, len(refs))
+
+    def close(self) -> None:
+        """Stop the executor and close the store (releases the writer lock)."""
+        self.executor.close()
+        self.store.close()
 
     def shortlist(self, k: int) -> None:
         """Mode ``scratch`` for the ``k`` best designs (learned score of the main mode) the loop evaluated; the
@@ -253,10 +312,16 @@ class BilevelStudy:
         X = np.unique(np.array([r["x"] for r in rows]).reshape(-1, 5), axis=0)
         if not len(X):
             return
-        score, _ = self.learned(X)
+        score, _ = self.learned(X, count=False)  # stored by the loop: a look-up, not new requests
         top = X[np.argsort(-score, kind="stable")[:k]]
         self.log(f"shortlist: training {len(top)} designs from scratch ({self.cfg.inner.scratch_timesteps} steps)")
         self.learned(top, "scratch")
+
+
+def _write_text_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
 
 
 def parse_sets(items: list[str]) -> dict:
@@ -265,29 +330,51 @@ def parse_sets(items: list[str]) -> dict:
         if "=" not in item:
             raise ConfigError(f"--set expects key=value (e.g. inner.mode=scripted), got {item!r}")
         k, v = item.split("=", 1)
-        out[k.strip()] = yaml.safe_load(v)
+        try:
+            out[k.strip()] = yaml.safe_load(v)
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"--set {item!r}: the value is not valid YAML ({exc})") from None
     return out
 
 
+def cost_meaning(cfg: BilevelConfig) -> str:
+    label = score_label(cfg.inner.mode)
+    return {"learned": f"cost = -{label}", "static": "cost = Phi (Huo eq. 4)",
+            "both": f"cost = -{label}; objective vector (Phi, -{label})"}[cfg.objective]
+
+
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m design_loop.run", description=__doc__.splitlines()[0])
+    ap = ArgumentParser(prog="python -m design_loop.run", description=__doc__.splitlines()[0])
     ap.add_argument("--config", required=True, help="study YAML (configs/design/bilevel_<task>.yaml) or its name")
     ap.add_argument("--out", default=None, help="study folder (default runs/<study>); rerun to resume")
     ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
                     help="override config values, e.g. inner.mode=scripted optimizer.pop=4")
     args = ap.parse_args(argv)
-    try:
+    where = {"store": None}
+
+    def body() -> int:
         cfg = BilevelConfig.load(args.config, parse_sets(args.set))
         out = Path(args.out or f"runs/{cfg.study}")
+        where["store"] = out / STORE_NAME
         res = BilevelStudy(cfg, out).run()
-    except SRLGymError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    print(f"study {cfg.study}: {res.n_designs} designs, {res.computed} inner evaluations computed, {res.cached} read "
-          f"from the store, {res.failed} failed or diverged, {res.wall_time_s:.0f} s")
-    print(f"best design (objective {cfg.objective}): {np.round(res.x_best, 3).tolist()}, cost {res.f_best:.4g}")
-    print(f"store: {res.store_path}\nreport: python -m design_loop.report {res.store_path}")
-    return 0
+        label = score_label(cfg.inner.mode)
+        modes = cfg.inner.mode + (" + scratch (shortlist)" if cfg.shortlist.top_k else "")
+        print(f"study {cfg.study}: {res.n_designs} distinct designs; the optimiser proposed {res.proposed} "
+              f"({res.replayed} replayed from the store, {res.proposed - res.replayed} evaluated now), plus "
+              f"{res.references} reference designs")
+        print(f"inner evaluations ({modes}): {res.computed + res.cached} = {res.computed} computed + {res.cached} "
+              f"read from the store; {res.failed} of them failed or diverged (penalised); {res.wall_time_s:.0f} s")
+        print(f"best design (objective {cfg.objective}; {cost_meaning(cfg)}, lower is better): "
+              f"{np.round(res.x_best, 3).tolist()}, cost {res.f_best:.4g}"
+              + (f" ({label} {-res.f_best:.4g})" if cfg.objective != "static" else ""))
+        print(f"store: {res.store_path}\nreport: python -m design_loop.report {res.store_path}")
+        return 0
+
+    def interrupted() -> str:
+        return (f"interrupted: the study stopped; what was computed is in {where['store']}; rerun the same command "
+                f"to resume") if where["store"] else "interrupted"
+
+    return run_main(body, args.debug, interrupted)
 
 
 if __name__ == "__main__":

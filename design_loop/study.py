@@ -41,16 +41,23 @@ def seed_sequence(seed: int, algorithm: str, variant: str) -> np.random.Generato
     return np.random.default_rng([int(seed), *tag])
 
 
+def run_config(objective: Objective, algorithm: str, seed: int, pop: int, iterations: int, variant: str = "",
+               params: dict | None = None, config: dict | None = None) -> dict:
+    """The configuration stored with a run (a resume must match it; ``StudyStore.find_run`` checks it first)."""
+    params = dict(params or {})
+    if algorithm == "nsga2":
+        params.setdefault("n_obj", objective.n_obj)
+    return {"algorithm": algorithm, "variant": variant, "seed": int(seed), "pop": int(pop),
+            "iterations": int(iterations), "params": params, "problem": objective.name, **(config or {})}
+
+
 def run_stored(
     store: StudyStore, study: str, objective: Objective, algorithm: str, seed: int, pop: int, iterations: int,
     variant: str = "", params: dict | None = None, config: dict | None = None, on_iteration=None,
 ) -> RunSummary:
     """Run (or resume, or read back) one optimiser on ``objective`` and return its summary."""
-    params = dict(params or {})
-    if algorithm == "nsga2":
-        params.setdefault("n_obj", objective.n_obj)
-    cfg = {"algorithm": algorithm, "variant": variant, "seed": int(seed), "pop": int(pop),
-           "iterations": int(iterations), "params": params, "problem": objective.name, **(config or {})}
+    cfg = run_config(objective, algorithm, seed, pop, iterations, variant, params, config)
+    params = cfg["params"]
     run_id = store.get_or_create_run(study, algorithm, variant, seed, cfg)
     rng = seed_sequence(seed, algorithm, variant)
     opt = make_optimizer(algorithm, objective.n_var, objective.xl, objective.xu, pop, rng, iterations, **params)
@@ -91,7 +98,7 @@ def run_stored(
             if opt.iteration > it_before:
                 iter_time = 0.0
                 if on_iteration is not None:
-                    on_iteration(opt.iteration)
+                    on_iteration(opt.iteration, k, replayed)  # iteration, evaluations so far, of them replayed
     finally:
         if hasattr(opt, "close"):
             opt.close()

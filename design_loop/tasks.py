@@ -97,3 +97,8 @@ def get_score(task: str, score: str | None) -> Score:
     if name not in t.scores:
         raise ConfigError(f"task {task!r} has no score {name!r} (available: {', '.join(t.scores)})")
     return t.scores[name]
+
+
+def score_label(mode: str) -> str:
+    """What a study's score is called in its output: a scripted controller's score is not a learned one."""
+    return "scripted-controller score" if mode == "scripted" else "learned score"
