@@ -10,10 +10,8 @@ resumes a killed study and reuses finished runs. Writes ``OUT/results.json``, ``
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
-import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,8 +19,9 @@ from types import MappingProxyType
 
 import numpy as np
 
+from design_loop.cli import ArgumentParser, check_int, run_main
 from srl_gym.config import from_mapping, load_yaml, resolve_config_path
-from srl_gym.errors import ConfigError, SRLGymError
+from srl_gym.errors import ConfigError
 
 
 @dataclass(frozen=True)
@@ -83,6 +82,16 @@ def _objective(cfg: CompareConfig, variant: str):
 
 
 _CACHE: dict = {}
+_PARENT: int | None = None  # in a pool worker: the pid of the comparison process, which holds the store's lock
+
+
+def _init_worker(parent_pid: int) -> None:
+    """Pool worker: die with the comparison process, write only while it lives, leave Ctrl-C to it."""
+    global _PARENT
+    from design_loop.executor import die_with_parent
+
+    _PARENT = parent_pid
+    die_with_parent(parent_pid)
 
 
 def _run_task(cfg_dict: dict, store_path: str, variant: str, algorithm: str, seed: int) -> dict:
@@ -95,7 +104,7 @@ def _run_task(cfg_dict: dict, store_path: str, variant: str, algorithm: str, see
     key = (cfg.problem, variant)
     if key not in _CACHE:
         _CACHE[key] = _objective(cfg, variant)
-    with StudyStore(store_path) as store:
+    with StudyStore(store_path, worker_of=_PARENT) as store:
         s = run_stored(store, cfg.study, _CACHE[key], algorithm, seed, cfg.pop, cfg.iterations, variant,
                        dict(cfg.params.get(algorithm, {})),
                        {"enforce_length": cfg.enforce_length, "problem_args": dict(cfg.problem_args)})
@@ -108,9 +117,20 @@ def run_comparison(cfg: CompareConfig, out: Path, progress: bool = True) -> list
     """Run every (variant, algorithm, seed) of ``cfg`` into ``out/study.sqlite``; returns the run summaries."""
     from design_loop.store import StudyStore
 
-    out.mkdir(parents=True, exist_ok=True)
     store_path = str(out / "study.sqlite")
-    StudyStore(store_path).close()  # create, or fail early on a foreign file
+    # create (or check) the store and hold its writer lock for the whole comparison; the pool's workers write
+    # under it (StudyStore(worker_of=this pid)) and die with this process
+    lock = StudyStore(store_path)
+    try:
+        lock.conn.close()  # keep only the lock: forked workers must not inherit an open SQLite connection
+        lock.conn = None
+        results = _run_tasks(cfg, store_path, progress)
+    finally:
+        lock.close()
+    return results
+
+
+def _run_tasks(cfg: CompareConfig, store_path: str, progress: bool) -> list[dict]:
     variants = list(cfg.variants) or [""]
     tasks = [(v, a, s) for v in variants for a in cfg.algorithms for s in range(cfg.seeds)]
     results = []
@@ -124,13 +144,20 @@ def run_comparison(cfg: CompareConfig, out: Path, progress: bool = True) -> list
             results.append(_run_task(_as_dict(cfg), store_path, *t))
             bar and bar.update(1)
     else:
+        from design_loop.executor import kill_pool
+
         env = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
         os.environ.update(env)
-        with ProcessPoolExecutor(max_workers=cfg.workers) as pool:
+        pool = ProcessPoolExecutor(max_workers=cfg.workers, initializer=_init_worker, initargs=(os.getpid(),))
+        try:
             futs = [pool.submit(_run_task, _as_dict(cfg), store_path, *t) for t in tasks]
             for f in as_completed(futs):
                 results.append(f.result())
                 bar and bar.update(1)
+        except BaseException:
+            kill_pool(pool)  # Ctrl-C or a failed run: stop the other workers now
+            raise
+        pool.shutdown(wait=True)
     if bar:
         bar.close()
     order = {t: i for i, t in enumerate(tasks)}
@@ -233,36 +260,48 @@ def convergence_plot(cfg: CompareConfig, results: list[dict], path: Path) -> Non
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m design_loop.compare", description=__doc__.splitlines()[0])
+    ap = ArgumentParser(prog="python -m design_loop.compare", description=__doc__.splitlines()[0])
     ap.add_argument("--config", required=True, help="comparison config name or YAML path (configs/design/)")
-    ap.add_argument("--seeds", type=int, help="override the number of seeds")
-    ap.add_argument("--iterations", type=int, help="override the iterations per run")
-    ap.add_argument("--pop", type=int, help="override the population size")
-    ap.add_argument("--workers", type=int, help="parallel processes (default from the config)")
+    ap.add_argument("--seeds", type=int, help="override the number of seeds (>= 1)")
+    ap.add_argument("--iterations", type=int, help="override the iterations per run (>= 1)")
+    ap.add_argument("--pop", type=int, help="override the population size (>= 1)")
+    ap.add_argument("--workers", type=int, help="parallel processes (>= 1; default from the config)")
     ap.add_argument("--algorithms", nargs="+", help="run only these algorithms")
     ap.add_argument("--out", help="output folder (default runs/<study>)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
-    try:
+    where = {"out": None}
+
+    def body() -> int:
+        over = {}
+        for k in ("seeds", "iterations", "pop", "workers"):  # 0 is a value, not "not given"
+            v = getattr(args, k)
+            check_int(f"--{k}", v, 1)
+            if v is not None:
+                over[k] = v
         cfg = CompareConfig.load(args.config)
-        over = {k: getattr(args, k) for k in ("seeds", "iterations", "pop", "workers") if getattr(args, k)}
         if args.algorithms:
             over["algorithms"] = tuple(args.algorithms)
         cfg = from_mapping(CompareConfig, {**_as_dict(cfg), **over}, where="command line")
         out = Path(args.out or cfg.out or f"runs/{cfg.study}")
+        where["out"] = out
         results = run_comparison(cfg, out, progress=not args.no_progress)
-    except SRLGymError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    records = summarize(cfg, results)
-    (out / "results.json").write_text(json.dumps(records, indent=2))
-    md = markdown_table(cfg, records)
-    (out / "results.md").write_text(md)
-    convergence_plot(cfg, results, out / "convergence.png")
-    print(md)
-    print(f"wrote {out / 'results.json'}, {out / 'results.md'}, {out / 'convergence.png'} "
-          f"(store {out / 'study.sqlite'})")
-    return 0
+        records = summarize(cfg, results)
+        (out / "results.json").write_text(json.dumps(records, indent=2))
+        md = markdown_table(cfg, records)
+        (out / "results.md").write_text(md)
+        convergence_plot(cfg, results, out / "convergence.png")
+        print(md)
+        print(f"wrote {out / 'results.json'}, {out / 'results.md'}, {out / 'convergence.png'} "
+              f"(store {out / 'study.sqlite'})")
+        return 0
+
+    def interrupted() -> str:
+        out = where["out"]
+        return (f"interrupted: the comparison stopped; finished rounds are in {out / 'study.sqlite'}; rerun the "
+                f"same command to resume") if out else "interrupted"
+
+    return run_main(body, args.debug, interrupted)
 
 
 def _as_dict(cfg: CompareConfig) -> dict:
