@@ -312,7 +312,11 @@ def main(argv: list[str] | None = None) -> int:
             data = collect(store, args.study)
         an = analyse(data, args.top_k, args.bootstrap, args.seed)
         out = Path(args.out) if args.out else path.parent / "report"
-        out.mkdir(parents=True, exist_ok=True)
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise StoreError(f"cannot write the report to {out} ({exc.strerror or exc}); give --out FOLDER "
+                             f"(the store itself is only read)", usage=True) from None
         md = markdown(data, an)
         (out / "report.md").write_text(md)
         full = {**data, "analysis": an}

@@ -61,6 +61,15 @@ class StudyFailedError(SRLGymError):
     """Every inner evaluation of a mode failed: the study stops instead of optimising penalties."""
 
 
+class _StopStudy(BaseException):
+    """Carries a :class:`StudyFailedError` out of the objective (``Objective`` isolates ordinary exceptions
+    point by point, which would re-run and penalise every design)."""
+
+    def __init__(self, error: StudyFailedError):
+        super().__init__(str(error))
+        self.error = error
+
+
 @dataclass
 class StudyResult:
     """What a run of the study did. Inner evaluations: ``computed + cached`` were requested (``failed`` of them
@@ -201,10 +210,10 @@ class BilevelStudy:
             return
         removed = self.store.delete_failed_inner(self.cfg.study, mode)
         first = results[0].get("reason") or results[0]["status"]
-        raise StudyFailedError(
+        raise _StopStudy(StudyFailedError(
             f"every inner evaluation in mode {mode} failed ({len(results)} of {len(results)}; the first: {first}); "
             f"the study stops instead of optimising penalties. The {removed} failed results were removed from "
-            f"{self.store.path} so a rerun after the fix computes them again")
+            f"{self.store.path} so a rerun after the fix computes them again"))
 
     def learned(self, X: np.ndarray, mode: str | None = None, count: bool = True) -> tuple[np.ndarray, list[str]]:
         """Weighted learned score per design (penalty for failed / diverged parts) and a status per design."""
@@ -289,9 +298,11 @@ class BilevelStudy:
             if cfg.shortlist.top_k:
                 self.shortlist(cfg.shortlist.top_k)
             n = len({tuple(r["x"]) for r in self.store.inner_rows(cfg.study) if r["mode"] == "static"})
-        except BaseException:
+        except BaseException as exc:
             self.executor.close(kill=True)  # Ctrl-C or an error: stop the workers now, do not wait for them
             self.close()
+            if isinstance(exc, _StopStudy):
+                raise exc.error from None
             raise
         self.close()
         return StudyResult(self.out, self.out / STORE_NAME, summ.x_best, summ.f_best, n, self.computed, self.cached,

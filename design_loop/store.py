@@ -134,6 +134,15 @@ def _openers(path: Path) -> list[int]:
     return sorted(out)
 
 
+def _command() -> str:
+    """This process's command line, short (``python -m design_loop.run --config ...``)."""
+    if not sys.argv or not sys.argv[0]:
+        return "python"
+    prog = Path(sys.argv[0])
+    head = f"python -m {prog.parent.name}.{prog.stem}" if prog.parent.name == "design_loop" else prog.name
+    return " ".join([head, *sys.argv[1:]])[:300]
+
+
 def _describe(holder: dict) -> str:
     return (f"pid {holder.get('pid')} on {holder.get('host')} ({holder.get('command') or 'unknown command'}, "
             f"since {holder.get('started')})")
@@ -193,7 +202,7 @@ class WriterLock:
             os.close(fd)
         self.previous = self._read(fd)
         me = {"pid": os.getpid(), "host": socket.gethostname(), "started": time.strftime("%Y-%m-%d %H:%M:%S"),
-              "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]])[:300] if sys.argv else ""}
+              "command": _command()}
         os.ftruncate(fd, 0)
         os.pwrite(fd, (json.dumps(me) + "\n").encode(), 0)
         self.fd = fd

@@ -23,3 +23,9 @@ def fail_small_l1(job):
         return {"key": job.key, "status": "failed", "reason": "injected: training diverged", "score": None,
                 "metrics": {}, "provenance": {}, "wall_time": 0.0}
     return run_inner_job(job)
+
+
+def always_fail(job):
+    """A job function whose every evaluation fails (a broken setup: the study must stop, not optimise penalties)."""
+    return {"key": job.key, "status": "failed", "reason": "injected: the setup is broken", "score": None,
+            "metrics": {}, "provenance": {}, "wall_time": 0.0}

@@ -43,3 +43,25 @@ def test_ray_smoke_study_equals_the_process_pool_and_survives_a_killed_worker(ra
     assert marker.exists()  # one worker died mid-task; Ray re-ran its task
     assert res.failed == 0 and results(res.store_path) == results(pool.store_path)
     assert res.x_best.tolist() == pool.x_best.tolist()
+
+
+def test_ray_stores_the_real_number_of_attempts(ray_local, tmp_path):
+    from bilevel_faults import kill_once
+
+    from design_loop.inner import InnerJob
+
+    jobs = [InnerJob("sit_to_stand", "emg_reduction_pct", "scripted", x, "ppo", 0, 1_000_000, 1, ())
+            for x in [(0.1, 0.4, 0.29, 0.21, 0.19), (0.25, 0.25, 0.25, 0.25, 0.0), (0.3, 0.3, 0.3, 0.3, 0.1)]]
+    for retries, want in ((2, [1, 1, 2]), (0, [1, 1, 1])):
+        got = {}
+        ex = RayExecutor(2, max_retries=retries)
+        ex.map(partial(kill_once, marker=str(tmp_path / f"killed{retries}")), jobs,
+               lambda i, r, a, got=got: got.setdefault(i, (r, a)))
+        ex.close()
+        assert sorted(got) == [0, 1, 2] and sorted(a for _, a in got.values()) == want
+        status = sorted(r["status"] for r, _ in got.values())
+        if retries:  # the killed job ran twice and then succeeded (was stored as attempts=1 before)
+            assert status == ["ok", "ok", "ok"]
+        else:  # no retry left: stored as failed after its one attempt, with the reason
+            assert status == ["failed", "ok", "ok"]
+            assert "worker died 1 times" in next(r["reason"] for r, _ in got.values() if r["status"] == "failed")
