@@ -144,13 +144,14 @@ def _run_tasks(cfg: CompareConfig, store_path: str, progress: bool) -> list[dict
             results.append(_run_task(_as_dict(cfg), store_path, *t))
             bar and bar.update(1)
     else:
-        from design_loop.executor import kill_pool
+        from design_loop.executor import kill_pool, sigint_blocked
 
         env = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
         os.environ.update(env)
         pool = ProcessPoolExecutor(max_workers=cfg.workers, initializer=_init_worker, initargs=(os.getpid(),))
         try:
-            futs = [pool.submit(_run_task, _as_dict(cfg), store_path, *t) for t in tasks]
+            with sigint_blocked():  # the first submit() forks the workers
+                futs = [pool.submit(_run_task, _as_dict(cfg), store_path, *t) for t in tasks]
             for f in as_completed(futs):
                 results.append(f.result())
                 bar and bar.update(1)

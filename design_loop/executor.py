@@ -17,6 +17,7 @@ task; a task whose worker died is resubmitted by the driver up to ``max_retries`
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import multiprocessing as mp
 import os
@@ -45,6 +46,8 @@ def die_with_parent(parent_pid: int, poll_s: float = 0.5) -> None:
     and a watchdog thread polling the parent pid (every platform); Ctrl-C is left to the parent, which stops
     its workers itself. Call first thing in a worker."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if hasattr(signal, "pthread_sigmask"):  # blocked by the parent while it started us (sigint_blocked)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
     if sys.platform.startswith("linux"):
         try:
             libc = ctypes.CDLL(None, use_errno=True)
@@ -61,6 +64,21 @@ def die_with_parent(parent_pid: int, poll_s: float = 0.5) -> None:
                 os._exit(1)
 
     threading.Thread(target=watch, name="die-with-parent", daemon=True).start()
+
+
+@contextlib.contextmanager
+def sigint_blocked():
+    """Block SIGINT while worker processes are started: they inherit the blocked mask until
+    :func:`die_with_parent` ignores it, so a Ctrl-C during their start-up prints no traceback from them. A Ctrl-C
+    in this window reaches the parent when the block ends (pending, not lost)."""
+    if not hasattr(signal, "pthread_sigmask"):  # pragma: no cover - Windows
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def kill_pool(pool) -> None:
@@ -125,11 +143,12 @@ class ProcessExecutor:
         attempts = [0] * len(jobs)
         todo = list(range(len(jobs)))
         while todo:
-            pool = self._get_pool()
             futures = {}
-            for i in todo:
-                attempts[i] += 1
-                futures[pool.submit(fn, jobs[i])] = i
+            with sigint_blocked():  # submit() starts the spawn workers
+                pool = self._get_pool()
+                for i in todo:
+                    attempts[i] += 1
+                    futures[pool.submit(fn, jobs[i])] = i
             todo = []
             pending = set(futures)
             broken = False

@@ -62,10 +62,10 @@ class StudyFailedError(SRLGymError):
 
 
 class _StopStudy(BaseException):
-    """Carries a :class:`StudyFailedError` out of the objective (``Objective`` isolates ordinary exceptions
-    point by point, which would re-run and penalise every design)."""
+    """Carries a :class:`StudyFailedError` or a :class:`StoreError` out of the objective (``Objective`` isolates
+    ordinary exceptions point by point, which would re-run and penalise every design)."""
 
-    def __init__(self, error: StudyFailedError):
+    def __init__(self, error: SRLGymError):
         super().__init__(str(error))
         self.error = error
 
@@ -260,11 +260,14 @@ class BilevelStudy:
         kind = self.cfg.objective
 
         def fn(X):
-            phi, F11 = self.static(X)
-            if kind == "static":
-                self.learned(X)  # the comparison needs the learned score of every proposed design too
-                return phi, F11
-            score, _ = self.learned(X)
+            try:
+                phi, F11 = self.static(X)
+                if kind == "static":
+                    self.learned(X)  # the comparison needs the learned score of every proposed design too
+                    return phi, F11
+                score, _ = self.learned(X)
+            except StoreError as exc:  # the store failed, not the designs: stop, do not penalise them
+                raise _StopStudy(exc) from exc
             if kind == "learned":
                 return -score, None
             return -score, np.column_stack([phi, -score])

@@ -442,6 +442,8 @@ class StudyStore:
         if int(rows.get("schema_version", -1)) != SCHEMA_VERSION:
             raise StoreError(f"{self.path} has schema version {rows.get('schema_version')}, this srl-gym reads "
                              f"version {SCHEMA_VERSION}")
+        if self.worker_of is not None:  # the lock holder checked the file when it opened it
+            return
         try:
             check = [r[0] for r in self.conn.execute("PRAGMA quick_check").fetchall()]
         except sqlite3.DatabaseError as exc:

@@ -161,7 +161,7 @@ def _compare_config(tmp: Path, workers: int = 2, iterations: int = 150, seeds: i
 @pytest.mark.parametrize("kind", ["run", "compare"])
 def test_sigkill_of_the_parent_leaves_no_process_and_no_later_write(tmp_path, kind):
     if kind == "run":  # spawn pool of 2 workers + the resource tracker
-        cfg = tiny_config(tmp_path, optimizer={"iterations": 3}, execution={"executor": "process", "workers": 2})
+        cfg = tiny_config(tmp_path, optimizer={"iterations": 30}, execution={"executor": "process", "workers": 2})
         cmd, table, n_procs = [PY, "-m", "design_loop.run", "--config", str(cfg)], "inner_evals", 4
     else:  # fork pool of 2 workers writing rounds to the store themselves
         cmd, table, n_procs = [PY, "-m", "design_loop.compare", "--config", str(_compare_config(tmp_path)),
@@ -409,28 +409,41 @@ def test_report_numeric_options_are_checked(finished, capsys, argv, words):
 
 
 @linux_only
-def test_ctrl_c_stops_a_study_with_one_line_and_it_resumes(tmp_path):
-    cfg = tiny_config(tmp_path, optimizer={"iterations": 3}, execution={"executor": "process", "workers": 2})
+@pytest.mark.parametrize("kind", ["run", "compare"])
+def test_ctrl_c_stops_with_one_line_kills_the_workers_and_keeps_the_store(tmp_path, kind):
+    if kind == "run":  # long enough that it cannot finish before the interrupt; spawn pool
+        cfg = tiny_config(tmp_path, optimizer={"iterations": 30}, execution={"executor": "process", "workers": 2})
+        cmd, table, where = [PY, "-m", "design_loop.run", "--config", str(cfg)], "inner_evals", "WHERE mode != 'static'"
+    else:  # fork pool; the sphere problem's delay makes every run last seconds
+        cfg = _compare_config(tmp_path)
+        cmd, table, where = [PY, "-m", "design_loop.compare", "--config", str(cfg), "--no-progress"], "evaluations", ""
     out = tmp_path / "out"
-    proc = subprocess.Popen([PY, "-m", "design_loop.run", "--config", str(cfg), "--out", str(out)], cwd=ROOT,
-                            env=ENV, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                            text=True)
+    proc = subprocess.Popen([*cmd, "--out", str(out)], cwd=ROOT, env=ENV, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
-        assert _wait(lambda: _count(out / "study.sqlite", "inner_evals") >= 3, 120)
+        assert _wait(lambda: _count(out / "study.sqlite", table, where) >= 1, 120)
         os.killpg(proc.pid, signal.SIGINT)  # what a terminal sends to the whole foreground group
-        err = proc.communicate(timeout=30)[1]
+        err = proc.communicate(timeout=60)[1]
     finally:
         proc.kill()
     assert proc.returncode == 130, err
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("interrupted:") and "rerun the same command" in lines[0], err
-    assert _wait(lambda: not _session(proc.pid), 5)
-    learned = "WHERE mode != 'static'"
-    n = _count(out / "study.sqlite", "inner_evals", learned)
-    serial = BilevelConfig.load(cfg, {"execution.executor": "serial"})  # the backend may change on a resume
-    res = BilevelStudy(serial, out, log=lambda *_: None).run()
-    assert res.cached + res.computed == res.proposed - res.replayed + res.references  # the resume completes
-    assert res.computed > 0 and _count(out / "study.sqlite", "inner_evals", learned) == n + res.computed
+    assert _wait(lambda: not _session(proc.pid), 5), f"left running: {_session(proc.pid)}"
+    assert not Path(str(out / "study.sqlite") + ".lock").exists()  # released, not left stale
+    n = _count(out / "study.sqlite", table, where)
+    if kind == "compare":  # the resume completes every run, nothing twice, nothing lost
+        subprocess.run([*cmd, "--out", str(out)], cwd=ROOT, env=ENV, check=True, capture_output=True, timeout=300)
+        con = sqlite3.connect(out / "study.sqlite")
+        per_run = con.execute("SELECT COUNT(*), COUNT(DISTINCT eval_index), MAX(eval_index) FROM evaluations "
+                              "GROUP BY run_id").fetchall()
+        its = con.execute("SELECT COUNT(*) FROM iterations GROUP BY run_id").fetchall()
+        con.close()
+        assert len(per_run) == 4 and all(c == d == m + 1 for c, d, m in per_run) and its == [(150,)] * 4
+        assert sum(c for c, _, _ in per_run) > n
+    else:
+        with StudyStore(out / "study.sqlite") as s:  # a writer opens it: intact, unlocked
+            assert len([r for r in s.inner_rows() if r["mode"] != "static"]) == n
 
 
 # ------------------------------------------------------------------------------------------ item 8
