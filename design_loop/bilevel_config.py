@@ -152,6 +152,12 @@ class ExecutionConfig:
     def __post_init__(self) -> None:
         _at_least("execution.workers", self.workers, 1)
         _at_least("execution.max_retries", self.max_retries, 0)
+        if self.executor == "ray":  # before any folder or store is created
+            import importlib.util
+
+            if importlib.util.find_spec("ray") is None:
+                raise ConfigError("execution.executor = 'ray' needs Ray, which is not installed: "
+                                  "pip install 'srl-gym[ray]'")
 
 
 @dataclass(frozen=True)

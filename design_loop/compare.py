@@ -61,6 +61,8 @@ class CompareConfig:
                      ("workers", self.workers)):
             if v < 1:
                 raise ConfigError(f"{k} must be >= 1, got {v}")
+        if self.conv_rel_tol < 0:
+            raise ConfigError(f"conv_rel_tol = {self.conv_rel_tol} must be >= 0")
         if self.table not in ("huo", "liu"):
             raise ConfigError(f"table must be 'huo' or 'liu', got {self.table!r}")
 

@@ -459,6 +459,25 @@ def test_out_of_range_seeds_and_paths_are_refused_before_anything_runs(tmp_path,
     assert words in str(err.value)
 
 
+def test_ray_without_ray_is_a_config_error_before_anything_is_created(tmp_path, monkeypatch):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "ray" else real(name, *a))
+    with pytest.raises(ConfigError, match="execution.executor = 'ray' needs Ray.*pip install"):
+        BilevelConfig.load(tiny_config(tmp_path, execution={"executor": "ray"}))
+
+
+def test_compare_config_ranges(tmp_path, capsys):
+    from design_loop.compare import main
+
+    cfg = _compare_config(tmp_path)
+    cfg.write_text(cfg.read_text() + "conv_rel_tol: -0.5\n")
+    assert main(["--config", str(cfg), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    assert "conv_rel_tol = -0.5 must be >= 0" in one_line_error(capsys.readouterr().err)
+    assert not (tmp_path / "o").exists()
+
+
 def test_a_study_whose_every_evaluation_fails_stops_and_a_rerun_computes_them(tmp_path):
     sys.path.insert(0, str(HERE))
     from bilevel_faults import always_fail
