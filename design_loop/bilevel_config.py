@@ -109,13 +109,17 @@ class InnerConfig:
     finetune_timesteps: int = 10_000  # finetune: per design, from the pretrained policy
     scratch_timesteps: int = 100_000  # scratch (and the shortlist): per design, shipped SB3 config
     n_envs: int | None = None  # parallel envs of training (default: configs/train/<algo>.yaml)
-    pretrained: str | None = None  # an existing run folder of a design-conditioned policy (skips pretraining)
+    pretrained: str | None = None  # a run folder of a design-conditioned policy, or "shipped" (skips pretraining)
 
     def __post_init__(self) -> None:
         _at_least("inner.episodes", self.episodes, 1)
         _in_range("inner.train_seed", self.train_seed, 0, SEED_MAX)
         _in_range("inner.eval_seed", self.eval_seed, 0, SEED_MAX - self.episodes + 1)  # episode e: eval_seed + e
-        if self.pretrained is not None and not (Path(self.pretrained) / "model.zip").is_file():
+        if self.pretrained == "shipped":
+            if self.mode != "conditioned":
+                raise ConfigError(f"inner.pretrained = 'shipped' (the package's design-conditioned agents) serves mode "
+                                  f"conditioned only, got mode {self.mode!r}")
+        elif self.pretrained is not None and not (Path(self.pretrained) / "model.zip").is_file():
             raise ConfigError(f"inner.pretrained = {self.pretrained!r} is not a run folder (no model.zip in it)")
         for k in ("pretrain_timesteps", "finetune_timesteps", "scratch_timesteps"):
             _at_least(f"inner.{k}", getattr(self, k), 1)
@@ -181,7 +185,7 @@ class BilevelConfig:
         if self.objective == "both" and self.optimizer.name not in MULTI_OBJECTIVE:
             raise ConfigError(f"objective 'both' needs an optimiser that uses objective vectors "
                               f"({', '.join(MULTI_OBJECTIVE)}), got optimizer.name = {self.optimizer.name!r}")
-        if self.inner.pretrained is not None and len(self.tasks) > 1:
+        if self.inner.pretrained not in (None, "shipped") and len(self.tasks) > 1:
             raise ConfigError(f"inner.pretrained names one run folder; it cannot serve the {len(self.tasks)} tasks "
                               f"{names}")
         from srl_gym.design import SRLDesign

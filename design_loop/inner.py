@@ -181,11 +181,32 @@ def _set_design(env, x) -> None:
 
 
 def evaluate_policy_on_design(job: InnerJob, run_dir: str) -> dict:
-    """``run_episodes`` of the saved policy in ``run_dir`` on design ``job.x`` (seeds eval_seed + e)."""
+    """``run_episodes`` of the saved policy in ``run_dir`` on design ``job.x`` (seeds eval_seed + e); ``run_dir`` =
+    ``shipped:<name>``: the package's pretrained design-conditioned agent (`srl_gym.pretrained`)."""
     from srl_gym.evaluate import run_episodes
 
+    if run_dir.startswith("shipped:"):
+        return evaluate_shipped_on_design(job, run_dir.removeprefix("shipped:"))
     _, env, vec, policy = _opened(run_dir, job.x)
     return run_episodes(env, policy, job.episodes, job.eval_seed, vec=vec)
+
+
+def evaluate_shipped_on_design(job: InnerJob, name: str) -> dict:
+    """The shipped design-conditioned agent ``name`` on design ``job.x`` (its DesignConditioned env, fixed design)."""
+    from srl_gym.design import SRLDesign
+    from srl_gym.evaluate import ControllerPolicy, run_episodes
+    from srl_gym.pretrained import PretrainedAgent, load_agent
+    from srl_gym.wrappers import DesignConditioned
+
+    key = "shipped:" + name
+    if key not in _RUNS:
+        m = PretrainedAgent(name).manifest
+        kw = {k: v for k, v in m["env_kwargs"].items() if k not in ("env_id", "randomize_design")}
+        env = DesignConditioned(m["env_kwargs"]["env_id"], design=SRLDesign.from_vector(list(job.x)), **kw)
+        _RUNS[key] = (env, load_agent(env, name))
+    env, agent = _RUNS[key]
+    env.set_design(SRLDesign.from_vector(list(job.x)))
+    return run_episodes(env, ControllerPolicy(agent), job.episodes, job.eval_seed)
 
 
 def evaluate_scripted_on_design(job: InnerJob) -> dict:

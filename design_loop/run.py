@@ -32,7 +32,7 @@ from design_loop.inner import InnerJob, file_sha256, pretrain, run_inner_job
 from design_loop.problems.objectives import Objective
 from design_loop.store import StoreError, StudyStore, package_versions
 from design_loop.study import run_config, run_stored
-from design_loop.tasks import score_label
+from design_loop.tasks import get_task, score_label
 from srl_gym.config import resolve_config_path
 from srl_gym.design import DESIGN_LB, DESIGN_UB, SRLDesign
 from srl_gym.errors import ConfigError, SRLGymError
@@ -124,6 +124,12 @@ class BilevelStudy:
         if inner.mode not in ("conditioned", "finetune"):
             return
         for t in self.cfg.tasks:
+            if inner.pretrained == "shipped":  # the package's design-conditioned agent of the task (srl_gym.pretrained)
+                from srl_gym import pretrained
+
+                name = pretrained.agent_for(get_task(t.task).env_id, conditioned=True)
+                self.policies[t.task] = ("shipped:" + name, file_sha256(pretrained.ROOT / name / pretrained.WEIGHTS))
+                continue
             if inner.pretrained is not None:
                 if len(self.cfg.tasks) > 1:
                     raise ConfigError("inner.pretrained names one run folder; it cannot serve several tasks")

@@ -288,17 +288,10 @@ def _guard(method):
 
 
 def package_versions() -> dict[str, str]:
-    """Versions of the packages a result depends on (provenance)."""
-    import importlib.metadata as md
-    import platform
+    """Versions of the packages a result depends on (provenance; `srl_gym.runs.package_versions`)."""
+    from srl_gym.runs import package_versions as versions
 
-    out = {"python": platform.python_version()}
-    for pkg in ("srl-gym", "numpy", "scipy", "mujoco", "gymnasium", "pymoo", "niapy"):
-        try:
-            out[pkg] = md.version(pkg)
-        except md.PackageNotFoundError:
-            pass
-    return out
+    return versions()
 
 
 @dataclass(frozen=True)

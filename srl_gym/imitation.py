@@ -95,7 +95,7 @@ def discounted_returns(rewards: np.ndarray, dones: np.ndarray, gamma: float) -> 
 
 def behaviour_clone(model, demos: Demonstrations, venv=None, epochs: int = 20, batch_size: int = 256,
                     learning_rate: float = 1e-3, held_out: float = 0.1, value_coef: float = 0.5, seed: int = 0,
-                    log_std: float | None = -1.0) -> dict:
+                    log_std: float | None = -1.0, update_normalisation: bool = True) -> dict:
     """Fit ``model.policy`` (an SB3 actor-critic policy) to the demonstrations: minimise -log pi(a_expert | obs) +
     ``value_coef`` x MSE(V(obs), normalised discounted return), Adam, ``epochs`` passes. With a ``VecNormalize``
     ``venv`` its statistics are first set from the demonstrations (:func:`normalisation_from_demos`) and the
@@ -110,7 +110,8 @@ def behaviour_clone(model, demos: Demonstrations, venv=None, epochs: int = 20, b
     gamma = float(getattr(model, "gamma", 0.99))
     obs, rew = demos.obs, demos.rewards
     if venv is not None and hasattr(venv, "obs_rms"):
-        normalisation_from_demos(venv, demos, gamma)
+        if update_normalisation:
+            normalisation_from_demos(venv, demos, gamma)
         obs = venv.normalize_obs(obs)
         rew = venv.normalize_reward(rew) if venv.norm_reward else rew
     target_v = discounted_returns(rew, demos.dones, gamma)
@@ -147,3 +148,64 @@ def behaviour_clone(model, demos: Demonstrations, venv=None, epochs: int = 20, b
             "value_mse_after": {k: v[1] for k, v in after.items()}, "steps": len(train), "held_out_steps": len(val),
             "demo_return_mean": float(demos.episode_returns.mean()),
             "demo_success_rate": float(demos.episode_success.mean())}
+
+
+def concatenate(parts: list[Demonstrations]) -> Demonstrations:
+    return Demonstrations(*(np.concatenate([getattr(p, f) for p in parts]) for f in
+                            ("obs", "actions", "rewards", "dones", "episode_returns", "episode_success")))
+
+
+def collect_on_policy(env: gym.Env, policy, expert, episodes: int, seed: int, beta: float,
+                      rng: np.random.Generator) -> Demonstrations:
+    """DAgger's data: the states the mixture visits (the expert's action with probability ``beta`` per step, else
+    ``policy(obs)``), each labelled with the expert's action. The expert (a stateful scripted controller) sees every
+    observation of the episode, so its phase logic follows the visited trajectory."""
+    obs_l, act_l, rew_l, done_l, rets, succ = [], [], [], [], [], []
+    for ep in range(int(episodes)):
+        obs, _ = env.reset(seed=seed + ep)
+        expert.reset()
+        total = 0.0
+        while True:
+            label = np.clip(np.asarray(expert.predict(obs)[0], dtype=np.float32), -1.0, 1.0)
+            a = label if rng.random() < beta else np.asarray(policy(obs), dtype=np.float32)
+            obs_l.append(np.asarray(obs, dtype=np.float64))
+            act_l.append(label)
+            obs, r, term, trunc, info = env.step(a)
+            rew_l.append(float(r))
+            total += float(r)
+            done_l.append(bool(term or trunc))
+            if term or trunc:
+                break
+        rets.append(total)
+        succ.append(bool(info.get("is_success", False)))
+    return Demonstrations(np.array(obs_l), np.array(act_l), np.array(rew_l), np.array(done_l), np.array(rets),
+                          np.array(succ))
+
+
+def dagger(model, demos: Demonstrations, env: gym.Env, expert, venv=None, iterations: int = 3, episodes: int = 30,
+           epochs: int = 20, seed: int = 0, log_std: float | None = -1.0) -> dict:
+    """Behaviour cloning, then ``iterations`` DAgger rounds (Ross et al. 2011): roll out the current policy (mixed
+    with the expert: beta = 0.5 in the first round, 0 after), label the visited states with the expert's actions,
+    clone on everything collected so far (normalisation statistics from the demonstrations, kept). Returns each
+    round's BC report and the success rate of each round's rollouts."""
+    rng = np.random.default_rng(seed)
+    data = demos
+    rounds = [behaviour_clone(model, data, venv, epochs=epochs, seed=seed, log_std=None)]
+    success = []
+    normalise = venv is not None and hasattr(venv, "obs_rms")
+    for k in range(int(iterations)):
+
+        def policy(obs):
+            return model.predict(venv.normalize_obs(obs) if normalise else obs, deterministic=True)[0]
+
+        new = collect_on_policy(env, policy, expert, episodes, 3_000_000 + 1000 * k, 0.5 if k == 0 else 0.0, rng)
+        success.append(float(new.episode_success.mean()))
+        data = concatenate([data, new])
+        rounds.append(behaviour_clone(model, data, venv, epochs=epochs, seed=seed + k + 1, log_std=None,
+                                      update_normalisation=False))
+    if log_std is not None and hasattr(model.policy, "log_std"):
+        import torch
+
+        with torch.no_grad():
+            model.policy.log_std.fill_(float(log_std))
+    return {"rounds": rounds, "rollout_success": success, "steps": len(data)}

@@ -91,3 +91,6 @@ srl_gym/WELiBotAssist-v0:
     gae_lambda: 0.95
     clip_range: 0.2
     ent_coef: 0.0
+
+# Residual PPO over the scripted controllers (python -m srl_gym.train --config configs/train/ppo_residual.yaml ...)
+# lives in its own file; see docs/baselines.md for the measured comparison of methods.

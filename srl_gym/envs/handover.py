@@ -50,6 +50,22 @@ class HandoverEnv(GraspReachEnv):
     latches True once the object has been in the hand, free of the gripper and above the table top, for
     ``hold_time`` s, after the SRL had lifted it off the table (a hand that sweeps an object off the table does
     not count; the built-in grip only closes on an object the SRL has picked up).
+
+    ## Arguments
+    GraspReach-v0's (`GraspReachEnv`, default ``placement="table_far"``), and:
+
+    | argument | default | meaning |
+    |---|---|---|
+    | ``receive_posture`` | (0.4, 1.1) | shoulder flexion, elbow flexion of the receiving hand [rad] |
+    | ``raise_time`` | 1.0 | time to raise the hand [s] |
+    | ``sway_deg``, ``sway_period`` | 4, 4 | shoulder-flexion sway of the waiting hand [deg, s] |
+    | ``hold_time`` | 0.5 | time in the hand, free of the gripper, for success [s] |
+    | ``carry_weight``, ``handover_weight``, ``release_weight`` | 2, 3, 5 | reward weights |
+    | ``carry_scale`` | 0.2 | object-hand distance scale of the carry term [m] |
+
+    ## Version history
+    - v0: initial version; the env-layer release kept the trajectories (the unassisted EMG reference changed: the
+      standing human's legs carry the pelvis weld's load).
     """
 
     task = "handover"
