@@ -1,10 +1,12 @@
 """``python -m srl_gym.demo``: the README's main job (``make demo``).
 
 1. builds the default SRL + human scene, prints its summary and renders it (``scene_<task>.png``);
-2. trains PPO on GraspReach-v0 with the shipped config for a short budget (``--train-steps``);
-3. evaluates the trained policy and the scripted IK controller, prints a results table;
-4. writes a video and an EMG plot of the scripted controller (``grasp_scripted.mp4`` / ``.png``).
-Everything lands in ``--out`` (default ``runs/demo``). ``--train-steps 0`` skips the training.
+2. evaluates the shipped pretrained GraspReach-v0 agent (`srl_gym.pretrained`) beside the scripted IK controller on
+   the same seeded episodes and prints a results table; ``--train-steps N`` also trains a fresh PPO policy for N
+   steps with the shipped config and adds it to the table (off by default: plain PPO does not learn the task within
+   a demo's minutes, docs/baselines.md);
+3. writes a video and an EMG plot of the pretrained agent (``grasp_pretrained.mp4`` / ``.png``).
+Everything lands in ``--out`` (default ``runs/demo``).
 """
 
 from __future__ import annotations
@@ -59,7 +61,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--human", default="healthy_male", help="human config name or YAML path")
     parser.add_argument("--out", default="runs/demo", help="output folder for the PNG and summary JSON")
     parser.add_argument("--width", type=int, default=480, help="width of each camera view [px]")
-    parser.add_argument("--train-steps", type=int, default=100_000, help="PPO training steps (0: skip training)")
+    parser.add_argument("--train-steps", type=int, default=0,
+                        help="also train a fresh PPO policy for this many steps (default 0: none)")
     parser.add_argument("--episodes", type=int, default=10, help="evaluation episodes per controller")
     args = parser.parse_args(argv)
 
@@ -89,37 +92,45 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _train_and_evaluate(args, design: SRLDesign, out: Path) -> None:
-    """Steps 2-4: a short PPO run, its evaluation next to the scripted controller, video and plot."""
+    """Steps 2-3: the pretrained agent beside the scripted controller (and an optional fresh PPO run), video, plot."""
     from rich.console import Console
     from rich.table import Table
 
     from srl_gym.evaluate import evaluate_controller, evaluate_run, format_rate
-    from srl_gym.train import build_config, build_parser, train
+    from srl_gym.pretrained import PretrainedAgent, agent_for
 
     env_id = "srl_gym/GraspReach-v0"
     vec = ",".join(f"{v:g}" for v in design.to_vector())
     rows = []
+    name = agent_for(env_id)
+    m = PretrainedAgent(name).manifest
+    method = f"residual PPO x{m['residual']:g} over the IK controller" if m.get("residual") is not None else (
+        "BC + PPO" if m.get("pretrain") else "PPO")
+    print(f"evaluating the pretrained agent {name!r} ({method}, {m['n_timesteps']:,} training steps) and the "
+          f"scripted IK controller on {args.episodes} episodes ...")
+    rep = evaluate_controller(env_id, args.episodes, vec, controller="pretrained", video=out / "grasp_pretrained.mp4",
+                              plot=out / "grasp_pretrained_emg.png")
+    rows.append((f"pretrained agent ({method})", rep))
+    rows.append(("scripted IK controller", evaluate_controller(env_id, args.episodes, vec)))
     if args.train_steps > 0:
+        from srl_gym.train import build_config, build_parser, train
+
         targs = build_parser().parse_args(["--env", env_id, "--algo", "ppo", "--total-timesteps", str(args.train_steps),
                                            "--design", vec, "--seed", "0"])
         cfg = build_config(targs)
         print(f"training PPO on {env_id} for {args.train_steps} steps (shipped config configs/train/ppo.yaml) ...")
-        m = train(cfg, out / "ppo", progress=True)
-        rep = evaluate_run(out / "ppo", episodes=args.episodes, design=vec)
-        rows.append((f"PPO, {args.train_steps} steps ({m['train_wall_time_s']:.0f} s)", rep))
-    print(f"evaluating the scripted IK controller on {args.episodes} episodes ...")
-    rep = evaluate_controller(env_id, args.episodes, vec, video=out / "grasp_scripted.mp4",
-                              plot=out / "grasp_scripted_emg.png")
-    rows.append(("scripted IK controller", rep))
+        mt = train(cfg, out / "ppo", progress=True)
+        rows.append((f"fresh PPO, {mt['train_steps']} steps ({mt['train_wall_time_s']:.0f} s)",
+                     evaluate_run(out / "ppo", episodes=args.episodes, design=vec)))
     table = Table(title=f"{env_id}, design {vec}, {args.episodes} evaluation episodes (seeds from 1,000,000)")
     for col in ("controller", "success rate", "return", "mean tip-object distance [m]"):
         table.add_column(col)
-    for name, r in rows:
-        table.add_row(name, format_rate(r['success_rate']), f"{r['return_mean']:.1f} ± {r['return_std']:.1f}",
+    for label, r in rows:
+        table.add_row(label, format_rate(r["success_rate"]), f"{r['return_mean']:.1f} ± {r['return_std']:.1f}",
                       f"{r.get('distance_mean', float('nan')):.3f}")
     Console().print(table)
-    (out / "results.json").write_text(json.dumps([{"controller": n, **r} for n, r in rows], indent=2))
-    print(f"video -> {out / 'grasp_scripted.mp4'}, EMG plot -> {out / 'grasp_scripted_emg.png'}, "
+    (out / "results.json").write_text(json.dumps([{"controller": n, **r} for n, r in rows], indent=2, default=str))
+    print(f"video -> {out / 'grasp_pretrained.mp4'}, EMG plot -> {out / 'grasp_pretrained_emg.png'}, "
           f"results -> {out / 'results.json'}")
 
 

@@ -68,12 +68,41 @@ def env_id_of(env) -> str:
     return spec.id if spec is not None else getattr(getattr(env, "unwrapped", env), "env_id", "")
 
 
+class TaskFollowingController:
+    """The scripted controller of the task env inside a wrapper (`DesignConditioned`, `Residual`), rebuilt whenever
+    the wrapper installs a new task env (a new design of an env without ``set_design``); observations are cut to the
+    task env's own (a design-conditioned observation appends the design)."""
+
+    def __init__(self, wrapper, **kwargs):
+        self.wrapper, self.kwargs = wrapper, kwargs
+        self._ctrl, self._for = None, None
+
+    def _current(self):
+        task = self.wrapper.task_env
+        if self._ctrl is None or self._for is not task:
+            self._ctrl, self._for = scripted_controller(self.wrapper.env, **self.kwargs), task
+        return self._ctrl
+
+    def reset(self) -> None:
+        self._current().reset()
+
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
+        ctrl = self._current()
+        n = self._for.observation_space.shape[0]
+        obs = np.asarray(observation)
+        return ctrl.predict(obs[..., :n], state, episode_start, deterministic)
+
+
 def scripted_controller(env, **kwargs) -> ScriptedPolicy:
     """The scripted controller of ``env``'s id (``srl_gym.registration.SCRIPTED``), built on ``env``; a HumanSRL-*
-    view gets its task's scripted SRL. ConfigError for an id without one."""
+    view gets its task's scripted SRL; a `DesignConditioned` env its task's (`TaskFollowingController`). ConfigError
+    for an id without one."""
     from srl_gym.registration import SCRIPTED
+    from srl_gym.wrappers import DesignConditioned
 
     base = env.unwrapped if hasattr(env, "unwrapped") else env
+    if isinstance(base, DesignConditioned):
+        return TaskFollowingController(base, **kwargs)
     if hasattr(base, "parallel") and getattr(base, "agent", None) == "srl":
         return base.parallel.scripted_srl()
     env_id = env_id_of(env)

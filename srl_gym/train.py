@@ -256,11 +256,21 @@ def emg_eval_callback(**kwargs):
     from stable_baselines3.common.callbacks import EvalCallback
 
     class EMGEvalCallback(EvalCallback):
-        def __init__(self, **kw):
+        def __init__(self, evaluate_at_start: bool = False, **kw):
             super().__init__(**kw)
             self._emg = self._ref = 0.0
             self.emg_timesteps: list[int] = []
             self.emg_change_pct: list[float] = []
+            self.evaluate_at_start = evaluate_at_start
+
+        def _on_training_start(self) -> None:
+            # a policy that starts good (cloned, or residual over the scripted controller) is a candidate for the
+            # best model too: evaluate it before the first update
+            if self.evaluate_at_start and self.eval_freq > 0:
+                n = self.n_calls
+                self.n_calls = 0
+                self._on_step()
+                self.n_calls = n
 
         def _log_success_callback(self, locals_: dict, globals_: dict) -> None:
             super()._log_success_callback(locals_, globals_)
@@ -301,6 +311,22 @@ def pretrain_from_demos(cfg: TrainConfig, model, venv=None) -> dict:
                            log_std=cfg.policy_kwargs.get("log_std_init", -1.0))
 
 
+def SaveBestNormalization(venv, folder: Path):  # noqa: N802 - an SB3 callback factory
+    """SB3 callback for ``EvalCallback(callback_on_new_best=...)``: the training env's normalisation statistics next to
+    each new best model (``best/vecnormalize.npz``), so the best model is usable without the final statistics."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from srl_gym.runs import save_normalization
+
+    class _Save(BaseCallback):
+        def _on_step(self) -> bool:
+            Path(folder).mkdir(parents=True, exist_ok=True)
+            save_normalization(venv, Path(folder) / "vecnormalize.npz")
+            return True
+
+    return _Save()
+
+
 def train(cfg: TrainConfig, out: Path, progress: bool = True) -> dict:
     """Train, save and evaluate one run into ``out``; returns the final metrics."""
     import torch
@@ -331,7 +357,9 @@ def train(cfg: TrainConfig, out: Path, progress: bool = True) -> dict:
     callbacks = CallbackList([
         emg_eval_callback(eval_env=eval_env, n_eval_episodes=cfg.eval_episodes,
                           eval_freq=max(cfg.eval_freq // cfg.n_envs, 1), best_model_save_path=str(out / "best"),
-                          log_path=str(out / "eval"), deterministic=True, verbose=0),
+                          log_path=str(out / "eval"), deterministic=True, verbose=0,
+                          evaluate_at_start=cfg.pretrain is not None or cfg.residual is not None,
+                          callback_on_new_best=SaveBestNormalization(venv, out / "best") if cfg.normalize else None),
         CheckpointCallback(save_freq=max(cfg.checkpoint_freq // cfg.n_envs, 1), save_path=str(out / "checkpoints"),
                            name_prefix="model", save_vecnormalize=cfg.normalize),
     ])

@@ -22,7 +22,7 @@ from srl_gym.pretrained import ROOT, available, export_policy
 from srl_gym.runs import NORMALIZATION
 
 RECIPE_KEYS = {"env", "algo", "n_timesteps", "seed", "env_kwargs", "residual", "pretrain", "demos", "bc_epochs",
-               "n_envs", "design_conditioned", "episodes", "note"}
+               "n_envs", "design_conditioned", "episodes", "note", "config"}
 
 
 def git_revision() -> str:
@@ -53,6 +53,11 @@ def train_args(recipe: dict, out: Path) -> list[str]:
     kwargs = dict(recipe.get("env_kwargs") or {})
     if recipe.get("n_envs"):
         args += ["--n-envs", str(recipe["n_envs"])]
+    if recipe.get("config"):  # a file name of configs/train/ (the shipped configs) or a path
+        from srl_gym.config import config_dir
+
+        c = Path(recipe["config"])
+        args += ["--config", str(c if c.suffix else config_dir() / "train" / f"{c}.yaml")]
     if recipe.get("residual") is not None:
         args += ["--residual", str(recipe["residual"])]
     if recipe.get("pretrain"):
@@ -70,16 +75,22 @@ def export_run(run: Path, name: str, command: str, recipe: dict, episodes: int =
     from srl_gym.runs import algo_class
 
     cfg = yaml.safe_load((run / "config.yaml").read_text())
-    model = algo_class(cfg["algo"]).load(run / "model.zip", device="cpu")
+    # the best of the periodic evaluations (EvalCallback, its own seeds 10,000 + seed: not the ones measured below),
+    # with the statistics saved beside it; the final model otherwise
+    best = run / "best"
+    use_best = (best / "best_model.zip").exists() and ((best / NORMALIZATION).exists()
+                                                       or not (run / NORMALIZATION).exists())
+    src = best if use_best else run
+    model = algo_class(cfg["algo"]).load(src / ("best_model.zip" if use_best else "model.zip"), device="cpu")
     vecnorm = None
-    if (run / NORMALIZATION).exists():
+    if (src / NORMALIZATION).exists():
         from stable_baselines3.common.vec_env import DummyVecEnv
 
         from srl_gym.runs import load_normalization
         from srl_gym.train import TrainConfig, make_env
 
         tc = TrainConfig(**{k: v for k, v in cfg.items() if k in TrainConfig.__dataclass_fields__})
-        vecnorm = load_normalization(run / NORMALIZATION, DummyVecEnv([lambda: make_env(tc)]))
+        vecnorm = load_normalization(src / NORMALIZATION, DummyVecEnv([lambda: make_env(tc)]))
     pk = dict(cfg.get("policy_kwargs") or {})
     manifest = {
         "name": name, "env_id": cfg["env"] if not recipe.get("design_conditioned") else
@@ -90,6 +101,7 @@ def export_run(run: Path, name: str, command: str, recipe: dict, episodes: int =
         "command": command, "seed": cfg["seed"], "n_timesteps": cfg["n_timesteps"], "git_revision": git_revision(),
         "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "note": recipe.get("note", ""),
+        "checkpoint": "best periodic evaluation (EvalCallback, seeds 10,000 + seed)" if use_best else "final",
     }
     export_policy(model, vecnorm, ROOT / name, manifest)
     from srl_gym.evaluate import evaluate_controller
