@@ -43,13 +43,13 @@ def test_vertical_leg_under_the_waist_gives_the_largest_support():
     """Contact straight below the SRL hip q2: the leg that is (almost) straight and vertical bears the
     most (Parietti's near-singular bracing); bending it or bracing anywhere else gives less."""
     phase = most_demanding_phase(PEND, MOTION)
-    probe = sts_braced_force(np.array([[0.1, 0.15, 0.15, 0.15, -0.45]]), STRUCT, HUMAN, MOTION, phase)
+    probe = sts_braced_force(np.array([[0.1, 0.15, 0.15, 0.15, -0.45]]), STRUCT, HUMAN, MOTION, phase, cap=np.inf)
     q2 = probe.joints_xz[0, 0]
     r = STRUCT.end_effectors["rubber_foot"].contact_offset
     drop = q2[1] - r
     l3 = drop - 0.30 + np.linspace(1e-4, 0.12, 60)  # from just straight to clearly bent
     X = np.column_stack([np.full(60, 0.1), np.full(60, 0.15), l3, np.full(60, 0.15), np.full(60, q2[0])])
-    f = sts_braced_force(X, STRUCT, HUMAN, MOTION, phase).force
+    f = sts_braced_force(X, STRUCT, HUMAN, MOTION, phase, cap=np.inf).force
     assert f[0] > 1000.0 and np.all(np.diff(f) < 0)
     rng = np.random.default_rng(0)
     others = sts_braced_force(rng.uniform([0.1] * 4 + [-0.5], [0.6] * 4 + [0.5], (300, 5)), STRUCT, HUMAN,
