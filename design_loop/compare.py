@@ -2,6 +2,13 @@
 
     python -m design_loop.compare --config configs/design/huo2025_table1.yaml
     python -m design_loop.compare --config liu2024_tables --seeds 3 --iterations 50 --out runs/liu_quick
+    python -m design_loop.compare --config huo2025_table1 --budget iterations     # the papers' per-iteration budget
+
+Budgets (``budget`` in the config or ``--budget``): ``evaluations`` (default) gives every algorithm exactly
+``pop x iterations`` evaluations (``design_loop.optimizers.budget.EvaluationBudget``: Harris Hawks' dives, SCA-HHO's
+sine-cosine rounds and niapy's firefly use more than ``pop`` evaluations per iteration, so equal iterations are not
+equal cost); ``iterations`` runs ``iterations`` iterations of each algorithm, as the papers do. Tables report
+evaluations beside iterations either way.
 
 Every (variant, algorithm, seed) run is stored in ``OUT/study.sqlite``; rerunning the same command
 resumes a killed study and reuses finished runs. Writes ``OUT/results.json``, ``OUT/results.md`` and
@@ -44,6 +51,7 @@ class CompareConfig:
     workers: int = 2
     table: str = "huo"
     out: str = ""
+    budget: str = "evaluations"
 
     def __post_init__(self) -> None:
         from design_loop.optimizers import OPTIMIZERS
@@ -64,6 +72,14 @@ class CompareConfig:
                 raise ConfigError(f"{k} must be >= 1, got {v}")
         if self.table not in ("huo", "liu"):
             raise ConfigError(f"table must be 'huo' or 'liu', got {self.table!r}")
+        if self.budget not in ("evaluations", "iterations"):
+            raise ConfigError(f"budget must be 'evaluations' (pop x iterations for every algorithm) or 'iterations' "
+                              f"(the papers' convention), got {self.budget!r}")
+
+    @property
+    def max_evals(self) -> int | None:
+        """The evaluation budget of every run (None: ``iterations`` iterations each)."""
+        return self.pop * self.iterations if self.budget == "evaluations" else None
 
     @classmethod
     def load(cls, name_or_path) -> CompareConfig:
@@ -95,9 +111,11 @@ def _run_task(cfg_dict: dict, store_path: str, variant: str, algorithm: str, see
     key = (cfg.problem, variant)
     if key not in _CACHE:
         _CACHE[key] = _objective(cfg, variant)
+    params = dict(cfg.params.get(algorithm, {}))
+    if cfg.max_evals is not None:
+        params["max_evals"] = cfg.max_evals
     with StudyStore(store_path) as store:
-        s = run_stored(store, cfg.study, _CACHE[key], algorithm, seed, cfg.pop, cfg.iterations, variant,
-                       dict(cfg.params.get(algorithm, {})),
+        s = run_stored(store, cfg.study, _CACHE[key], algorithm, seed, cfg.pop, cfg.iterations, variant, params,
                        {"enforce_length": cfg.enforce_length, "problem_args": dict(cfg.problem_args)})
     return {"algorithm": s.algorithm, "variant": s.variant, "seed": s.seed, "history": s.history,
             "x_best": s.x_best.tolist(), "f_best": s.f_best, "n_evals": s.n_evals, "iterations": s.iterations,
@@ -153,14 +171,21 @@ def summarize(cfg: CompareConfig, results: list[dict]) -> list[dict]:
             best = runs[int(np.argmin(costs))]
             conv = [convergence_iteration(r["history"], cfg.threshold, cfg.conv_rel_tol) for r in runs]
             conv_ok = [c for c in conv if c is not None]
+            # evaluations at convergence: the run's mean evaluations per iteration times the iteration
+            conv_ev = [c * r["n_evals"] / max(r["iterations"], 1) for c, r in zip(conv, runs) if c is not None]
             rec = {
                 "algorithm": alg, "source": SOURCES.get(alg, alg), "variant": variant or None, "n_seeds": len(runs),
                 "best_cost_mean": float(costs.mean()), "best_cost_std": float(costs.std()),
                 "best_solution": best["x_best"], "conv_iter": float(np.mean(conv_ok)) if conv_ok else None,
                 "conv_iter_std": float(np.std(conv_ok)) if conv_ok else None,
                 "conv_reached": f"{len(conv_ok)}/{len(runs)}",
+                "conv_evals": float(np.mean(conv_ev)) if conv_ev else None,
                 "time_per_iter_s": float(np.mean([r["time_per_iter_s"] for r in runs])),
                 "n_evals_mean": float(np.mean([r["n_evals"] for r in runs])),
+                "n_evals_min": int(min(r["n_evals"] for r in runs)),
+                "n_evals_max": int(max(r["n_evals"] for r in runs)),
+                "iterations_mean": float(np.mean([r["iterations"] for r in runs])),
+                "budget": cfg.budget,
                 **best["extra"],
             }
             if cfg.table == "liu":
@@ -174,28 +199,34 @@ def markdown_table(cfg: CompareConfig, records: list[dict]) -> str:
     if cfg.table == "huo":
         thr = f"cost <= {cfg.threshold}" if cfg.threshold is not None else f"within {cfg.conv_rel_tol:.0%} of final"
         lines += [f"### {cfg.study}: Huo Table I format (MaxDT = {cfg.iterations}, Pop = {cfg.pop}, "
-                  f"{records[0]['n_seeds'] if records else 0} seeds; conv. iter = first iteration with {thr})", "",
-                  "| Algorithm | MaxDT | Pop | Best Cost | Best Solution | Total Length | Conv Iter "
-                  "| Time Cost (per iter) |",
-                  "|---|---|---|---|---|---|---|---|"]
+                  f"{records[0]['n_seeds'] if records else 0} seeds; {_budget_text(cfg)}; conv. iter = first "
+                  f"iteration with {thr})", "",
+                  "| Algorithm | MaxDT | Pop | Evaluations | Iterations run | Best Cost | Best Solution | Total Length "
+                  "| Conv Iter | Conv Evals | Time Cost (per iter) |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in records:
             conv = "—" if r["conv_iter"] is None else f"{r['conv_iter']:.0f} ± {r['conv_iter_std']:.0f}"
+            conv_e = "—" if r.get("conv_evals") is None else f"{r['conv_evals']:,.0f}"
             sol = "[" + ", ".join(f"{v:.3f}" for v in r["best_solution"]) + "]"
-            lines.append(f"| {r['algorithm']} ({r['source']}) | {cfg.iterations} | {cfg.pop} | "
-                         f"{r['best_cost_mean']:.4f} ± {r['best_cost_std']:.4f} | {sol} | "
-                         f"{r.get('total_length', float('nan')):.3f} m | {conv} | {r['time_per_iter_s']:.3f} s |")
+            lines.append(f"| {r['algorithm']} ({r['source']}) | {cfg.iterations} | {cfg.pop} | {_evals_text(r)} | "
+                         f"{r['iterations_mean']:.0f} | {r['best_cost_mean']:.4f} ± {r['best_cost_std']:.4f} | {sol} | "
+                         f"{r.get('total_length', float('nan')):.3f} m | {conv} | {conv_e} | "
+                         f"{r['time_per_iter_s']:.3f} s |")
         return "\n".join(lines) + "\n"
     for variant in list(cfg.variants) or [""]:
         rows = [r for r in records if r["variant"] == (variant or None)]
-        lines += [f"### {cfg.study}, weight ratio {variant}: Liu Tables 2-4 (optimal solution) and 5-7 (metrics)", "",
-                  "| Algorithm | H2 (mm) | L2 (mm) | L3 (mm) | Objective (best) | Objective mean ± std | S(A1) mm² | "
-                  "S(A2) mm² | S(A3) mm² | Workspace area mm² | (20) holds | Conv Iter |",
-                  "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        lines += [f"### {cfg.study}, weight ratio {variant}: Liu Tables 2-4 (optimal solution) and 5-7 (metrics); "
+                  f"{_budget_text(cfg)}", "",
+                  "| Algorithm | Evaluations | Iterations run | H2 (mm) | L2 (mm) | L3 (mm) | Objective (best) | "
+                  "Objective mean ± std | S(A1) mm² | S(A2) mm² | S(A3) mm² | Workspace area mm² | (20) holds | "
+                  "Conv Iter |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in rows:
             x = r["best_solution"]
             conv = "—" if r["conv_iter"] is None else f"{r['conv_iter']:.0f}"
             lines.append(
-                f"| {r['algorithm']} | {x[0]:.4f} | {x[1]:.4f} | {x[2]:.4f} | {r['objective_value']:.4e} | "
+                f"| {r['algorithm']} | {_evals_text(r)} | {r['iterations_mean']:.0f} | {x[0]:.4f} | {x[1]:.4f} | "
+                f"{x[2]:.4f} | {r['objective_value']:.4e} | "
                 f"{r['objective_value_mean']:.4e} ± {r['best_cost_std']:.2e} | {r['S_A1']:.4e} | {r['S_A2']:.4e} | "
                 f"{r['S_A3']:.4e} | {r['workspace_area']:.4e} | {'yes' if r['satisfies_length_constraint'] else 'no'} "
                 f"| {conv} |")
@@ -216,13 +247,15 @@ def convergence_plot(cfg: CompareConfig, results: list[dict], path: Path) -> Non
             hs = [r["history"] for r in results if r["algorithm"] == alg and r["variant"] == v]
             if not hs:
                 continue
+            runs = [r for r in results if r["algorithm"] == alg and r["variant"] == v]
             n = min(len(h) for h in hs)
             H = np.array([h[:n] for h in hs])
             mean = H.mean(axis=0) if cfg.table == "huo" else -H.mean(axis=0)
-            ax.plot(np.arange(1, n + 1), mean, label=alg, lw=2)
+            per_iter = np.mean([r["n_evals"] / max(r["iterations"], 1) for r in runs])
+            ax.plot(np.arange(1, n + 1) * per_iter, mean, label=alg, lw=2)
         if cfg.table == "huo" and cfg.threshold is not None:
             ax.axhline(cfg.threshold, c="k", ls=":", lw=1)
-        ax.set_xlabel("iteration")
+        ax.set_xlabel("evaluations (iterations x the run's evaluations per iteration)")
         ax.set_ylabel("best cost (Phi), mean over seeds" if cfg.table == "huo" else "objective Z, mean over seeds")
         ax.set_title(f"{cfg.study}" + (f", w1:w2 = {v}" if v else ""))
         ax.grid(alpha=0.3)
@@ -241,6 +274,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, help="parallel processes (default from the config)")
     ap.add_argument("--algorithms", nargs="+", help="run only these algorithms")
     ap.add_argument("--out", help="output folder (default runs/<study>)")
+    ap.add_argument("--budget", choices=("evaluations", "iterations"),
+                    help="equal evaluations (pop x iterations, default) or the papers' equal iterations")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
     try:
@@ -248,6 +283,8 @@ def main(argv: list[str] | None = None) -> int:
         over = {k: getattr(args, k) for k in ("seeds", "iterations", "pop", "workers") if getattr(args, k)}
         if args.algorithms:
             over["algorithms"] = tuple(args.algorithms)
+        if args.budget:
+            over["budget"] = args.budget
         cfg = from_mapping(CompareConfig, {**_as_dict(cfg), **over}, where="command line")
         out = Path(args.out or cfg.out or f"runs/{cfg.study}")
         results = run_comparison(cfg, out, progress=not args.no_progress)
@@ -263,6 +300,17 @@ def main(argv: list[str] | None = None) -> int:
     print(f"wrote {out / 'results.json'}, {out / 'results.md'}, {out / 'convergence.png'} "
           f"(store {out / 'study.sqlite'})")
     return 0
+
+
+def _budget_text(cfg: CompareConfig) -> str:
+    if cfg.budget == "evaluations":
+        return f"equal budgets of {cfg.max_evals:,} evaluations (pop x MaxDT) per run"
+    return f"{cfg.iterations} iterations per run (the papers' convention; evaluations differ)"
+
+
+def _evals_text(r: dict) -> str:
+    lo, hi = r["n_evals_min"], r["n_evals_max"]
+    return f"{lo:,}" if lo == hi else f"{lo:,}–{hi:,}"
 
 
 def _as_dict(cfg: CompareConfig) -> dict:

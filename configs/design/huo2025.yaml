@@ -1,5 +1,10 @@
-# Static design metrics of Huo et al. (2025), §II-B (eqs. 1-18). Values the paper leaves open are
-# ours; docs/paper_mapping.md gives the reasons.
+# Default reading of Huo et al. (2025) §II-B (eqs. 1-18): every value the paper leaves open is a named field;
+# docs/paper_mapping.md ("Readings") says why each is defensible on its own. Other readings in this folder
+# (huo2025_*.yaml) name this file with `base: huo2025` and override fields; `python -m design_loop.readings`
+# scores them all against everything the paper reports.
+name: default
+description: "literal eq. (4) D = F - PF with PF the ideal point and no scaling, kappa = 1 body weight; F_H = the
+  Fig. 21 support profile the SRL can hold along SitToStand-v0's motion (vertical push, peak torque, own weight)"
 human: healthy_male
 robot: srl_huo2025
 workspace:
@@ -7,32 +12,39 @@ workspace:
   seed: 0                   # one seed for every workspace (common random numbers across designs)
   floor: true               # remove samples with a joint or the end effector below the floor
   mvee_tol: 1.0e-7          # every point inside (1 + tol); volume within (1 + tol)^(d/2) of the minimum
+srl:
+  lower_ranges_deg: null    # lower mode uses the structure's joint ranges (the same joints as the upper mode)
 human_arm:
   side: right
   include_trunk: false      # W_h: arm joints only, trunk upright
+  ranges_deg: null          # the human model's anatomical (AAOS) ranges
 cane:                       # W_c: a plumb single-point cane in the right hand
   elbow_fit_deg: 20.0       # fitting posture: handle at the grip with 20 deg of elbow flexion
   shoulder_flex_deg: [-30.0, 45.0]
   elbow_flex_deg: [0.0, 60.0]
-sts:                        # triple-inverted-pendulum sit-to-stand (Huo §II-B-2, §IV-C-4 stages)
-  stages: [0.0, 0.3, 0.45, 1.0]          # sitting, trunk lean (seat support), rise, stance
-  shank_deg: [0.0, 0.0, 15.0, 0.0]
-  knee_deg: [90.0, 90.0, 85.0, 0.0]
-  trunk_lean_deg: [0.0, 40.0, 45.0, 0.0]
-  seat_off: 0.3
-  torque: rated             # rated | peak motor torque limits the support
-  force_cap_bw: 1.0         # F_H is capped at this many body weights (a singular leg bears any load)
-  force_floor: 1.0          # N: F_H below this (contact unreachable) counts as this in f5
-  kappa_bw: 1.0             # kappa of eq. (16) in body weights: f5 = 1 means full body-weight support
+sts:                        # F_H of eq. (16) (srl_gym.statics.sts.STSForceModel)
+  motion: sit_to_stand      # the keyframes of SitToStand-v0 (configs/envs/sit_to_stand.yaml), as the controller
+  postures: motion          # 9 postures from seat-off to standing, the foot fixed where it was placed
+  n_postures: 9
+  aggregate: profile        # F_H = the largest peak P of the Fig. 21 profile P w(s) held at every posture
+  rule: vertical            # a vertical push (the normal force F_N of Fig. 21); shared with STSSupportAgent
+  torque: peak              # Table II peak torque: STS support lasts ~2 s
+  own_weight: true          # the SRL's gravity torques in the budget, F_H net of its weight
+  contact_origin: ankle     # c = forward offset of the foot from the human's feet (the sole point under the ankle)
+  force_cap_bw: 1.0         # F_H is capped at this many body weights (a singular, straight leg bears any load)
+  force_floor: 1.0          # N: F_H below this (no support) counts as this in f5
+  kappa_bw: 1.0             # kappa of eq. (16): f5 = 1 means full body-weight support
+  kappa_n: null
 mass:
   leg_length: 0.9           # L0 of eq. (17), Huo §III
   inertia_end_effector: rubber_foot   # m5 of eq. (18): the lower-limb effector (Huo Fig. 2b)
+  inertia_radius: sum       # eq. (18): r_i = l_1 + ... + l_i (the distance the text describes)
+  rho: null                 # eq. (17): the tube's linear density 0.208 kg/m (Table II), so f6 is a mass [kg]
 phi:                        # eqs. (1)-(4): d_i = (f_i - ideal_i) / scale_i, Phi = (sum d_i^p)^(1/p) / divisor
   p: 2.0
   divisor: 11.0             # |A| of eq. (1), read as the number of distances in D(x)
-  # PF of eq. (4): each objective's ideal value - identical ellipsoids (f1-f3 = 0), an unboundedly large
-  # SRL ellipsoid (f4 -> 0), full body-weight support (f5 = 1), total length = L0 (f6 = 0), no inertia.
-  ideal: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0]
-  # scale_i = median |f_i - PF_i| over 256 uniform random designs (seed 0), from
-  # `python -m design_loop.metrics --calibrate`; rerun it after changing the human, robot or workspaces.
-  scale: [0.6079, 0.1083, 4.333, 0.1556, 0.4554, 0.0167, 1.879, 0.1084, 76.06, 0.1038, 1.205]
+  # PF of eq. (4) = the ideal point: identical ellipsoids (f1-f3 = 0), an unboundedly large SRL ellipsoid
+  # (f4 -> 0), unbounded support (f5 -> 0), total length = L0 (f6 = 0), no inertia (f7 = 0)
+  ideal: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+  scale: null               # D = F - PF as printed (no per-objective normalisation)
+  smad: cosine_distance     # eq. (13) read as the cosine distance 1 - |cos angle|

@@ -9,6 +9,7 @@ import numpy as np
 
 from design_loop.optimizers.adapters import NiapyFirefly, PymooNSGA2, PymooPSO
 from design_loop.optimizers.base import Optimizer, OptimResult
+from design_loop.optimizers.budget import EvaluationBudget
 from design_loop.optimizers.mscfa import MSCFA
 from design_loop.optimizers.random_search import RandomSearch
 from design_loop.optimizers.scahho import HHO, SCAHHO
@@ -28,13 +29,15 @@ SOURCES = {
 
 
 def make_optimizer(name: str, n_var: int, xl, xu, pop_size: int, rng: np.random.Generator, max_iter: int = 300,
-                   **params) -> Optimizer:
-    """Build optimiser ``name`` (see :data:`OPTIMIZERS`) with extra keyword parameters."""
+                   max_evals: int | None = None, **params) -> Optimizer:
+    """Build optimiser ``name`` (see :data:`OPTIMIZERS`) with extra keyword parameters; with ``max_evals`` it stops
+    after exactly that many evaluations (:class:`~design_loop.optimizers.budget.EvaluationBudget`)."""
     if name not in OPTIMIZERS:
         hint = difflib.get_close_matches(name, list(OPTIMIZERS), n=1)
         extra = f"; did you mean {hint[0]!r}?" if hint else ""
         raise ValueError(f"unknown optimiser {name!r}{extra} (available: {', '.join(OPTIMIZERS)})")
-    return OPTIMIZERS[name](n_var, xl, xu, pop_size=pop_size, rng=rng, max_iter=max_iter, **params)
+    opt = OPTIMIZERS[name](n_var, xl, xu, pop_size=pop_size, rng=rng, max_iter=max_iter, **params)
+    return opt if max_evals is None else EvaluationBudget(opt, max_evals)
 
 
-__all__ = ["OPTIMIZERS", "SOURCES", "Optimizer", "OptimResult", "make_optimizer"]
+__all__ = ["OPTIMIZERS", "SOURCES", "EvaluationBudget", "Optimizer", "OptimResult", "make_optimizer"]

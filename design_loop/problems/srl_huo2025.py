@@ -24,9 +24,17 @@ from srl_gym.ellipsoid import Ellipsoid, mvee, similarity_indices
 from srl_gym.errors import ConfigError
 from srl_gym.human import Human, make_human
 from srl_gym.human_motion import G, STSMotion, TriplePendulum, sts_motion
+from srl_gym.kinematics import forward_kinematics, human_arm_chain
 from srl_gym.robot import SRLStructure
 from srl_gym.statics.sts import STSForceModel, most_demanding_phase, sts_braced_force, with_lower_ranges
-from srl_gym.workspace import CaneModel, cane_workspace, human_hand_workspace, sagittal
+from srl_gym.workspace import (
+    CaneModel,
+    cane_workspace,
+    human_hand_workspace,
+    sagittal,
+    sample_stream,
+    uniform_joint_samples,
+)
 
 #: The 11 objectives of Huo eq. (4), named as in Fig. 7.
 OBJECTIVE_NAMES = ("CD_U", "SMAD_U", "Obl_U", "Vol_U", "CD_L", "SMAD_L", "Obl_L", "Vol_L", "F_STS", "RM", "MI")
@@ -73,8 +81,12 @@ class SRLModesConfig:
 
 @dataclass(frozen=True)
 class HumanArmConfig:
+    """W_h (eq. 8): the arm's joints over their ranges; ``ranges_deg`` overrides joint ranges by name (e.g. the
+    functional ranges of daily activities instead of the anatomical limits); None keeps the human model's."""
+
     side: Literal["right", "left"] = "right"
     include_trunk: bool = False
+    ranges_deg: MappingProxyType[str, tuple[float, float]] | None = None
 
 
 @dataclass(frozen=True)
@@ -146,11 +158,18 @@ class STSConfig:
 
 @dataclass(frozen=True)
 class MassConfig:
-    """``inertia_radius`` (eq. 18): ``sum`` reads r_i = l_1 + ... + l_i, ``printed`` r_i = (l_1 + ... + l_i)^2."""
+    """``inertia_radius`` (eq. 18): ``sum`` reads r_i = l_1 + ... + l_i, ``printed`` r_i = (l_1 + ... + l_i)^2.
+    ``rho`` (eq. 17): the number multiplying the lengths [m]; None = the tube's linear density (kg/m, Table II
+    20.8 g per 0.1 m), 1.65 = the "material density" of Table II in g/cm^3 as printed."""
 
     leg_length: float = 0.9
     inertia_end_effector: str = "rubber_foot"
     inertia_radius: Literal["sum", "printed"] = "sum"
+    rho: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.rho is not None and not self.rho > 0:
+            raise ConfigError(f"mass.rho = {self.rho} must be positive (or null for the tube's linear density)")
 
 
 @dataclass(frozen=True)
@@ -224,6 +243,25 @@ def _merge(a: dict, b: dict) -> dict:
     return out
 
 
+def _hand_workspace(human: Human, arm: HumanArmConfig, n: int, seed: int) -> np.ndarray:
+    """W_h (eq. 8) with the reading's joint ranges (``human_arm.ranges_deg`` overrides by joint name)."""
+    if arm.ranges_deg is None:
+        return human_hand_workspace(human, n, seed, arm.side, arm.include_trunk)
+    chain = human_arm_chain(human, arm.side, arm.include_trunk)
+    lo, hi = chain.lower.copy(), chain.upper.copy()
+    for name, (a, b) in arm.ranges_deg.items():
+        if name not in chain.names:
+            raise ConfigError(f"human_arm.ranges_deg: {name!r} is not a joint of the W_h chain "
+                              f"({', '.join(chain.names)})")
+        if not a < b:
+            raise ConfigError(f"human_arm.ranges_deg.{name}: [{a}, {b}] must be increasing")
+        i = chain.names.index(name)
+        lo[i], hi[i] = np.deg2rad(a), np.deg2rad(b)
+    chain = replace(chain, lower=lo, upper=hi)
+    theta = uniform_joint_samples(chain.lower, chain.upper, n, sample_stream(seed, "human_hand"))
+    return forward_kinematics(chain, theta)[0]
+
+
 # ----------------------------------------------------------------------------------------- results
 @dataclass(frozen=True)
 class Evaluation:
@@ -265,8 +303,7 @@ class SRLDesignProblem:
         self.chunk = int(chunk)
         ws = cfg.workspace
         self.lower_ranges = cfg.srl.lower_ranges(self.structure)
-        self.hand_points = human_hand_workspace(self.human, ws.n_samples, ws.seed, cfg.human_arm.side,
-                                                cfg.human_arm.include_trunk)
+        self.hand_points = _hand_workspace(self.human, cfg.human_arm, ws.n_samples, ws.seed)
         self.cane_points = cane_workspace(self.human, cfg.cane.model(), ws.n_samples, ws.seed, cfg.human_arm.side,
                                           ws.floor)
         self.ref_upper = mvee(self.hand_points, tol=ws.mvee_tol)
@@ -338,7 +375,7 @@ class SRLDesignProblem:
 
     def f6(self, X: np.ndarray) -> np.ndarray:
         """f6 = |sum rho l_i - rho L0| (Huo eq. 17), rho = the tube's linear density [kg]."""
-        rho = self.structure.link_tube.linear_density
+        rho = self.config.mass.rho or self.structure.link_tube.linear_density
         return np.abs(rho * X[:, :4].sum(axis=1) - rho * self.config.mass.leg_length)
 
     def f7(self, X: np.ndarray) -> np.ndarray:
