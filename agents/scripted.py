@@ -365,24 +365,28 @@ class WELiBotPDAgent(ScriptedPolicy):
 class STSSupportAgent(ScriptedPolicy):
     """Sit-to-stand support from statics (Huo §IV-C-3/4, Fig. 21; Parietti eq. 1): brace at the design's contact
     offset c (``contact="design"``) or at the c of largest static braced force F_H (``contact="statics"``), then
-    push the pelvis up with tau = J^T f, f = (0, -F) the force the SRL foot presses into the floor (J: the foot's
+    push the pelvis up with tau = J^T f, f = F u the force the SRL foot presses into the floor (J: the foot's
     Jacobian w.r.t. q2, q3 in the pelvis-fixed chain), F = ``support_bw`` body weights x a profile that rises to
     1 at seat-off and falls to 0 as the hip reaches its standing height, scaled down to the motors' peak
-    torques."""
+    torques. The direction u follows ``rule`` (`srl_gym.statics.sts.support_direction`; default: the rule of the
+    static F_H, a vertical push)."""
 
-    def __init__(self, env, support_bw: float = 0.5, contact: str = "statics"):
+    def __init__(self, env, support_bw: float = 0.5, contact: str = "statics", rule: str | None = None):
         super().__init__(env)
         if contact not in ("design", "statics"):
             raise ValueError(f"contact must be 'design' or 'statics', got {contact!r}")
-        self.support_bw, self.contact = float(support_bw), contact
+        from srl_gym.statics.sts import PUSH_RULES, STSForceModel
+
+        rule = STSForceModel().rule if rule is None else rule  # the push the statics (F_H) assume
+        if rule not in PUSH_RULES:
+            raise ValueError(f"rule must be one of {PUSH_RULES}, got {rule!r}")
+        self.support_bw, self.contact, self.rule = float(support_bw), contact, rule
         e = self.env
         pend = e.pend
         sh, kn, ln = (np.array(a[0]) for a in (e.motion.shank, e.motion.knee, e.motion.trunk_lean))
         self.hip_z0 = float(pend.joints(sh, kn, ln)["hip"][1])
         self.hip_z1 = float(pend.joints(np.array(0.0), np.array(0.0), np.array(0.0))["hip"][1])
         self._jac = np.zeros((3, e.model.nv))
-        phis = np.deg2rad(np.linspace(-60.0, 60.0, 25))
-        self._push_dirs = np.stack([np.sin(phis), -np.cos(phis)], axis=1)
 
     def contact_offset(self) -> float:
         e = self.env
@@ -419,13 +423,12 @@ class STSSupportAgent(ScriptedPolicy):
         mujoco.mj_jacSite(e.model, e.data, self._jac, None, e._foot)
         J = self._jac[[0, 2]][:, e._sv]  # (x, z) of the foot w.r.t. q2, q3
         peak = e._srl_peak
-        # direction of the foot's push: the one (within 60 deg of straight down) whose torque-limited force has
-        # the largest vertical component; J^T u per unit force for each candidate direction u
-        U = self._push_dirs  # unit forces of the foot on the floor, within 60 deg of straight down
-        f_max = np.min(peak / np.maximum(np.abs(U @ J), 1e-9), axis=1)  # torque-limited force per direction
-        best = int(np.argmax(f_max * -U[:, 1]))
-        F = min(self.support_bw * e.body_weight * self._profile(), float(f_max[best]))
-        a[1:3] = (J.T @ (F * U[best])) / peak
+        # the foot's push and its torque-limited force by the rule the statics use (srl_gym.statics.sts)
+        from srl_gym.statics.sts import support_direction
+
+        u, f_max = support_direction(J, peak, self.rule)
+        F = min(self.support_bw * e.body_weight * self._profile(), float(f_max))
+        a[1:3] = (J.T @ (F * u)) / peak
         return np.clip(a, -1.0, 1.0)
 
 

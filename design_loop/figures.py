@@ -26,7 +26,7 @@ from design_loop.metrics import parse_design  # noqa: E402
 from design_loop.problems.srl_huo2025 import OBJECTIVE_NAMES, SRLDesignProblem  # noqa: E402
 from srl_gym.ellipsoid import Ellipsoid  # noqa: E402
 from srl_gym.errors import SRLGymError  # noqa: E402
-from srl_gym.workspace import sagittal, srl_workspace  # noqa: E402
+from srl_gym.workspace import sagittal  # noqa: E402
 
 
 def ellipse_outline(e: Ellipsoid, dims: tuple[int, ...], n: int = 200) -> np.ndarray:
@@ -46,16 +46,15 @@ def _thin(points: np.ndarray, n: int = 2500) -> np.ndarray:
 def plot_workspace(problem: SRLDesignProblem, designs, out: Path) -> None:
     X = np.stack([d.to_vector() for d in designs])
     ev = problem.evaluate(X)
-    ws = problem.config.workspace
-    up = srl_workspace(X, problem.structure, problem.human, "upper", ws.n_samples, ws.seed, ws.floor)
-    lo = srl_workspace(X, problem.structure, problem.human, "lower", ws.n_samples, ws.seed, ws.floor)
+    up_pts, up_ok = problem.workspace(X, "upper")
+    lo_pts, lo_ok = problem.workspace(X, "lower")
     fig = plt.figure(figsize=(15, 5.2 * len(designs)), layout="constrained")
     subfigs = np.atleast_1d(fig.subfigures(len(designs), 1))
     axes = np.stack([sf.subplots(1, 3) for sf in subfigs])
     hand = _thin(problem.hand_points)
     cane = _thin(sagittal(problem.cane_points))
     for r, design in enumerate(designs):
-        pts = _thin(up.design_points(r))
+        pts = _thin(up_pts[r][up_ok[r]])
         title = f"l = {np.round(design.link_lengths, 2).tolist()}, c = {design.c:.2f} m, Phi = {ev.phi[r]:.3f}"
         views = (((1, 2), ("y [m]", "z [m]")), ((0, 1), ("x [m]", "y [m]")))
         for c, (dims, lab) in enumerate(views):
@@ -73,8 +72,8 @@ def plot_workspace(problem: SRLDesignProblem, designs, out: Path) -> None:
             if r == 0 and c == 0:
                 ax.legend(loc="lower left", markerscale=8, fontsize=8)
         ax = axes[r, 2]
-        every = sagittal(lo.points[r])
-        ok = lo.reachable[r]
+        every = sagittal(lo_pts[r])
+        ok = lo_ok[r]
         ax.scatter(*_thin(every[~ok]).T, s=1, c="0.75", label="SRL lower: unreachable (floor)")
         ax.scatter(*_thin(every[ok]).T, s=1, c="tab:blue", alpha=0.3, label="SRL lower-limb reduced W")
         ax.scatter(*cane.T, s=1, c="tab:red", alpha=0.3, label="cane tip W_c")
@@ -96,8 +95,7 @@ def plot_workspace(problem: SRLDesignProblem, designs, out: Path) -> None:
 def plot_indicators(problem: SRLDesignProblem, designs, out: Path) -> None:
     X = np.stack([d.to_vector() for d in designs])
     ev = problem.evaluate(X)
-    ph = problem.config.phi
-    D = (ev.F - np.asarray(ph.ideal)) / np.asarray(ph.scale)
+    D = problem.distances(ev.F)
     fig, ax = plt.subplots(figsize=(12, 4.5))
     width = 0.8 / len(designs)
     x = np.arange(len(OBJECTIVE_NAMES))
@@ -106,7 +104,7 @@ def plot_indicators(problem: SRLDesignProblem, designs, out: Path) -> None:
                label=f"{np.round(d.to_vector(), 2).tolist()}  Phi = {ev.phi[i]:.3f}")
     ax.set_xticks(x, OBJECTIVE_NAMES)
     ax.set_ylabel("d_i = (f_i - PF_i) / scale_i")
-    ax.set_title("Huo et al. 2025 indicators (eq. 4), normalised as in configs/design/huo2025.yaml")
+    ax.set_title(f"Huo et al. 2025 indicators (eq. 4), reading {problem.config.name!r}")
     ax.legend(fontsize=8)
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()

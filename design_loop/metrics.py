@@ -3,7 +3,8 @@ for one design.
 
     python -m design_loop.metrics --design 0.10,0.40,0.29,0.21,0.19
     python -m design_loop.metrics --design huo2025_baseline --json
-    python -m design_loop.metrics --calibrate 256      # the per-objective scales of configs/design/huo2025.yaml
+    python -m design_loop.metrics --design huo2025_optimal --config huo2025_issue3   # another reading
+    python -m design_loop.metrics --calibrate 256      # per-objective median scales (the issue-3 reading's)
 """
 
 from __future__ import annotations
@@ -11,8 +12,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-
-import numpy as np
 
 from design_loop.problems.srl_huo2025 import OBJECTIVE_EQUATIONS, OBJECTIVE_NAMES, SRLDesignProblem
 from srl_gym.design import PRESETS, SRLDesign
@@ -34,9 +33,9 @@ def parse_design(text: str) -> SRLDesign:
 def design_report(problem: SRLDesignProblem, design: SRLDesign) -> dict:
     """All numbers of one design as a JSON-ready dict."""
     ev = problem.evaluate(design.to_vector()[None])
-    ph = problem.config.phi
-    d = (ev.F[0] - np.asarray(ph.ideal)) / np.asarray(ph.scale)
+    d = problem.distances(ev.F[:1])[0]
     return {
+        "reading": problem.config.name,
         "design": design.as_dict(),
         "phi": float(ev.phi[0]),
         "objectives": dict(zip(OBJECTIVE_NAMES, ev.F[0].tolist())),
@@ -60,7 +59,7 @@ def _print_report(rep: dict) -> None:
     d = rep["design"]
     con.print(f"[bold]design[/] l = [{d['l1']:.3f}, {d['l2']:.3f}, {d['l3']:.3f}, {d['l4']:.3f}] m, c = {d['c']:.3f} m")
     t = Table(title="Huo et al. 2025 sub-objectives (eq. 4)")
-    for col in ("objective", "equation", "value", "d_i = (f - PF)/scale"):
+    for col in ("objective", "equation", "value", "d_i (reading's normalisation)"):
         t.add_column(col, justify="right" if col != "objective" else "left")
     for name, eq in zip(OBJECTIVE_NAMES, OBJECTIVE_EQUATIONS):
         t.add_row(name, eq, f"{rep['objectives'][name]:.4g}", f"{rep['distances'][name]:.3f}")

@@ -137,3 +137,66 @@ def test_statics_cli_json(capsys):
     for k in ("human_only", "exoskeleton", "srl"):
         assert len(out[k]["tau_h"]) == 3 and "tau_h_sq_norm" in out[k] and "paper_tau_h_sq_norm" in out[k]
     assert len(out["srl"]["tau_r"]) == 3 and len(out["srl"]["contact"]) == 2
+
+
+# ------------------------------------------------------------------------ F_H readings (issue 16)
+from srl_gym.human_motion import sts_motion  # noqa: E402
+from srl_gym.statics.sts import STSForceModel, sts_phases, support_direction  # noqa: E402
+
+OPT = np.array([[0.1, 0.4, 0.29, 0.21, 0.19]])
+
+
+def test_support_direction_vertical_by_hand():
+    """tau = bias + F J^T u, |tau| <= limits; vertical u = (0, -1): J^T u = -(J_z row)."""
+    J = np.array([[0.3, 0.1], [-0.2, -0.05]])  # d(x, z)/d(q2, q3)
+    lim = np.array([108.0, 24.8])
+    u, F = support_direction(J, lim, "vertical")
+    np.testing.assert_allclose(u, [0.0, -1.0])
+    assert F == pytest.approx(min(108.0 / 0.2, 24.8 / 0.05))
+    # gravity torques that help the push (same sign as J^T u) widen the budget, opposite ones narrow it
+    u, Fb = support_direction(J, lim, "vertical", bias=np.array([0.0, -2.0]))
+    assert Fb == pytest.approx(min(108.0 / 0.2, (24.8 + 2.0) / 0.05))
+    _, Fc = support_direction(J, lim, "vertical", bias=np.array([0.0, 2.0]))
+    assert Fc == pytest.approx(min(108.0 / 0.2, (24.8 - 2.0) / 0.05))
+    _, Fz = support_direction(J, lim, "vertical", bias=np.array([0.0, 30.0]))  # cannot even hold itself
+    assert Fz == 0.0
+    with pytest.raises(ValueError, match="push rule"):
+        support_direction(J, lim, "sideways")
+
+
+def test_max_vertical_rule_tilts_for_more_vertical_force():
+    J = np.array([[0.3, 0.1], [-0.2, -0.05]])
+    lim = np.array([108.0, 24.8])
+    _, Fv = support_direction(J, lim, "vertical")
+    u, F = support_direction(J, lim, "max_vertical", cone_deg=60.0)
+    assert F * -u[1] >= Fv - 1e-9  # the vertical direction is one of the candidates
+    assert abs(np.degrees(np.arctan2(u[0], -u[1]))) <= 60.0 + 1e-9
+    # batched: (D, 2, 2) Jacobians give (D, 2) directions
+    u2, F2 = support_direction(np.stack([J, 2 * J]), lim, "max_vertical")
+    assert u2.shape == (2, 2) and F2[1] == pytest.approx(F2[0] / 2)
+
+
+def test_profile_aggregate_is_the_binding_posture():
+    """F_H (postures="motion", aggregate="profile") = min over postures of F(s) / w(s), Fig. 21's w(s) = 1 at
+    seat-off falling linearly with the hip's rise to 0 standing; the SRL weight is subtracted (net support)."""
+    motion = sts_motion()
+    m = STSForceModel()
+    s, w = sts_phases(PEND, motion, m)
+    assert s[0] == pytest.approx(motion.seat_off) and s[-1] == 1.0
+    assert w[0] == 1.0 and w[-1] == 0.0 and np.all(np.diff(w) <= 1e-12)
+    bf = sts_braced_force(OPT, STRUCT, HUMAN, motion, model=m)
+    use = w > 1e-9
+    assert bf.force[0] == pytest.approx(np.min(bf.per_posture[0] / w[use]))
+    # net of the SRL's weight: the ground force is larger by M g at the binding posture
+    no_w = sts_braced_force(OPT, STRUCT, HUMAN, motion, model=STSForceModel(own_weight=False))
+    assert no_w.force[0] != bf.force[0]
+    # a foot that cannot stay on the plate when the human stands (leg too short) gives no support at all
+    short = sts_braced_force(np.array([[0.1, 0.2, 0.15, 0.15, 0.19]]), STRUCT, HUMAN, motion, model=m)
+    assert short.force[0] == 0.0
+
+
+def test_force_model_validation():
+    with pytest.raises(ValueError, match="sts.torque"):
+        STSForceModel(torque="max")
+    with pytest.raises(ValueError, match="n_postures"):
+        STSForceModel(n_postures=1)

@@ -22,10 +22,18 @@ sts:                        # triple-inverted-pendulum sit-to-stand (Huo §II-B-
   knee_deg: [90.0, 90.0, 85.0, 0.0]
   trunk_lean_deg: [0.0, 40.0, 45.0, 0.0]
   seat_off: 0.3
+  motion: config            # the keyframes above
+  postures: seat_off        # one posture: the most demanding one after seat-off
+  rule: vertical
   torque: rated             # rated | peak motor torque limits the support
+  own_weight: false
+  contact_origin: ankle
   force_cap_bw: 1.0         # F_H is capped at this many body weights (a singular leg bears any load)
   force_floor: 1.0          # N: F_H below this (contact unreachable) counts as this in f5
   kappa_bw: 1.0             # kappa of eq. (16) in body weights: f5 = 1 means full body-weight support
+  kappa_n: null
+srl:
+  lower_ranges_deg: null
 mass:
   leg_length: 0.9           # L0 of eq. (17), Huo §III
   inertia_end_effector: rubber_foot   # m5 of eq. (18): the lower-limb effector (Huo Fig. 2b)

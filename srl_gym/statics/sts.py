@@ -89,7 +89,8 @@ def max_vertical_support(
 # ------------------------------------------------------------------------------------------ the model
 @dataclass(frozen=True)
 class STSForceModel:
-    """The readings of Huo's F_H (eq. 16, §II-B-2): which postures, which force, which torques, which c.
+    """The readings of Huo's F_H (eq. 16, §II-B-2): which postures, which force, which torques, which c. The
+    defaults are the default reading's (``configs/design/huo2025.yaml``), which the scripted STS controller uses too.
 
     - ``postures``: ``"seat_off"`` = the single most demanding posture after seat-off (largest static knee
       torque); ``"motion"`` = ``n_postures`` postures from seat-off to standing, the foot staying where it was
@@ -106,12 +107,12 @@ class STSForceModel:
     - ``cap``: F_H at most this many body weights (a straight, singular leg bears any load).
     """
 
-    postures: Literal["seat_off", "motion"] = "seat_off"
+    postures: Literal["seat_off", "motion"] = "motion"
     n_postures: int = 9
     aggregate: Literal["profile", "min", "mean"] = "profile"
     rule: PushRule = "vertical"
-    torque: Literal["rated", "peak"] = "rated"
-    own_weight: bool = False
+    torque: Literal["rated", "peak"] = "peak"
+    own_weight: bool = True
     contact_origin: Literal["ankle", "toes", "pivot"] = "ankle"
     cap_bw: float = 1.0
     cone_deg: float = 60.0
