@@ -92,3 +92,64 @@ def test_scahho_pieces():
     assert np.median(np.abs(lf)) < 0.02 and np.abs(lf).max() > 0.1  # heavy-tailed small steps
     Xs = sine_cosine(np.zeros((5, 2)), np.ones(2), t=300, T=300, rng=rng)
     np.testing.assert_allclose(Xs, 0.0)  # r1 = a - t a / T = 0 at the end
+
+
+# ----------------------------------------------------------------------------- equal evaluation budgets
+from design_loop.optimizers import EvaluationBudget  # noqa: E402
+
+
+@pytest.mark.parametrize("name", list(OPTIMIZERS))
+def test_every_optimizer_stops_at_exactly_the_budget(name):
+    """SCA-HHO/HHO ask for more than pop points in some iterations and niapy's firefly evaluates point by point;
+    with a budget every algorithm gets exactly max_evals evaluations, and the best of the cut last round counts."""
+    obj = sphere(4)
+    kw = {"n_obj": 1} if name == "nsga2" else {}
+    opt = make_optimizer(name, obj.n_var, obj.xl, obj.xu, 10, np.random.default_rng(0), 30, max_evals=157, **kw)
+    assert isinstance(opt, EvaluationBudget)
+    seen = []
+    while not opt.done():
+        X = opt.ask()
+        c, F, _ = obj(X)
+        seen.append(c)
+        opt.tell(X, c, F)
+    opt.close()
+    allc = np.concatenate(seen)
+    res = opt.result()
+    assert res.n_evals == opt.n_evals == len(allc) == 157
+    assert res.f_best == allc.min()
+    assert res.history[-1] == res.f_best and np.all(np.diff(res.history) <= 0)
+    with pytest.raises(RuntimeError, match="budget of 157"):
+        opt.ask()
+
+
+def test_budget_cut_round_must_be_told_back():
+    opt = make_optimizer("random", 2, 0, 1, 10, np.random.default_rng(0), 5, max_evals=15)
+    X = opt.ask()
+    opt.tell(X, np.ones(10))
+    X = opt.ask()
+    assert len(X) == 5  # the cut round
+    with pytest.raises(ValueError, match="points returned by ask"):
+        opt.tell(X + 0.5, np.zeros(5))
+    opt.tell(X, np.zeros(5))
+    assert opt.done() and opt.result().f_best == 0.0 and opt.iteration == 2
+    with pytest.raises(ValueError, match="max_evals must be >= 1"):
+        make_optimizer("random", 2, 0, 1, 10, np.random.default_rng(0), 5, max_evals=0)
+
+
+def test_compare_equal_evaluations_liu(tmp_path):
+    """Liu Tables 2-7 at equal cost: every algorithm (SCA-HHO included) gets pop x iterations evaluations, and the
+    table reports evaluations beside iterations; the papers' per-iteration budget stays available."""
+    from design_loop.compare import CompareConfig, markdown_table, run_comparison, summarize
+
+    base = dict(study="liu_eq", problem="exo_liu2024", algorithms=("scahho", "pso", "aoa", "woa", "random"), pop=12,
+                iterations=6, seeds=2, workers=1, table="liu", variants={"5:5": (0.5, 0.5)})
+    cfg = CompareConfig(**base)
+    recs = summarize(cfg, run_comparison(cfg, tmp_path / "eq", progress=False))
+    assert {(r["n_evals_min"], r["n_evals_max"]) for r in recs} == {(72, 72)}
+    assert "equal budgets of 72 evaluations" in markdown_table(cfg, recs)
+    per_iter = CompareConfig(**base, budget="iterations")
+    recs2 = {r["algorithm"]: r for r in summarize(per_iter, run_comparison(per_iter, tmp_path / "it", progress=False))}
+    assert recs2["scahho"]["n_evals_max"] > 72 and recs2["pso"]["n_evals_max"] == 72
+    assert all(r["iterations_mean"] == 6 for r in recs2.values())
+    with pytest.raises(Exception, match="budget must be"):
+        CompareConfig(**base, budget="wallclock")
