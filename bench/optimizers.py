@@ -4,7 +4,8 @@ Run: ``.venv/bin/python bench/optimizers.py`` (or ``make bench``). Prints, measu
   - time per iteration (evaluation + optimiser) of MSCFA and NSGA-II, and their ratio;
   - optimiser overhead per iteration excluding evaluations (on a free objective, 300 iterations);
   - the projected wall time of the full default Table I study (81 x 300, 10 seeds, every algorithm
-    of configs/design/huo2025_table1.yaml) on 2 worker processes, from the measured iteration times.
+    of configs/design/huo2025_table1.yaml, equal budgets of 24,300 evaluations each) on 2 worker processes, from the
+    measured evaluation rate and optimiser overheads.
 """
 
 from __future__ import annotations
@@ -62,11 +63,11 @@ def main(argv: list[str] | None = None) -> int:
         per_eval[name] = n / (300 if name != "firefly" else 30)
         print(f"  {name:8s}: {overhead * 1e3:8.2f} ms per iteration ({per_eval[name]:.0f} evaluations)")
     t_eval = rows["mscfa"] / 81  # seconds per design of the batched Huo evaluation
-    total = sum(cfg.seeds * cfg.iterations * per_eval[a] * t_eval * (3.0 if a == "firefly" else 1.0)
-                for a in cfg.algorithms) / cfg.workers
-    mscfa_only = cfg.seeds * cfg.iterations * rows["mscfa"] / cfg.workers
-    print(f"projected full Table I study ({len(cfg.algorithms)} algorithms x {cfg.seeds} seeds x {cfg.iterations} "
-          f"iterations, Pop 81) on {cfg.workers} workers: {total / 3600:.1f} h; MSCFA alone: {mscfa_only / 60:.0f} min "
+    budget = cfg.pop * cfg.iterations  # equal evaluation budget per run (compare's default)
+    total = sum(cfg.seeds * budget * t_eval * (3.0 if a == "firefly" else 1.0) for a in cfg.algorithms) / cfg.workers
+    mscfa_only = cfg.seeds * budget * t_eval / cfg.workers
+    print(f"projected full Table I study ({len(cfg.algorithms)} algorithms x {cfg.seeds} seeds x {budget:,} "
+          f"evaluations) on {cfg.workers} workers: {total / 3600:.1f} h; MSCFA alone: {mscfa_only / 60:.0f} min "
           f"(firefly evaluates one design per call, counted at 3x the batched cost per design)")
     return 0
 

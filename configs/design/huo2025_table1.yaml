@@ -14,4 +14,6 @@ conv_rel_tol: 0.01
 params:
   pso: {v_max: 0.1}   # |v| <= 0.1 m per iteration: a fifth of the link range, as pymoo's default rate
 workers: 2
+budget: evaluations   # every algorithm gets pop x iterations = 24,300 evaluations; `--budget iterations` = the paper's
+# per-iteration convention. Reduced budget (~13 min on 2 cores): --algorithms mscfa nsga2 pso random --seeds 5 --iterations 100
 table: huo

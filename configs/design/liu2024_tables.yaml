@@ -18,4 +18,5 @@ params:
   aoa: {moa_min: 0.2, moa_max: 1.0, mu: 0.499, alpha: 5.0}      # Liu §4
   scahho: {a: 2.0, stagnation: 5}
 workers: 2
+budget: evaluations   # every algorithm gets NP x T = 30,000 evaluations; `--budget iterations` = the paper's convention
 table: liu
