@@ -252,8 +252,8 @@ def mvee_population(points: np.ndarray, valid: np.ndarray | None = None, tol: fl
     st = stats if stats is not None else MVEEStats()
     m = idx.shape[1]
     u = np.full((B, m), 1.0 / m)
-    final_u = np.empty(B, dtype=object)
-    final_pts = np.empty(B, dtype=object)
+    final_u: list = [None] * B
+    final_pts: list = [None] * B
     active = np.arange(B)
     for _ in range(max_rounds):
         st.rounds += 1
@@ -280,8 +280,8 @@ def mvee_population(points: np.ndarray, valid: np.ndarray | None = None, tol: fl
         g += const[:, None]
         viol = (g > n * (1.0 + eps)).any(axis=1)
         ok = ~viol
-        final_u[active[ok]] = list(u[ok])
-        final_pts[active[ok]] = list(Pc[ok])
+        for i in np.flatnonzero(ok):
+            final_u[active[i]], final_pts[active[i]] = u[i], Pc[i]
         if not viol.any():
             break
         # the sets still violated get their `add` most violated points (violators, or repeats of the worst)
