@@ -369,7 +369,7 @@ class STSSupportAgent(ScriptedPolicy):
     Jacobian w.r.t. q2, q3 in the pelvis-fixed chain), F = ``support_bw`` body weights x a profile that rises to
     1 at seat-off and falls to 0 as the hip reaches its standing height, scaled down to the motors' peak
     torques. The direction u follows ``rule`` (`srl_gym.statics.sts.support_direction`; default: the rule of the
-    static F_H, a vertical push)."""
+    static F_H, ``STSForceModel().rule``)."""
 
     def __init__(self, env, support_bw: float = 0.5, contact: str = "statics", rule: str | None = None):
         super().__init__(env)

@@ -27,7 +27,7 @@ sts:                        # F_H of eq. (16) (srl_gym.statics.sts.STSForceModel
   postures: motion          # 9 postures from seat-off to standing, the foot fixed where it was placed
   n_postures: 9
   aggregate: profile        # F_H = the largest peak P of the Fig. 21 profile P w(s) held at every posture
-  rule: vertical            # a vertical push (the normal force F_N of Fig. 21); shared with STSSupportAgent
+  rule: max_vertical        # the most vertical support a push within 60 deg of vertical gives; shared with STSSupportAgent
   torque: peak              # Table II peak torque: STS support lasts ~2 s
   own_weight: true          # the SRL's gravity torques in the budget, F_H net of its weight
   contact_origin: ankle     # c = forward offset of the foot from the human's feet (the sole point under the ankle)

@@ -35,10 +35,11 @@ def support_direction(J: np.ndarray, limits: np.ndarray, rule: PushRule = "verti
     torques dV/dq, 0 if None).
 
     ``J`` (..., 2, n): the foot's (x, z) Jacobian w.r.t. the free joints; ``limits`` (n,) [N m].
-    ``rule="vertical"``: u = (0, -1), a purely vertical push (the support Huo's F_H and Fig. 21's normal force
-    F_N describe). ``"max_vertical"``: among ``n_dirs`` directions within ``cone_deg`` of straight down, the one
-    whose torque-limited force has the largest vertical component F |u_z| (the SRL then also pushes the human
-    horizontally). Returns u (..., 2) and F (...) >= 0 (0 where even F = 0 violates a limit).
+    ``rule="vertical"``: u = (0, -1), a purely vertical push. ``"max_vertical"`` (the default reading's): among
+    ``n_dirs`` directions within ``cone_deg`` of straight down, the one whose torque-limited force has the largest
+    vertical component F |u_z| (the foot is fixed to a base plate, Huo §IV-E, so it can also push horizontally;
+    the support counted is the vertical component). Returns u (..., 2) and F (...) >= 0 (0 where even F = 0
+    violates a limit).
     """
     if rule not in PUSH_RULES:
         raise ValueError(f"push rule must be one of {PUSH_RULES}, got {rule!r}")
@@ -110,7 +111,7 @@ class STSForceModel:
     postures: Literal["seat_off", "motion"] = "motion"
     n_postures: int = 9
     aggregate: Literal["profile", "min", "mean"] = "profile"
-    rule: PushRule = "vertical"
+    rule: PushRule = "max_vertical"
     torque: Literal["rated", "peak"] = "peak"
     own_weight: bool = True
     contact_origin: Literal["ankle", "toes", "pivot"] = "ankle"

@@ -61,20 +61,17 @@ def test_literal_reading_ratio():
 
 
 def test_fig10_peaks():
-    """Huo Fig. 10: F_H peaks near l2 = 0.4, l3 = 0.3, l4 = 0.2 with the other links at the optimum. The fig10
-    reading (F_H at the standing end of STS) peaks there for all three; the default reading (the Fig. 21 profile
-    along the motion) at l3 and l4, where the leg just reaches the plate when the human stands."""
-    sw = readings.fig10_sweeps(SRLDesignProblem("huo2025_fig10"), OPT, n=51)
-    for k, v in (("l2", 0.40), ("l3", 0.30), ("l4", 0.20)):
-        lo, hi = sw[k]["peak_band"]
-        assert lo - 0.011 <= v <= hi + 0.011 and hi - lo <= 0.06, (k, lo, hi)
-    assert sw["l1"]["peak_band"][0] == pytest.approx(0.10)  # l1 best at its lower bound
-    sd = readings.fig10_sweeps(SRLDesignProblem(), OPT, n=51)
-    for k, v in (("l3", 0.30), ("l4", 0.20)):
-        lo, hi = sd[k]["peak_band"]
-        assert abs(lo - v) <= 0.021 and hi - lo <= 0.03, (k, lo, hi)
-    assert sd["l1"]["argmax"] == pytest.approx(0.10)
-    assert min(sd["l2"]["values"][i] for i, f in enumerate(sd["l2"]["force"]) if f > 0) == pytest.approx(0.39, abs=0.02)
+    """Huo Fig. 10: F_H peaks near l2 = 0.4, l3 = 0.3, l4 = 0.2 with the other links at the optimum (and l1 is best
+    at its lower bound). The default reading (the Fig. 21 profile along the motion) peaks there, where the leg just
+    reaches the plate when the human stands; so does the fig10 reading (F_H at the standing end of STS only)."""
+    for name in ("huo2025", "huo2025_fig10"):
+        sw = readings.fig10_sweeps(SRLDesignProblem(name), OPT, n=51)
+        for k, v in (("l2", 0.40), ("l3", 0.29), ("l4", 0.21)):
+            lo, hi = sw[k]["peak_band"]
+            assert lo - 0.011 <= v <= hi + 0.011 and hi - lo <= 0.03, (name, k, lo, hi)
+        assert sw["l1"]["peak_band"][0] == pytest.approx(0.10), name
+        f2 = np.array(sw["l2"]["force"])
+        assert f2[np.array(sw["l2"]["values"]) > 0.5].max() < 0.9 * f2.max(), name  # a peak, not a plateau
 
 
 def test_controller_and_statics_share_the_force_model(problem):
