@@ -4,7 +4,8 @@
 # scores them all against everything the paper reports.
 name: default
 description: "literal eq. (4) D = F - PF with PF the ideal point and no scaling, kappa = 1 body weight; F_H = the
-  Fig. 21 support profile the SRL can hold along SitToStand-v0's motion (vertical push, peak torque, own weight)"
+  Fig. 21 support profile the SRL can hold along SitToStand-v0's motion (most vertical push in a 60 deg cone, peak
+  torque, own weight)"
 human: healthy_male
 robot: srl_huo2025
 workspace:
