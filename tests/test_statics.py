@@ -4,7 +4,7 @@ import pytest
 from srl_gym.human import make_human
 from srl_gym.human_motion import G, STSMotion, TriplePendulum
 from srl_gym.robot import SRLStructure
-from srl_gym.statics.sts import max_vertical_support, most_demanding_phase, sts_braced_force
+from srl_gym.statics.sts import STSForceModel, max_vertical_support, most_demanding_phase, sts_braced_force
 
 HUMAN = make_human()
 STRUCT = SRLStructure.load()
@@ -41,19 +41,21 @@ def test_pendulum_masses_and_standing_torques():
 
 def test_vertical_leg_under_the_waist_gives_the_largest_support():
     """Contact straight below the SRL hip q2: the leg that is (almost) straight and vertical bears the
-    most (Parietti's near-singular bracing); bending it or bracing anywhere else gives less."""
+    most (Parietti's near-singular bracing); bending it or bracing anywhere else gives less. Under the vertical push:
+    the default reading's tilted push (max_vertical) lets a bent leg push harder along its own axis."""
     phase = most_demanding_phase(PEND, MOTION)
-    probe = sts_braced_force(np.array([[0.1, 0.15, 0.15, 0.15, -0.45]]), STRUCT, HUMAN, MOTION, phase)
+    vertical = STSForceModel(rule="vertical")
+    probe = sts_braced_force(np.array([[0.1, 0.15, 0.15, 0.15, -0.45]]), STRUCT, HUMAN, MOTION, phase, cap=np.inf)
     q2 = probe.joints_xz[0, 0]
     r = STRUCT.end_effectors["rubber_foot"].contact_offset
     drop = q2[1] - r
     l3 = drop - 0.30 + np.linspace(1e-4, 0.12, 60)  # from just straight to clearly bent
     X = np.column_stack([np.full(60, 0.1), np.full(60, 0.15), l3, np.full(60, 0.15), np.full(60, q2[0])])
-    f = sts_braced_force(X, STRUCT, HUMAN, MOTION, phase).force
+    f = sts_braced_force(X, STRUCT, HUMAN, MOTION, phase, cap=np.inf, model=vertical).force
     assert f[0] > 1000.0 and np.all(np.diff(f) < 0)
     rng = np.random.default_rng(0)
     others = sts_braced_force(rng.uniform([0.1] * 4 + [-0.5], [0.6] * 4 + [0.5], (300, 5)), STRUCT, HUMAN,
-                              MOTION, phase).force
+                              MOTION, phase, model=vertical).force
     assert f[0] > others.max()
 
 
@@ -137,3 +139,66 @@ def test_statics_cli_json(capsys):
     for k in ("human_only", "exoskeleton", "srl"):
         assert len(out[k]["tau_h"]) == 3 and "tau_h_sq_norm" in out[k] and "paper_tau_h_sq_norm" in out[k]
     assert len(out["srl"]["tau_r"]) == 3 and len(out["srl"]["contact"]) == 2
+
+
+# ------------------------------------------------------------------------ F_H readings (issue 16)
+from srl_gym.human_motion import sts_motion  # noqa: E402
+from srl_gym.statics.sts import sts_phases, support_direction  # noqa: E402
+
+OPT = np.array([[0.1, 0.4, 0.29, 0.21, 0.19]])
+
+
+def test_support_direction_vertical_by_hand():
+    """tau = bias + F J^T u, |tau| <= limits; vertical u = (0, -1): J^T u = -(J_z row)."""
+    J = np.array([[0.3, 0.1], [-0.2, -0.05]])  # d(x, z)/d(q2, q3)
+    lim = np.array([108.0, 24.8])
+    u, F = support_direction(J, lim, "vertical")
+    np.testing.assert_allclose(u, [0.0, -1.0])
+    assert F == pytest.approx(min(108.0 / 0.2, 24.8 / 0.05))
+    # gravity torques that help the push (same sign as J^T u) widen the budget, opposite ones narrow it
+    u, Fb = support_direction(J, lim, "vertical", bias=np.array([0.0, -2.0]))
+    assert Fb == pytest.approx(min(108.0 / 0.2, (24.8 + 2.0) / 0.05))
+    _, Fc = support_direction(J, lim, "vertical", bias=np.array([0.0, 2.0]))
+    assert Fc == pytest.approx(min(108.0 / 0.2, (24.8 - 2.0) / 0.05))
+    _, Fz = support_direction(J, lim, "vertical", bias=np.array([0.0, 30.0]))  # cannot even hold itself
+    assert Fz == 0.0
+    with pytest.raises(ValueError, match="push rule"):
+        support_direction(J, lim, "sideways")
+
+
+def test_max_vertical_rule_tilts_for_more_vertical_force():
+    J = np.array([[0.3, 0.1], [-0.2, -0.05]])
+    lim = np.array([108.0, 24.8])
+    _, Fv = support_direction(J, lim, "vertical")
+    u, F = support_direction(J, lim, "max_vertical", cone_deg=60.0)
+    assert F * -u[1] >= Fv - 1e-9  # the vertical direction is one of the candidates
+    assert abs(np.degrees(np.arctan2(u[0], -u[1]))) <= 60.0 + 1e-9
+    # batched: (D, 2, 2) Jacobians give (D, 2) directions
+    u2, F2 = support_direction(np.stack([J, 2 * J]), lim, "max_vertical")
+    assert u2.shape == (2, 2) and F2[1] == pytest.approx(F2[0] / 2)
+
+
+def test_profile_aggregate_is_the_binding_posture():
+    """F_H (postures="motion", aggregate="profile") = min over postures of F(s) / w(s), Fig. 21's w(s) = 1 at
+    seat-off falling linearly with the hip's rise to 0 standing; the SRL weight is subtracted (net support)."""
+    motion = sts_motion()
+    m = STSForceModel()
+    s, w = sts_phases(PEND, motion, m)
+    assert s[0] == pytest.approx(motion.seat_off) and s[-1] == 1.0
+    assert w[0] == 1.0 and w[-1] == 0.0 and np.all(np.diff(w) <= 1e-12)
+    bf = sts_braced_force(OPT, STRUCT, HUMAN, motion, model=m)
+    use = w > 1e-9
+    assert bf.force[0] == pytest.approx(np.min(bf.per_posture[0] / w[use]))
+    # net of the SRL's weight: the ground force is larger by M g at the binding posture
+    no_w = sts_braced_force(OPT, STRUCT, HUMAN, motion, model=STSForceModel(own_weight=False))
+    assert no_w.force[0] != bf.force[0]
+    # a foot that cannot stay on the plate when the human stands (leg too short) gives no support at all
+    short = sts_braced_force(np.array([[0.1, 0.2, 0.15, 0.15, 0.19]]), STRUCT, HUMAN, motion, model=m)
+    assert short.force[0] == 0.0
+
+
+def test_force_model_validation():
+    with pytest.raises(ValueError, match="sts.torque"):
+        STSForceModel(torque="max")
+    with pytest.raises(ValueError, match="n_postures"):
+        STSForceModel(n_postures=1)

@@ -24,8 +24,9 @@ DELIBERATE = {
 for _id in ("srl_gym/SitToStand-v0", "srl_gym/HumanSRL-SitToStand-v0"):
     for _pol in ("random", "scripted"):
         DELIBERATE[(_id, _pol, "reward")] = "SitToStand reward weights"
-#: tolerance: the refactor reorders a few float operations (e.g. d / 0.1 instead of 10 d); contacts amplify them
-ATOL, RTOL = 1e-8, 1e-8
+#: tolerance: the refactor reorders a few float operations (e.g. d / 0.1 instead of 10 d) and other CPUs round
+#: differently (4e-8 after 85 WELiBot steps on a fresh machine); contacts amplify them
+ATOL, RTOL = 1e-6, 1e-6
 
 
 @pytest.fixture(scope="module")
