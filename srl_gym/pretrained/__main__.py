@@ -1,9 +1,10 @@
-"""``python -m srl_gym.pretrained {list,build,export}``: the shipped pretrained agents.
+"""``python -m srl_gym.pretrained {list,build,export,score}``: the shipped pretrained agents.
 
     python -m srl_gym.pretrained list                          # names, ids, methods, measured scores
     python -m srl_gym.pretrained build                         # retrain and export every recipe (hours on 2 cores)
     python -m srl_gym.pretrained build --name sit_to_stand     # one recipe of configs/train/pretrained.yaml
     python -m srl_gym.pretrained export RUN --name NAME        # a run folder of srl_gym.train -> an agent
+    python -m srl_gym.pretrained score welibot_assist          # re-measure a shipped agent beside the scripted one
 """
 
 from __future__ import annotations
@@ -104,8 +105,16 @@ def export_run(run: Path, name: str, command: str, recipe: dict, episodes: int =
         "checkpoint": "best periodic evaluation (EvalCallback, seeds 10,000 + seed)" if use_best else "final",
     }
     export_policy(model, vecnorm, ROOT / name, manifest)
-    from srl_gym.evaluate import evaluate_controller
+    return score_agent(name, episodes)
 
+
+def score_agent(name: str, episodes: int = 20) -> dict:
+    """Measure the shipped agent ``name`` beside the scripted controller on ``episodes`` seeded episodes and write
+    the scores into its manifest (``export`` does it; ``score`` redoes it, e.g. after a reward change)."""
+    from srl_gym.evaluate import evaluate_controller
+    from srl_gym.pretrained import PretrainedAgent
+
+    manifest = dict(PretrainedAgent(name).manifest)
     kw = {k: v for k, v in manifest["env_kwargs"].items() if k not in ("env_id",)}
     rep = evaluate_controller(manifest["train_env_id"], episodes, env_kwargs=manifest["env_kwargs"] or None,
                               controller="pretrained", agent=name)
@@ -139,6 +148,9 @@ def main(argv: list[str] | None = None) -> int:
     e.add_argument("run")
     e.add_argument("--name", required=True)
     e.add_argument("--episodes", type=int, default=20)
+    sc = sub.add_parser("score", help="re-measure shipped agents beside the scripted controller (manifest scores)")
+    sc.add_argument("names", nargs="+")
+    sc.add_argument("--episodes", type=int, default=20)
     args = ap.parse_args(argv)
     try:
         if args.cmd == "list":
@@ -149,6 +161,15 @@ def main(argv: list[str] | None = None) -> int:
                       f"score {json.dumps(m.get('score', {}).get('success_rate'))} / return "
                       f"{m.get('score', {}).get('return_mean', float('nan')):.2f} (scripted "
                       f"{m.get('scripted_score', {}).get('return_mean', float('nan')):.2f})")
+            return 0
+        if args.cmd == "score":
+            known = available()
+            for name in args.names:
+                if name not in known:
+                    raise ConfigError(f"no shipped agent {name!r} (shipped: {', '.join(known)})")
+            for name in args.names:
+                m = score_agent(name, args.episodes)
+                print(f"[{name}] {json.dumps(m['score'])} (scripted {json.dumps(m['scripted_score'])})", flush=True)
             return 0
         if args.cmd == "export":
             m = export_run(Path(args.run), args.name, f"python -m srl_gym.pretrained export {args.run} --name "
