@@ -145,7 +145,15 @@ def _max_step(v: np.ndarray, dv: np.ndarray) -> np.ndarray:
 def _newton(rc, rd, ua, za, dinv, Psi, PsiT, S):
     """Newton direction (du, dz, dnu) of the primal-dual system for complementarity target ``rc``."""
     R = np.stack([rd + rc / ua, np.ones_like(rd)], axis=-1) * dinv[..., None]
-    sol = R - dinv[..., None] * (Psi @ np.linalg.solve(S, PsiT @ R))
+    rhs = PsiT @ R
+    try:
+        y = np.linalg.solve(S, rhs)
+    except np.linalg.LinAlgError:
+        # S = I + Psi^T D Psi is SPD in exact arithmetic, but near the end (u_i, z_i ~ 1e-16) D spans ~16 decades
+        # and S can be singular to working precision (seen with single-threaded BLAS): the symmetric pseudo-inverse
+        # keeps the well-determined part of the step
+        y = np.linalg.pinv(S, hermitian=True) @ rhs
+    sol = R - dinv[..., None] * (Psi @ y)
     dnu = sol[..., 0].sum(axis=1) / sol[..., 1].sum(axis=1)
     du = sol[..., 0] - dnu[:, None] * sol[..., 1]
     return du, (rc - za * du) / ua, dnu

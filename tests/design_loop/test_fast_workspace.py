@@ -60,3 +60,31 @@ def test_lower_mode_ranges_override_the_samples():
     with pytest.raises(ValueError, match="increasing"):
         AffineWorkspace.build(STRUCT, HUMAN, "lower", 100, 0, True, ranges=r[::-1, ::-1])
     assert sagittal(np.zeros((1, 3))).shape == (1, 2)
+
+
+def test_newton_step_survives_a_numerically_singular_system():
+    """Near the end of the interior point (u_i, z_i ~ 1e-16) S = I + Psi^T D Psi can be singular to working
+    precision (a MSCFA run of the readings crashed with LinAlgError under single-threaded BLAS): the step falls back
+    to the symmetric pseudo-inverse and stays the exact Newton step on the well-determined part."""
+    from design_loop.problems.fast_workspace import _newton
+
+    rng = np.random.default_rng(0)
+    m, r = 8, 3
+    Psi = rng.normal(size=(1, m, r))
+    PsiT = Psi.transpose(0, 2, 1)
+    ua, za = rng.uniform(0.1, 1, (1, m)), rng.uniform(0.1, 1, (1, m))
+    rd, rc = rng.normal(size=(1, m)), rng.normal(size=(1, m))
+    dinv = ua / za
+    S = np.zeros((1, r, r))
+    S[0, :2, :2] = np.eye(2)  # exactly singular: np.linalg.solve raises
+    with pytest.raises(np.linalg.LinAlgError):
+        np.linalg.solve(S, PsiT @ rd[..., None])
+    du, dz, dnu = _newton(rc, rd, ua, za, dinv, Psi, PsiT, S)
+    assert np.isfinite(du).all() and np.isfinite(dz).all() and np.isfinite(dnu).all()
+    # with a regular S the fallback is not taken and the step solves the same system as before
+    S2 = np.eye(r)[None] + (PsiT * dinv[:, None, :]) @ Psi
+    du2, _, _ = _newton(rc, rd, ua, za, dinv, Psi, PsiT, S2)
+    R = np.stack([rd + rc / ua, np.ones_like(rd)], axis=-1) * dinv[..., None]
+    sol = R - dinv[..., None] * (Psi @ np.linalg.solve(S2, PsiT @ R))
+    nu = sol[..., 0].sum(axis=1) / sol[..., 1].sum(axis=1)
+    np.testing.assert_allclose(du2, sol[..., 0] - nu[:, None] * sol[..., 1])
