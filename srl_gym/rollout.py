@@ -118,3 +118,33 @@ def aggregate(per_episode: list[dict]) -> dict:
         out["emg_mav_change_pct"] = {k: 100.0 * (v - out["emg_mav_unassisted"][k]) / out["emg_mav_unassisted"][k]
                                      if out["emg_mav_unassisted"][k] > 0 else 0.0 for k, v in out["emg_mav"].items()}
     return out
+
+
+#: the task's score of an evaluation report, per env id: (label, higher is better)
+TASK_SCORES = {
+    "srl_gym/GraspReach-v0": ("success rate", True),
+    "srl_gym/HumanSRL-Handover-v0": ("success rate", True),
+    "srl_gym/SitToStand-v0": ("vastus lateralis reduction [%]", True),
+    "srl_gym/HumanSRL-SitToStand-v0": ("vastus lateralis reduction [%]", True),
+    "srl_gym/GaitFollow-v0": ("stance overlap", True),
+    "srl_gym/HumanSRL-Gait-v0": ("stance overlap", True),
+    "srl_gym/Bracing-v0": ("mean squared human joint torque [N^2 m^2]", False),
+    "srl_gym/WELiBotAssist-v0": ("tracking RMS [mm]", False),
+}
+
+
+def task_score(env_id: str, report: dict) -> float | None:
+    """The number the task is judged by (issue #15; `TASK_SCORES`) from a report of :func:`run_episodes` /
+    `srl_gym.evaluate`: success rate; the vastus lateralis reduction vs no device (vs the unassisted reference where
+    the env has no device-free twin); stance overlap; mean tau_h^2 (Parietti's objective); tracking RMS. None when
+    the report lacks it or the id has no task score."""
+    label = TASK_SCORES.get(env_id, ("", True))[0]
+    if label == "success rate":
+        return report.get("success_rate")
+    if label.startswith("vastus"):
+        ch = report.get("emg_change_vs_no_device_pct") or report.get("emg_change_pct") or {}
+        v = [x for k, x in ch.items() if k.startswith("vastus") and x is not None]
+        return -float(np.mean(v)) if v else None
+    key = {"stance overlap": "stance_overlap", "tracking RMS [mm]": "tracking_rms_mm",
+           "mean squared human joint torque [N^2 m^2]": "tau_h_sq_mean"}.get(label)
+    return None if key is None or report.get(key) is None else float(report[key])

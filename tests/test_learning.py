@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import srl_gym  # noqa: F401
+from srl_gym import pretrained
 from srl_gym.errors import ConfigError
 from srl_gym.policy import scripted_controller
 from srl_gym.wrappers import Residual
@@ -68,8 +69,6 @@ def test_behaviour_cloning_lowers_the_imitation_loss_on_held_out_demonstrations(
 
 
 def test_shipped_agents_load_without_unpickling(monkeypatch, tmp_path):
-    from srl_gym import pretrained
-
     agents = pretrained.available()
     assert agents, "no pretrained agent is shipped"
 
@@ -96,3 +95,31 @@ def test_shipped_agents_load_without_unpickling(monkeypatch, tmp_path):
     monkeypatch.setattr(pretrained, "ROOT", tmp_path)
     with pytest.raises(ValueError, match="allow_pickle"):
         pretrained.PretrainedAgent("evil")
+
+
+SHIPPED = sorted(pretrained.available())
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_shipped_agent_runs_and_the_return_ranks_it_as_the_task_score(name):
+    """Each shipped agent's quick evaluation (2 seeded episodes, as ``evaluate --controller pretrained``), beside
+    the task's scripted controller on the same episodes (design-conditioned agents: on the same random designs):
+    where their task scores differ by more than 5 %, the env's return orders them the same way (issue #15: the
+    reward must rank policies as the task's score does)."""
+    from srl_gym.evaluate import evaluate_controller
+    from srl_gym.rollout import TASK_SCORES, task_score
+
+    m = pretrained.available()[name]
+    kw = dict(m.get("env_kwargs") or {})
+    rep = evaluate_controller(m["train_env_id"], 2, env_kwargs=kw or None, controller="pretrained", agent=name)
+    if m.get("design_conditioned"):
+        ref = evaluate_controller(m["train_env_id"], 2, env_kwargs=kw, controller="scripted")
+    else:
+        ref = evaluate_controller(m["env_id"], 2, env_kwargs=kw or None, controller="scripted")
+    assert np.isfinite(rep["return_mean"]) and rep["episodes"] == 2
+    s, s_ref = task_score(m["env_id"], rep), task_score(m["env_id"], ref)
+    assert s is not None and s_ref is not None, (name, m["env_id"])
+    if abs(s - s_ref) > 0.05 * max(abs(s), abs(s_ref), 1e-9):
+        learned_better = (s > s_ref) == TASK_SCORES[m["env_id"]][1]
+        assert (rep["return_mean"] > ref["return_mean"]) == learned_better, (name, s, s_ref, rep["return_mean"],
+                                                                            ref["return_mean"])

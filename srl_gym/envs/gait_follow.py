@@ -268,7 +268,7 @@ class GaitFollowEnv(SRLEnv):
     | ``follow`` | the leg opposite the mount | ``"right"`` or ``"left"`` |
     | ``gait`` | ``"two_point"`` | ``"two_point"`` (in phase) or ``"third_leg"`` (half a cycle behind) |
     | ``speed_kmh``, ``stride_time`` | 2.0, config | belt speed [km/h], stride time [s] |
-    | ``track_weight``, ``phase_weight``, ``contact_weight`` | 1, 0.5, 0.5 | reward weights |
+    | ``track_weight``, ``phase_weight``, ``contact_weight`` | 0.25, 0.5, 2 | reward weights |
     | ``support_weight``, ``emg_weight`` | 0.5, 1 | reward weights |
     | ``track_scale`` | 0.1 | tracking error normaliser [m] |
     | ``support_bw`` | 0.2 | SRL load (fraction of body weight) for the full support reward |
@@ -283,7 +283,11 @@ class GaitFollowEnv(SRLEnv):
 
     ## Version history
     - v0: initial version; the env-layer release changed ``info["emg_unassisted"]`` to inverse dynamics of the human
-      alone (it was the built-in controller run on a human-only model) and kept the trajectories.
+      alone (it was the built-in controller run on a human-only model) and kept the trajectories; issue #15's
+      reward audit set ``track_weight`` 1 -> 0.25 and ``contact_weight`` 0.5 -> 2: a BC + PPO policy that tracked the
+      replay path more closely but matched the stance less (overlap 0.77, success 0.1) out-scored the replay agent
+      (overlap 0.86, success 1.0) by 411 to 113; now a step of matched stance (2) outweighs what tracking and phase
+      can gain per step (at most ~1), so the return ranks policies by the overlap the task scores.
     """
 
 
@@ -296,8 +300,8 @@ class GaitFollowEnv(SRLEnv):
 
     def __init__(self, design: SRLDesign | str | np.ndarray | list | None = None, human: str | None = None,
                  strength: float | None = None, follow: str | None = None, gait: str = "two_point",
-                 speed_kmh: float | None = None, stride_time: float | None = None, track_weight: float = 1.0,
-                 phase_weight: float = 0.5, contact_weight: float = 0.5, support_weight: float = 0.5,
+                 speed_kmh: float | None = None, stride_time: float | None = None, track_weight: float = 0.25,
+                 phase_weight: float = 0.5, contact_weight: float = 2.0, support_weight: float = 0.5,
                  emg_weight: float = 1.0, track_scale: float = 0.1, support_bw: float = 0.2,
                  human_bandwidth_hz: float = 3.0, frame_skip: int = 5, render_mode: str | None = None,
                  width: int = 480, height: int = 360, camera_name: str = "side", robot: str = "srl_huo2025",

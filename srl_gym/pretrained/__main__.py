@@ -118,7 +118,11 @@ def score_agent(name: str, episodes: int = 20) -> dict:
     kw = {k: v for k, v in manifest["env_kwargs"].items() if k not in ("env_id",)}
     rep = evaluate_controller(manifest["train_env_id"], episodes, env_kwargs=manifest["env_kwargs"] or None,
                               controller="pretrained", agent=name)
-    ref = evaluate_controller(manifest["env_id"], episodes, env_kwargs=kw or None, controller="scripted")
+    if manifest.get("design_conditioned"):  # the task's scripted controller on the same random designs
+        ref = evaluate_controller(manifest["train_env_id"], episodes, env_kwargs=manifest["env_kwargs"],
+                                  controller="scripted")
+    else:
+        ref = evaluate_controller(manifest["env_id"], episodes, env_kwargs=kw or None, controller="scripted")
     manifest["score"] = score_summary(rep)
     manifest["scripted_score"] = score_summary(ref)
     manifest["evaluation"] = f"{episodes} episodes, seeds 1,000,000 + e, deterministic"
