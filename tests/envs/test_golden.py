@@ -24,6 +24,10 @@ DELIBERATE = {
 for _id in ("srl_gym/SitToStand-v0", "srl_gym/HumanSRL-SitToStand-v0"):
     for _pol in ("random", "scripted"):
         DELIBERATE[(_id, _pol, "reward")] = "SitToStand reward weights"
+# and GaitFollow's track weight 1 -> 0.25, contact weight 0.5 -> 2 (a policy with less stance overlap out-scored the
+# replay agent); HumanSRL-Gait is listed above already
+for _pol in ("random", "scripted"):
+    DELIBERATE[("srl_gym/GaitFollow-v0", _pol, "reward")] = "GaitFollow reward weights"
 #: tolerance: the refactor reorders a few float operations (e.g. d / 0.1 instead of 10 d) and other CPUs round
 #: differently (4e-8 after 85 WELiBot steps on a fresh machine); contacts amplify them
 ATOL, RTOL = 1e-6, 1e-6
