@@ -18,12 +18,11 @@ bracing:
   n_timesteps: 10240
   pretrain: bc
   demos: 40
-welibot_assist:
+welibot_assist:  # BC + PPO (40 demos, 60k) reached success 0.8 / 4.1 mm vs the PD agent's 1.0 / 3.1 mm
   env: srl_gym/WELiBotAssist-v0
-  config: ppo_finetune
-  n_timesteps: 60000
-  pretrain: bc
-  demos: 40
+  config: ppo_residual
+  n_timesteps: 30000
+  residual: 0.1
   env_kwargs: {motion: random}
 gait_follow:
   env: srl_gym/GaitFollow-v0
@@ -31,12 +30,11 @@ gait_follow:
   n_timesteps: 60000
   pretrain: bc
   demos: 15
-humansrl_sit_to_stand:
+humansrl_sit_to_stand:  # BC (20 demos) + PPO 21k: vastus -17.3 % vs the scripted SRL's -17.9 %
   env: srl_gym/HumanSRL-SitToStand-v0
-  config: ppo_finetune
+  config: ppo_residual
   n_timesteps: 21000
-  pretrain: bc
-  demos: 20
+  residual: 0.1
 humansrl_gait:
   env: srl_gym/HumanSRL-Gait-v0
   config: ppo_finetune
@@ -51,20 +49,19 @@ grasp_reach:
 humansrl_handover:
   env: srl_gym/HumanSRL-Handover-v0
   config: ppo_residual
-  n_timesteps: 100000
+  n_timesteps: 50000
   residual: 0.1
 grasp_reach_conditioned:
   env: srl_gym/DesignConditioned-v0
   env_kwargs: {env_id: srl_gym/GraspReach-v0, randomize_design: true}
   design_conditioned: true
   config: ppo_residual
-  n_timesteps: 150000
+  n_timesteps: 60000
   residual: 0.1
 sit_to_stand_conditioned:
   env: srl_gym/DesignConditioned-v0
   env_kwargs: {env_id: srl_gym/SitToStand-v0, randomize_design: true}
-  design_conditioned: true
-  config: ppo_finetune
+  design_conditioned: true  # BC (60 demos) + PPO 42k: vastus +12.6 % vs the statics controller's +4.6 % (20 designs)
+  config: ppo_residual
   n_timesteps: 42000
-  pretrain: bc
-  demos: 60
+  residual: 0.1
