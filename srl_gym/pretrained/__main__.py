@@ -130,6 +130,32 @@ def score_agent(name: str, episodes: int = 20) -> dict:
     return manifest
 
 
+def method_of(m: dict) -> str:
+    if m.get("residual") is not None:
+        return f"residual PPO x{m['residual']:g}"
+    return f"BC ({m['demos']} demos) + PPO" if m.get("pretrain") else "PPO"
+
+
+def markdown_table(agents: dict[str, dict]) -> str:
+    """The shipped agents beside their scripted controllers (the manifests' measured scores)."""
+    from srl_gym.rollout import TASK_SCORES, task_score
+
+    rows = ["| agent | env | method | steps | task score: agent / scripted | return: agent / scripted | checkpoint |",
+            "|---|---|---|---|---|---|---|"]
+    for name, m in agents.items():
+        sc, ref = m.get("score") or {}, m.get("scripted_score") or {}
+        label, higher = TASK_SCORES.get(m["env_id"], ("", True))
+        a, b = task_score(m["env_id"], sc), task_score(m["env_id"], ref)
+        ts = "n/a" if a is None or b is None else f"{a:.4g} / {b:.4g} {label}{'' if higher else ' (lower is better)'}"
+        ret = (f"{sc['return_mean']:.1f} / {ref['return_mean']:.1f}" if "return_mean" in sc and "return_mean" in ref
+               else "n/a")
+        env = m["env_id"] + (" (design-conditioned, random designs)" if m.get("design_conditioned") else "")
+        best = str(m.get("checkpoint", "final")).startswith("best")
+        rows.append(f"| `{name}` | {env} | {method_of(m)} | {m['n_timesteps']:,} | {ts} | {ret} | "
+                    f"{'best periodic evaluation' if best else 'final'} |")
+    return "\n".join(rows)
+
+
 def score_summary(rep: dict) -> dict:
     keep = ("success_rate", "return_mean", "return_std", "tracking_rms_mm", "stance_overlap", "tau_h_sq_mean")
     out = {k: rep[k] for k in keep if rep.get(k) is not None}
@@ -143,7 +169,8 @@ def score_summary(rep: dict) -> dict:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m srl_gym.pretrained", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
-    sub.add_parser("list", help="the shipped agents and their measured scores")
+    ls = sub.add_parser("list", help="the shipped agents and their measured scores")
+    ls.add_argument("--markdown", action="store_true", help="a Markdown table (docs/baselines.md)")
     b = sub.add_parser("build", help="train and export recipes of configs/train/pretrained.yaml")
     b.add_argument("--name", action="append", default=None, help="recipe name (repeatable; default all)")
     b.add_argument("--runs", default="runs/pretrained", help="folder for the training runs")
@@ -157,6 +184,9 @@ def main(argv: list[str] | None = None) -> int:
     sc.add_argument("--episodes", type=int, default=20)
     args = ap.parse_args(argv)
     try:
+        if args.cmd == "list" and args.markdown:
+            print(markdown_table(available()))
+            return 0
         if args.cmd == "list":
             for name, m in available().items():
                 method = f"residual x{m['residual']:g}" if m.get("residual") is not None else (
