@@ -123,3 +123,15 @@ def test_shipped_agent_runs_and_the_return_ranks_it_as_the_task_score(name):
         learned_better = (s > s_ref) == TASK_SCORES[m["env_id"]][1]
         assert (rep["return_mean"] > ref["return_mean"]) == learned_better, (name, s, s_ref, rep["return_mean"],
                                                                             ref["return_mean"])
+
+
+def test_pretrained_cli_lists_every_agent_and_refuses_unknown_names(capsys):
+    from srl_gym.pretrained.__main__ import main
+
+    assert main(["list", "--markdown"]) == 0
+    out = capsys.readouterr().out
+    for name in SHIPPED:
+        assert f"| `{name}` |" in out
+    assert main(["score", "no_such_agent"]) == 2
+    err = capsys.readouterr().err
+    assert "no_such_agent" in err and SHIPPED[0] in err
