@@ -122,7 +122,9 @@ def _finetune(job: InnerJob, out: Path) -> None:
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from srl_gym.train import algo_class, make_vec
+    from srl_gym.errors import ConfigError
+    from srl_gym.runs import NORMALIZATION, load_model, load_normalization, save_normalization
+    from srl_gym.train import make_vec
 
     src = Path(job.policy)
     base = yaml.safe_load((src / "config.yaml").read_text())
@@ -134,13 +136,17 @@ def _finetune(job: InnerJob, out: Path) -> None:
     set_random_seed(cfg.seed)
     out.mkdir(parents=True, exist_ok=True)
     venv = make_vec(cfg, cfg.n_envs, cfg.seed)
-    if (src / "vecnormalize.pkl").exists():
-        venv = VecNormalize.load(str(src / "vecnormalize.pkl"), venv)
+    if (src / NORMALIZATION).exists():  # arrays only: nothing of the source folder is unpickled
+        venv = load_normalization(src / NORMALIZATION, venv)
         venv.training, venv.norm_reward = True, True
-    model = algo_class(job.algo).load(src / "model.zip", env=venv, device="cpu", seed=cfg.seed)
+    elif (src / "vecnormalize.pkl").exists():
+        raise ConfigError(f"{src / 'vecnormalize.pkl'} is a pickle (loading it can run code) and {src} has no "
+                          f"{NORMALIZATION}; re-save the run with srl_gym.train")
+    model = load_model(base, src / "model.zip", venv, env=venv, device="cpu", seed=cfg.seed)
     model.learn(total_timesteps=budget, progress_bar=False, reset_num_timesteps=True)
     model.save(out / "model.zip")
     if isinstance(venv, VecNormalize):
+        save_normalization(venv, out / NORMALIZATION)
         venv.save(str(out / "vecnormalize.pkl"))
     venv.close()
     from dataclasses import asdict as dc_asdict

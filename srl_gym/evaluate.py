@@ -64,11 +64,11 @@ class ControllerPolicy:
 
 
 def evaluate_run(run_dir: str | Path, episodes: int = 10, design: str | None = None, seed: int = 1_000_000,
-                 video: str | Path | None = None, plot: str | Path | None = None) -> dict:
-    """Evaluate a run folder of ``srl_gym.train`` deterministically."""
+                 video: str | Path | None = None, plot: str | Path | None = None, trust: bool = False) -> dict:
+    """Evaluate a run folder of ``srl_gym.train`` deterministically (nothing unpickled unless ``trust``)."""
     from srl_gym.media import write_media
 
-    cfg, env, vec, policy = open_run(run_dir, design, "rgb_array" if video else None)
+    cfg, env, vec, policy = open_run(run_dir, design, "rgb_array" if video else None, trust=trust)
     frames = [] if video else None
     rec = EpisodeRecord() if plot else None
     out = run_episodes(env, policy, episodes, seed, frames, rec, vec=vec)
@@ -209,6 +209,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--assistance", default=None, metavar="DESIGNS",
                     help="with --controller scripted: assistance_report over these comma-separated designs "
                          "(e.g. huo2025_baseline,huo2025_optimal), printed as a table beside the paper's numbers")
+    ap.add_argument("--trust", action="store_true",
+                    help="load pickled objects of the run folder (an old vecnormalize.pkl, unknown objects in "
+                         "model.zip); they can run code: only for files you made")
     args = ap.parse_args(argv)
     try:
         if args.episodes < 1:
@@ -231,7 +234,7 @@ def main(argv: list[str] | None = None) -> int:
             run = args.run or args.model
             if not run:
                 raise ConfigError("give a run folder (or --controller scripted --env ID)")
-            rep = evaluate_run(run, args.episodes, args.design, args.seed, args.video, args.plot)
+            rep = evaluate_run(run, args.episodes, args.design, args.seed, args.video, args.plot, trust=args.trust)
     except SRLGymError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -27,6 +27,60 @@ def algo_class(algo: str):
     return classes[algo]
 
 
+#: what a model.zip of SB3 stores with cloudpickle and :func:`load_model` rebuilds instead of unpickling
+_REBUILT_AS_NONE = ("_last_obs", "_last_episode_starts", "_last_original_obs", "ep_info_buffer", "ep_success_buffer",
+                    "rollout_buffer_class", "replay_buffer_class", "action_noise", "clip_range_vf")
+
+
+def load_model(cfg: dict, path: str | Path, spaces, env=None, trust: bool = False, **kwargs):
+    """The SB3 model of a run (``cfg``: its ``config.yaml``) from ``path`` without unpickling anything: SB3 keeps the
+    spaces, the policy class and the schedules of a model.zip as cloudpickle blobs, which run code when loaded; they
+    are rebuilt here from ``spaces`` (an object with ``observation_space`` / ``action_space``, e.g. the env) and
+    ``cfg``, and the weights load with ``torch.load(weights_only=True)`` as SB3 does. A blob this does not know is
+    refused (``trust=True``: SB3's own loading, only for files you made)."""
+    import json
+    import zipfile
+
+    from stable_baselines3.common.utils import ConstantSchedule
+
+    cls = algo_class(cfg["algo"])
+    if trust:
+        return cls.load(path, env=env, **kwargs)
+    try:
+        with zipfile.ZipFile(path) as z:
+            data = json.loads(z.read("data"))
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile) as exc:
+        raise ConfigError(f"{path}: not a model file of SB3 ({type(exc).__name__}: {exc})") from None
+    hp = dict(cfg.get("hyperparameters") or {})
+
+    def number(key, default):
+        v = hp.get(key, default)
+        return float(v) if isinstance(v, (int, float)) else default
+
+    policy = cfg.get("policy", "MlpPolicy")
+    if policy not in cls.policy_aliases:
+        raise ConfigError(f"{path}: policy {policy!r} is not one of {cls.__name__}'s {sorted(cls.policy_aliases)}")
+    rebuilt = {"observation_space": spaces.observation_space, "action_space": spaces.action_space,
+               "policy_class": cls.policy_aliases[policy],
+               "lr_schedule": ConstantSchedule(number("learning_rate", 3e-4)),
+               "clip_range": number("clip_range", 0.2), **{k: None for k in _REBUILT_AS_NONE}}
+    freq = hp.get("train_freq", 1)  # off-policy algorithms: SB3 converts an int or (n, unit) itself
+    rebuilt["train_freq"] = tuple(freq) if isinstance(freq, list) else freq
+    custom = {}
+    for key, item in data.items():
+        if isinstance(item, dict) and ":serialized:" in item:
+            if key not in rebuilt:
+                raise ConfigError(f"{path}: holds a pickled {key!r} that srl_gym does not rebuild; loading it would "
+                                  f"run code from the file (evaluate --trust loads it anyway, only for files you made)")
+            custom[key] = rebuilt[key]
+    if "clip_range" in data and "clip_range" not in custom:
+        custom["clip_range"] = rebuilt["clip_range"]
+    try:
+        return cls.load(path, env=env, custom_objects=custom, **kwargs)
+    except (OSError, KeyError, ValueError, RuntimeError, zipfile.BadZipFile) as exc:
+        raise ConfigError(f"{path}: cannot load the model ({type(exc).__name__}: {exc})") from None
+
+
 def check_env_id(env_id: str) -> None:
     """ConfigError with a "did you mean" for an id Gymnasium does not know."""
     import srl_gym  # noqa: F401  (registers the ids)
@@ -109,9 +163,11 @@ def load_normalization(path: str | Path, venv):
     return vn
 
 
-def open_run(run_dir: str | Path, design: str | None = None, render_mode: str | None = None):
+def open_run(run_dir: str | Path, design: str | None = None, render_mode: str | None = None, trust: bool = False):
     """A run folder of ``srl_gym.train`` ready to roll out: ``(cfg, env, vec, policy)`` with ``vec`` the 1-env
-    (normalised) VecEnv over ``env`` and ``policy(obs)`` the deterministic action of the saved model."""
+    (normalised) VecEnv over ``env`` and ``policy(obs)`` the deterministic action of the saved model. Nothing is
+    unpickled (:func:`load_model`, ``vecnormalize.npz``) unless ``trust``: a run folder with only SB3's
+    ``vecnormalize.pkl`` is refused without it."""
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     run = Path(run_dir)
@@ -129,10 +185,13 @@ def open_run(run_dir: str | Path, design: str | None = None, render_mode: str | 
     if (run / NORMALIZATION).exists():  # arrays only: nothing is unpickled
         vec = load_normalization(run / NORMALIZATION, vec)
     elif (run / "vecnormalize.pkl").exists():  # a run folder from before vecnormalize.npz
+        if not trust:
+            raise ConfigError(f"{run / 'vecnormalize.pkl'} is a pickle (loading it can run code from the file) and "
+                              f"the run has no {NORMALIZATION}; pass --trust to load it (only for files you made)")
         vec = VecNormalize.load(str(run / "vecnormalize.pkl"), vec)
         vec.training = False
         vec.norm_reward = False
-    model = algo_class(cfg["algo"]).load(run / "model.zip", device="cpu")
+    model = load_model(cfg, run / "model.zip", env, trust=trust, device="cpu")
 
     def policy(obs):
         return model.predict(obs, deterministic=True)[0]

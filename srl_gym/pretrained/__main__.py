@@ -73,7 +73,6 @@ def train_args(recipe: dict, out: Path) -> list[str]:
 def export_run(run: Path, name: str, command: str, recipe: dict, episodes: int = 20) -> dict:
     """Export a run folder's final policy as the agent ``name`` and measure it beside the scripted controller on
     the same seeded episodes (seeds 1,000,000 + e)."""
-    from srl_gym.runs import algo_class
 
     cfg = yaml.safe_load((run / "config.yaml").read_text())
     # the best of the periodic evaluations (EvalCallback, its own seeds 10,000 + seed: not the ones measured below),
@@ -82,16 +81,15 @@ def export_run(run: Path, name: str, command: str, recipe: dict, episodes: int =
     use_best = (best / "best_model.zip").exists() and ((best / NORMALIZATION).exists()
                                                        or not (run / NORMALIZATION).exists())
     src = best if use_best else run
-    model = algo_class(cfg["algo"]).load(src / ("best_model.zip" if use_best else "model.zip"), device="cpu")
-    vecnorm = None
-    if (src / NORMALIZATION).exists():
-        from stable_baselines3.common.vec_env import DummyVecEnv
+    from stable_baselines3.common.vec_env import DummyVecEnv
 
-        from srl_gym.runs import load_normalization
-        from srl_gym.train import TrainConfig, make_env
+    from srl_gym.runs import load_model, load_normalization
+    from srl_gym.train import TrainConfig, make_env
 
-        tc = TrainConfig(**{k: v for k, v in cfg.items() if k in TrainConfig.__dataclass_fields__})
-        vecnorm = load_normalization(src / NORMALIZATION, DummyVecEnv([lambda: make_env(tc)]))
+    tc = TrainConfig(**{k: v for k, v in cfg.items() if k in TrainConfig.__dataclass_fields__})
+    venv = DummyVecEnv([lambda: make_env(tc)])
+    model = load_model(cfg, src / ("best_model.zip" if use_best else "model.zip"), venv, device="cpu")
+    vecnorm = load_normalization(src / NORMALIZATION, venv) if (src / NORMALIZATION).exists() else None
     pk = dict(cfg.get("policy_kwargs") or {})
     manifest = {
         "name": name, "env_id": cfg["env"] if not recipe.get("design_conditioned") else
