@@ -413,6 +413,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="sb3: SB3's make_vec_env; srl: srl_gym.vector (one process, EMG of all copies together)")
     ap.add_argument("--device", default="cpu", help="torch device")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ap.add_argument("--overwrite", action="store_true", help="replace the run already in --out (refused without)")
     ma = ap.add_argument_group("multi-agent (human + SRL, srl_gym.multiagent.joint_train)")
     ma.add_argument("--multiagent", action="store_true", help="train the human and the SRL with independent PPO")
     ma.add_argument("--task", default="sit_to_stand", help="human_srl_v0 task (with --multiagent)")
@@ -442,6 +443,10 @@ def main_multiagent(args: argparse.Namespace) -> int:
     return 0
 
 
+#: files whose presence marks a folder as holding a run of this module
+RUN_FILES = ("model.zip", "config.yaml", "metrics.json")
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.multiagent:
@@ -452,6 +457,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     out = Path(args.out or f"runs/{cfg.env.split('/')[-1]}_{cfg.algo}_s{cfg.seed}")
+    held = [n for n in RUN_FILES if (out / n).exists()]
+    if held and not args.overwrite:
+        print(f"error: {out} already holds a run ({', '.join(held)}); give another --out, or --overwrite to replace "
+              f"it", file=sys.stderr)
+        return 2
     metrics = train(cfg, out, progress=not args.no_progress)
     from srl_gym.assistance import format_rate
     print(f"{cfg.env} {cfg.algo} seed {cfg.seed}: {cfg.n_timesteps} steps in {metrics['train_wall_time_s']:.0f} s "

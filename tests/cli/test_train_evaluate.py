@@ -124,3 +124,15 @@ def test_external_code_paths():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
                        env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert r.returncode == 0 and "(63,)" in r.stdout
+
+
+def test_a_second_run_into_the_same_folder_is_refused(ppo_run, capsys):
+    """Issue #19 item 1: training again into a folder that holds a run (e.g. with another --design) replaces
+    nothing unless --overwrite is given."""
+    before = (ppo_run / "model.zip").read_bytes()
+    cfg_before = (ppo_run / "config.yaml").read_text()
+    assert train.main(["--env", "srl_gym/GraspReach-v0", "--algo", "ppo", "--total-timesteps", "64", "--seed", "0",
+                       "--design", "huo2025_baseline", "--out", str(ppo_run), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert str(ppo_run) in err and "--overwrite" in err and len(err.splitlines()) == 1
+    assert (ppo_run / "model.zip").read_bytes() == before and (ppo_run / "config.yaml").read_text() == cfg_before
