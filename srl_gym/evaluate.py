@@ -234,6 +234,9 @@ def main(argv: list[str] | None = None) -> int:
             run = args.run or args.model
             if not run:
                 raise ConfigError("give a run folder (or --controller scripted --env ID)")
+            if args.env:
+                raise ConfigError(f"--env {args.env} with a run folder: the run is evaluated on its own env (its "
+                                  f"config.yaml); --env is for --controller")
             rep = evaluate_run(run, args.episodes, args.design, args.seed, args.video, args.plot, trust=args.trust)
     except SRLGymError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -136,3 +136,8 @@ def test_a_second_run_into_the_same_folder_is_refused(ppo_run, capsys):
     err = capsys.readouterr().err.strip()
     assert str(ppo_run) in err and "--overwrite" in err and len(err.splitlines()) == 1
     assert (ppo_run / "model.zip").read_bytes() == before and (ppo_run / "config.yaml").read_text() == cfg_before
+
+
+def test_evaluate_refuses_env_beside_a_run_folder(ppo_run, capsys):
+    assert evaluate.main([str(ppo_run), "--env", "srl_gym/Bracing-v0", "--episodes", "1"]) == 2
+    assert "--env srl_gym/Bracing-v0" in capsys.readouterr().err
