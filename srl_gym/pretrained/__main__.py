@@ -16,6 +16,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from srl_gym.errors import ConfigError, SRLGymError
@@ -70,39 +71,109 @@ def train_args(recipe: dict, out: Path) -> list[str]:
     return args
 
 
-def export_run(run: Path, name: str, command: str, recipe: dict, episodes: int = 20) -> dict:
-    """Export a run folder's final policy as the agent ``name`` and measure it beside the scripted controller on
-    the same seeded episodes (seeds 1,000,000 + e)."""
+#: validation episodes of the checkpoint selection (seeds 20,000 + e: neither the training runs' EvalCallback seeds
+#: 10,000 + seed nor the measured 1,000,000 + e)
+VALIDATION_SEED, VALIDATION_EPISODES = 20_000, 20
 
-    cfg = yaml.safe_load((run / "config.yaml").read_text())
-    # the best of the periodic evaluations (EvalCallback, its own seeds 10,000 + seed: not the ones measured below),
-    # with the statistics saved beside it; the final model otherwise
+
+def checkpoint_candidates(run: Path) -> list[tuple[str, Path, Path | None]]:
+    """(label, model zip, normalisation file) of every saved policy of a run: the best periodic evaluation, the
+    periodic checkpoints and the final model."""
+    out = []
     best = run / "best"
-    use_best = (best / "best_model.zip").exists() and ((best / NORMALIZATION).exists()
-                                                       or not (run / NORMALIZATION).exists())
-    src = best if use_best else run
+    if (best / "best_model.zip").exists():
+        out.append(("best periodic evaluation", best / "best_model.zip",
+                    best / NORMALIZATION if (best / NORMALIZATION).exists() else None))
+    for z in sorted((run / "checkpoints").glob("model_*_steps.zip"), key=lambda p: int(p.stem.split("_")[1])):
+        n = z.stem.split("_")[1]
+        pkl = run / "checkpoints" / f"model_vecnormalize_{n}_steps.pkl"
+        out.append((f"checkpoint at {int(n):,} steps", z, pkl if pkl.exists() else None))
+    if (run / "model.zip").exists():
+        out.append(("final", run / "model.zip", run / NORMALIZATION if (run / NORMALIZATION).exists() else None))
+    return out
+
+
+def _load_candidate(cfg: dict, model_path: Path, norm_path: Path | None, venv):
+    from srl_gym.runs import load_model, load_normalization
+
+    model = load_model(cfg, model_path, venv, device="cpu")
+    if norm_path is None:
+        return model, None
+    if norm_path.suffix == ".pkl":  # SB3's checkpoint statistics of this run (written by srl_gym.train here)
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        vn = VecNormalize.load(str(norm_path), venv)
+        vn.training, vn.norm_reward = False, False
+        return model, vn
+    return model, load_normalization(norm_path, venv)
+
+
+def export_run(run: Path, name: str, command: str, recipe: dict, episodes: int = 20,
+               validation_episodes: int = VALIDATION_EPISODES) -> dict:
+    """Export a run folder's policy as the agent ``name`` and measure it beside the scripted controller on the same
+    seeded episodes (seeds 1,000,000 + e). The policy is the saved one (best periodic evaluation, periodic
+    checkpoints, final) with the best task score (`srl_gym.rollout.task_score`, then the return) on
+    ``validation_episodes`` validation episodes (seeds 20,000 + e); 0 takes the best periodic evaluation."""
+    import shutil
+    import tempfile
+
+    import gymnasium as gym
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from srl_gym.runs import load_model, load_normalization
+    from srl_gym.evaluate import ControllerPolicy
+    from srl_gym.pretrained import PretrainedAgent
+    from srl_gym.rollout import TASK_SCORES, run_episodes, task_score
     from srl_gym.train import TrainConfig, make_env
 
+    cfg = yaml.safe_load((run / "config.yaml").read_text())
     tc = TrainConfig(**{k: v for k, v in cfg.items() if k in TrainConfig.__dataclass_fields__})
     venv = DummyVecEnv([lambda: make_env(tc)])
-    model = load_model(cfg, src / ("best_model.zip" if use_best else "model.zip"), venv, device="cpu")
-    vecnorm = load_normalization(src / NORMALIZATION, venv) if (src / NORMALIZATION).exists() else None
+    cands = checkpoint_candidates(run)
+    if not cands:
+        raise ConfigError(f"{run}: no saved policy (model.zip, best/, checkpoints/)")
+    env_id = cfg["env"] if not recipe.get("design_conditioned") else cfg["env_kwargs"]["env_id"]
     pk = dict(cfg.get("policy_kwargs") or {})
-    manifest = {
-        "name": name, "env_id": cfg["env"] if not recipe.get("design_conditioned") else
-        cfg["env_kwargs"]["env_id"], "train_env_id": cfg["env"], "env_kwargs": cfg.get("env_kwargs") or {},
-        "design_conditioned": bool(recipe.get("design_conditioned")), "residual": cfg.get("residual"),
-        "pretrain": cfg.get("pretrain"), "demos": cfg.get("demos"), "algo": cfg["algo"], "policy_kwargs": pk,
-        "obs_dim": int(model.observation_space.shape[0]), "act_dim": int(model.action_space.shape[0]),
-        "command": command, "seed": cfg["seed"], "n_timesteps": cfg["n_timesteps"], "git_revision": git_revision(),
-        "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        "note": recipe.get("note", ""),
-        "checkpoint": "best periodic evaluation (EvalCallback, seeds 10,000 + seed)" if use_best else "final",
-    }
-    export_policy(model, vecnorm, ROOT / name, manifest)
+
+    def manifest_for(model, label):
+        return {
+            "name": name, "env_id": env_id, "train_env_id": cfg["env"], "env_kwargs": cfg.get("env_kwargs") or {},
+            "design_conditioned": bool(recipe.get("design_conditioned")), "residual": cfg.get("residual"),
+            "pretrain": cfg.get("pretrain"), "demos": cfg.get("demos"), "algo": cfg["algo"], "policy_kwargs": pk,
+            "obs_dim": int(model.observation_space.shape[0]), "act_dim": int(model.action_space.shape[0]),
+            "command": command, "seed": cfg["seed"], "n_timesteps": cfg["n_timesteps"],
+            "git_revision": git_revision(),
+            "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+            "note": recipe.get("note", ""), "checkpoint": label,
+        }
+
+    chosen, selection = cands[0] if validation_episodes <= 0 else None, []
+    if validation_episodes > 0:
+        higher = TASK_SCORES.get(env_id, ("", True))[1]
+        best_key = None
+        with tempfile.TemporaryDirectory() as tmp:
+            for label, zpath, npath in cands:
+                model, vn = _load_candidate(cfg, zpath, npath, venv)
+                d = Path(tmp) / "candidate"
+                shutil.rmtree(d, ignore_errors=True)
+                export_policy(model, vn, d, manifest_for(model, label))
+                env = gym.make(cfg["env"], **(cfg.get("env_kwargs") or {}))
+                rep = run_episodes(env, ControllerPolicy(PretrainedAgent(str(d), env)), validation_episodes,
+                                   VALIDATION_SEED)
+                env.close()
+                ts = task_score(env_id, rep)
+                key = (-np.inf if ts is None else (ts if higher else -ts), rep["return_mean"])
+                selection.append({"checkpoint": label, "task_score": ts, "return_mean": rep["return_mean"]})
+                print(f"[{name}] validation ({validation_episodes} episodes, seeds {VALIDATION_SEED:,} + e): {label}: "
+                      f"task score {ts}, return {rep['return_mean']:.2f}", flush=True)
+                if best_key is None or key > best_key:
+                    best_key, chosen = key, (label, zpath, npath)
+    label, zpath, npath = chosen
+    model, vn = _load_candidate(cfg, zpath, npath, venv)
+    manifest = manifest_for(model, label)
+    if selection:
+        manifest["selection"] = {"episodes": validation_episodes, "seeds": f"{VALIDATION_SEED:,} + e",
+                                 "candidates": selection}
+    export_policy(model, vn, ROOT / name, manifest)
     return score_agent(name, episodes)
 
 
