@@ -106,8 +106,10 @@ def _train_and_evaluate(args, design: SRLDesign, out: Path) -> None:
     m = PretrainedAgent(name).manifest
     method = f"residual PPO x{m['residual']:g} over the IK controller" if m.get("residual") is not None else (
         "BC + PPO" if m.get("pretrain") else "PPO")
-    print(f"evaluating the pretrained agent {name!r} ({method}, {m['n_timesteps']:,} training steps) and the "
-          f"scripted IK controller on {args.episodes} episodes ...")
+    ck = str(m.get("checkpoint", "final"))
+    steps = f"{m['n_timesteps']:,} training steps" + (f", {ck}" if ck.startswith("checkpoint") else "")
+    print(f"evaluating the pretrained agent {name!r} ({method}, {steps}) and the scripted IK controller on "
+          f"{args.episodes} episodes ...")
     rep = evaluate_controller(env_id, args.episodes, vec, controller="pretrained", video=out / "grasp_pretrained.mp4",
                               plot=out / "grasp_pretrained_emg.png")
     rows.append((f"pretrained agent ({method})", rep))

@@ -219,9 +219,9 @@ def markdown_table(agents: dict[str, dict]) -> str:
         ret = (f"{sc['return_mean']:.1f} / {ref['return_mean']:.1f}" if "return_mean" in sc and "return_mean" in ref
                else "n/a")
         env = m["env_id"] + (" (design-conditioned, random designs)" if m.get("design_conditioned") else "")
-        best = str(m.get("checkpoint", "final")).startswith("best")
-        rows.append(f"| `{name}` | {env} | {method_of(m)} | {m['n_timesteps']:,} | {ts} | {ret} | "
-                    f"{'best periodic evaluation' if best else 'final'} |")
+        ck = str(m.get("checkpoint", "final"))
+        ck = "best periodic evaluation" if ck.startswith("best") else ck  # the old text names the eval seeds
+        rows.append(f"| `{name}` | {env} | {method_of(m)} | {m['n_timesteps']:,} | {ts} | {ret} | {ck} |")
     return "\n".join(rows)
 
 
