@@ -41,8 +41,8 @@ def plot_episode(path: str | Path, env, record, n_muscles: int = 6) -> str:
             ax.plot(tt, U[:, j], c=f"C{c}", lw=1.2, ls="--")
         ax.set_ylabel("activation (fraction of MVC)")
         ax.set_ylim(bottom=0.0)
-        ax.set_title("EMG proxy: solid = with the device, dashed = unassisted (same motion, no device); "
-                     "% = change vs unassisted", fontsize=9)
+        ax.set_title("EMG proxy: solid = with the device, dashed = unassisted (same motion, no device)\n"
+                     "% = change vs unassisted (n/a: unassisted activity below 0.5 % MVC)", fontsize=9, loc="left")
         ax.legend(fontsize=8, ncol=2, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     if tau:
         T = np.array(tau)
