@@ -270,11 +270,14 @@ def test_two_concurrent_compares_one_is_refused_the_other_completes(tmp_path):
     con = sqlite3.connect(out / "study.sqlite")
     per_run = con.execute("SELECT COUNT(*), COUNT(DISTINCT eval_index), MAX(eval_index) FROM evaluations "
                           "GROUP BY run_id").fetchall()
-    its = con.execute("SELECT COUNT(*) FROM iterations GROUP BY run_id").fetchall()
+    its = con.execute("SELECT r.algorithm, COUNT(*) FROM iterations i JOIN runs r USING (run_id) "
+                      "GROUP BY run_id").fetchall()
     status = con.execute("SELECT status FROM runs").fetchall()
     con.close()
-    assert len(per_run) == 2 and all(n == d == m + 1 >= 1500 for n, d, m in per_run)  # nothing twice, no gap
-    assert its == [(150,), (150,)] and status == [("complete",), ("complete",)]
+    # nothing twice, no gap; equal evaluation budgets: 1,500 each (SCA-HHO spends them in fewer iterations)
+    assert len(per_run) == 2 and all(n == d == m + 1 == 1500 for n, d, m in per_run)
+    assert all((n_it == 150) if algo == "mscfa" else (1 <= n_it <= 150) for algo, n_it in its), its
+    assert status == [("complete",), ("complete",)]
 
 
 def test_writers_in_one_process_share_the_lock(tmp_path):
@@ -437,9 +440,13 @@ def test_ctrl_c_stops_with_one_line_kills_the_workers_and_keeps_the_store(tmp_pa
         con = sqlite3.connect(out / "study.sqlite")
         per_run = con.execute("SELECT COUNT(*), COUNT(DISTINCT eval_index), MAX(eval_index) FROM evaluations "
                               "GROUP BY run_id").fetchall()
-        its = con.execute("SELECT COUNT(*) FROM iterations GROUP BY run_id").fetchall()
+        its = con.execute("SELECT r.algorithm, COUNT(*) FROM iterations i JOIN runs r USING (run_id) "
+                          "GROUP BY run_id").fetchall()
         con.close()
-        assert len(per_run) == 4 and all(c == d == m + 1 for c, d, m in per_run) and its == [(150,)] * 4
+        # equal evaluation budgets (pop x iterations = 1,500 each): MSCFA spends them in 150 iterations, SCA-HHO
+        # (dives and sine-cosine rounds ask for more points per iteration) in fewer
+        assert len(per_run) == 4 and all(c == d == m + 1 == 1500 for c, d, m in per_run)
+        assert all((n_it == 150) if algo == "mscfa" else (1 <= n_it <= 150) for algo, n_it in its), its
         assert sum(c for c, _, _ in per_run) > n
     else:
         with StudyStore(out / "study.sqlite") as s:  # a writer opens it: intact, unlocked
