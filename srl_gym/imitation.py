@@ -43,20 +43,20 @@ class Demonstrations:
         return np.flatnonzero(mask), val
 
 
-def collect_demonstrations(env: gym.Env, controller, episodes: int, seed: int) -> Demonstrations:
-    """Roll out ``controller`` (SB3 ``predict()``, with ``reset()``) for ``episodes`` seeded episodes."""
-    from srl_gym.envs.base import check_number
-
-    check_number("collect_demonstrations", "episodes", episodes, 1, 100_000, integer=True)
+def _labelled_rollouts(env: gym.Env, expert, episodes: int, seed: int, act=None) -> Demonstrations:
+    """Seeded episodes (seeds ``seed + e``) labelled with ``expert``'s action (SB3 ``predict()``, with ``reset()``)
+    at every visited state; the env steps with ``act(obs, label)`` (default: the expert's own action)."""
     obs_l, act_l, rew_l, done_l, rets, succ = [], [], [], [], [], []
     for ep in range(int(episodes)):
         obs, _ = env.reset(seed=seed + ep)
-        controller.reset()
+        expert.reset()
         total = 0.0
         while True:
-            a = np.asarray(controller.predict(obs)[0], dtype=np.float32)
+            raw = np.asarray(expert.predict(obs)[0], dtype=np.float32)
+            label = np.clip(raw, -1.0, 1.0)
+            a = raw if act is None else act(obs, label)
             obs_l.append(np.asarray(obs, dtype=np.float64))
-            act_l.append(np.clip(a, -1.0, 1.0))
+            act_l.append(label)
             obs, r, term, trunc, info = env.step(a)
             rew_l.append(float(r))
             total += float(r)
@@ -67,6 +67,14 @@ def collect_demonstrations(env: gym.Env, controller, episodes: int, seed: int) -
         succ.append(bool(info.get("is_success", False)))
     return Demonstrations(np.array(obs_l), np.array(act_l), np.array(rew_l), np.array(done_l), np.array(rets),
                           np.array(succ))
+
+
+def collect_demonstrations(env: gym.Env, controller, episodes: int, seed: int) -> Demonstrations:
+    """Roll out ``controller`` (SB3 ``predict()``, with ``reset()``) for ``episodes`` seeded episodes."""
+    from srl_gym.envs.base import check_number
+
+    check_number("collect_demonstrations", "episodes", episodes, 1, 100_000, integer=True)
+    return _labelled_rollouts(env, controller, episodes, seed)
 
 
 def normalisation_from_demos(venv, demos: Demonstrations, gamma: float) -> None:
@@ -160,26 +168,9 @@ def collect_on_policy(env: gym.Env, policy, expert, episodes: int, seed: int, be
     """DAgger's data: the states the mixture visits (the expert's action with probability ``beta`` per step, else
     ``policy(obs)``), each labelled with the expert's action. The expert (a stateful scripted controller) sees every
     observation of the episode, so its phase logic follows the visited trajectory."""
-    obs_l, act_l, rew_l, done_l, rets, succ = [], [], [], [], [], []
-    for ep in range(int(episodes)):
-        obs, _ = env.reset(seed=seed + ep)
-        expert.reset()
-        total = 0.0
-        while True:
-            label = np.clip(np.asarray(expert.predict(obs)[0], dtype=np.float32), -1.0, 1.0)
-            a = label if rng.random() < beta else np.asarray(policy(obs), dtype=np.float32)
-            obs_l.append(np.asarray(obs, dtype=np.float64))
-            act_l.append(label)
-            obs, r, term, trunc, info = env.step(a)
-            rew_l.append(float(r))
-            total += float(r)
-            done_l.append(bool(term or trunc))
-            if term or trunc:
-                break
-        rets.append(total)
-        succ.append(bool(info.get("is_success", False)))
-    return Demonstrations(np.array(obs_l), np.array(act_l), np.array(rew_l), np.array(done_l), np.array(rets),
-                          np.array(succ))
+    return _labelled_rollouts(env, expert, episodes, seed,
+                              act=lambda obs, label: label if rng.random() < beta else
+                              np.asarray(policy(obs), dtype=np.float32))
 
 
 def dagger(model, demos: Demonstrations, env: gym.Env, expert, venv=None, iterations: int = 3, episodes: int = 30,

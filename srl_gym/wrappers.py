@@ -37,7 +37,26 @@ def normalized_design(design: SRLDesign) -> np.ndarray:
     return (design.to_vector() - DESIGN_LB) / (DESIGN_UB - DESIGN_LB)
 
 
-class DesignConditioned(gym.Wrapper):
+class _RegisteredWrapper(gym.Wrapper):
+    """A wrapper registered as an env id of its own: ``gym.make`` records the spec on ``env.unwrapped``, so the wrapper
+    is its own ``unwrapped`` and keeps that spec (``_spec``, None until set: the wrapped env's spec)."""
+
+    _spec = None
+
+    @property
+    def unwrapped(self):
+        return self
+
+    @property
+    def spec(self):
+        return self._spec if self._spec is not None else self.env.spec
+
+    @spec.setter
+    def spec(self, value):
+        self._spec = value
+
+
+class DesignConditioned(_RegisteredWrapper):
     """Appends the normalised design to the observation; samples a design per reset if ``randomize_design``."""
 
     def __init__(self, env_id: str, design=None, randomize_design: bool = False, **env_kwargs):
@@ -67,18 +86,8 @@ class DesignConditioned(gym.Wrapper):
         self.spec_max_steps = None if self.env.spec is None else self.env.spec.max_episode_steps
 
     # ``gym.make`` records the spec on ``env.unwrapped``: this wrapper is the registered env of its id, so it is its
-    # own ``unwrapped`` (the task env keeps its spec; reach it with ``.env``). ``dt`` and ``design`` are the task's.
-    @property
-    def unwrapped(self):
-        return self
-
-    @property
-    def spec(self):
-        return self._spec if self._spec is not None else self.env.spec
-
-    @spec.setter
-    def spec(self, value):
-        self._spec = value
+    # own ``unwrapped`` (_RegisteredWrapper; the task env keeps its spec; reach it with ``.env``). ``dt`` and
+    # ``design`` are the task's.
 
     @property
     def _np_random(self):  # the task env's generator (Gymnasium's checker reads it from ``unwrapped``)
@@ -156,7 +165,7 @@ def make_design_conditioned(env_id: str = "srl_gym/GraspReach-v0", **kwargs) -> 
 RESIDUAL_ID = "srl_gym/Residual-v0"
 
 
-class Residual(gym.Wrapper):
+class Residual(_RegisteredWrapper):
     """Residual learning over the scripted controller (issue #15): the env receives
     ``clip(a_scripted + scale * a, -1, 1)``, where ``a_scripted`` is the id's scripted controller's action
     (`srl_gym.policy.scripted_controller`) and ``a`` in [-1, 1] the learned correction. With ``a = 0`` every episode is
@@ -184,19 +193,8 @@ class Residual(gym.Wrapper):
         self._ctrl, self._ctrl_env, self._base = None, None, np.zeros(space.shape)
         self._spec = None
 
-    # As `DesignConditioned`: ``gym.make`` records the spec on ``env.unwrapped``; this wrapper is the registered env of
-    # its id, so it is its own ``unwrapped`` (the task env keeps its spec, which names its scripted controller).
-    @property
-    def unwrapped(self):
-        return self
-
-    @property
-    def spec(self):
-        return self._spec if self._spec is not None else self.env.spec
-
-    @spec.setter
-    def spec(self, value):
-        self._spec = value
+    # As `DesignConditioned` (_RegisteredWrapper): its own ``unwrapped``; the task env keeps its spec, which names its
+    # scripted controller.
 
     @property
     def _np_random(self):
