@@ -421,8 +421,11 @@ def test_ctrl_c_stops_with_one_line_kills_the_workers_and_keeps_the_store(tmp_pa
         cfg = _compare_config(tmp_path)
         cmd, table, where = [PY, "-m", "design_loop.compare", "--config", str(cfg), "--no-progress"], "evaluations", ""
     out = tmp_path / "out"
+    # SIGINT as in a terminal: a test run from a background job (``cmd &`` without job control) inherits SIGINT
+    # ignored, which Python then keeps, so the child gets the default disposition back first
     proc = subprocess.Popen([*cmd, "--out", str(out)], cwd=ROOT, env=ENV, start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         assert _wait(lambda: _count(out / "study.sqlite", table, where) >= 1, 120)
         os.killpg(proc.pid, signal.SIGINT)  # what a terminal sends to the whole foreground group
