@@ -24,23 +24,21 @@ welibot_assist:  # BC + PPO (40 demos, 60k) reached success 0.8 / 4.1 mm vs the 
   n_timesteps: 30000
   residual: 0.1
   env_kwargs: {motion: random}
-gait_follow:
+gait_follow:  # BC (15 demos) + PPO 60k: overlap 0.853 vs the replay agent's 0.862, left soleus -16.4 % vs -20.4 %
   env: srl_gym/GaitFollow-v0
-  config: ppo_finetune
-  n_timesteps: 60000
-  pretrain: bc
-  demos: 15
+  config: ppo_residual
+  n_timesteps: 40000
+  residual: 0.1
 humansrl_sit_to_stand:  # BC (20 demos) + PPO 21k: vastus -17.3 % vs the scripted SRL's -17.9 %
   env: srl_gym/HumanSRL-SitToStand-v0
   config: ppo_residual
   n_timesteps: 21000
   residual: 0.1
-humansrl_gait:
+humansrl_gait:  # BC (15 demos) + PPO 60k: overlap 0.836 vs the scripted SRL's 0.862
   env: srl_gym/HumanSRL-Gait-v0
-  config: ppo_finetune
-  n_timesteps: 60000
-  pretrain: bc
-  demos: 15
+  config: ppo_residual
+  n_timesteps: 40000
+  residual: 0.1
 grasp_reach:
   env: srl_gym/GraspReach-v0
   config: ppo_residual
