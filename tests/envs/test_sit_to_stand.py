@@ -97,8 +97,9 @@ def test_assistance_report_and_evaluate_cli_compare_with_no_srl(capsys):
 
     rep = evaluate.assistance_report("srl_gym/SitToStand-v0", designs=("huo2025_optimal",), n_episodes=1)
     d = rep["designs"]["huo2025_optimal"]
-    assert rep["paper"]["thigh_emg_change_pct"] == -25.1
-    assert d["emg_change_vs_no_device_pct"]["vastus_lateralis_r"] < 0
+    # computed, in a window around the measured -13.1 % (3 episodes; docs/paper_mapping.md), not the paper's -25.1
+    assert -20.0 < d["emg_change_vs_no_device_pct"]["vastus_lateralis_r"] < -8.0
+    assert "thigh_emg_change_pct" in rep["paper"]  # the paper's number is printed beside ours
     assert set(d["grf_peak_change_vs_no_device_pct"]) == {"right", "left"}
     assert evaluate.main(["--env", "srl_gym/SitToStand-v0", "--controller", "scripted", "--design", "huo2025_optimal",
                           "--episodes", "1", "--json"]) == 0
