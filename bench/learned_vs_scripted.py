@@ -1,10 +1,11 @@
 """Learned vs scripted controllers per env (issue #15), measured in one run.
 
 For every env and method (plain PPO in torque mode, plain PPO in the ``joint_pd`` action mode, residual PPO over the
-scripted controller, BC + PPO) and training seed: train with ``python -m srl_gym.train``'s machinery (the shipped
-``configs/train/ppo.yaml`` entry, the budget below), then evaluate on 20 seeded episodes (seeds 1,000,000 + e, the
+scripted controller, BC + PPO) and training seed: train with ``python -m srl_gym.train``'s machinery (plain and joint_pd:
+the ``configs/train/ppo.yaml`` entry; residual and BC: the configs the shipped recipes use, ``ppo_residual.yaml`` and
+``ppo_finetune.yaml``; the budget below), then evaluate on 20 seeded episodes (seeds 1,000,000 + e, the
 scripted controller's). Printed and written to ``--out`` (JSON + a Markdown table for ``docs/baselines.md``):
-the task score (mean ± std over seeds), the return, the steps and wall time until the periodic evaluation first
+the task score (`srl_gym.rollout.task_score`, mean ± std over seeds), the return, the steps and wall time until the periodic evaluation first
 reached the scripted controller's return (its EvalCallback; "-" if never), and training steps/s beside
 Gymnasium's Reacher-v5 trained with the same PPO settings in the same run.
 
@@ -25,28 +26,25 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np  # noqa: E402
 
-#: env -> (training budget, task score key of run_episodes, higher is better, its label)
+from srl_gym.rollout import TASK_SCORES, task_score  # noqa: E402
+
+#: env -> training budget; the task score is `srl_gym.rollout.task_score` (TASK_SCORES: label, higher is better)
 ENVS = {
-    "srl_gym/GraspReach-v0": (300_000, "success_rate", True, "success"),
-    "srl_gym/Bracing-v0": (30_000, "return_mean", True, "return"),
-    "srl_gym/SitToStand-v0": (50_000, "vastus", True, "vastus reduction vs no SRL [%]"),
-    "srl_gym/GaitFollow-v0": (100_000, "stance_overlap", True, "stance overlap"),
-    "srl_gym/WELiBotAssist-v0": (60_000, "tracking_rms_mm", False, "tracking RMS [mm]"),
+    "srl_gym/GraspReach-v0": 300_000,
+    "srl_gym/Bracing-v0": 30_000,
+    "srl_gym/SitToStand-v0": 50_000,
+    "srl_gym/GaitFollow-v0": 100_000,
+    "srl_gym/WELiBotAssist-v0": 60_000,
 }
+_CONFIGS = Path(__file__).resolve().parents[1] / "configs" / "train"
+#: the methods as the shipped recipes use them (configs/train/pretrained.yaml)
 METHODS = {
     "plain": [],
     "joint_pd": ["--env-kwargs", "action_mode=joint_pd"],
-    "residual": ["--residual", "0.2"],
-    "bc": ["--pretrain", "bc", "--demos", "30"],
+    "residual": ["--config", str(_CONFIGS / "ppo_residual.yaml"), "--residual", "0.1"],
+    "bc": ["--config", str(_CONFIGS / "ppo_finetune.yaml"), "--pretrain", "bc", "--demos", "30"],
 }
 EPISODES = 20
-
-
-def task_score(rep: dict, key: str) -> float:
-    if key == "vastus":
-        ch = [v for k, v in rep["emg_change_vs_no_device_pct"].items() if k.startswith("vastus")]
-        return -float(np.mean(ch))
-    return float(rep[key])
 
 
 def scripted_reference(env_id: str) -> dict:
@@ -77,7 +75,7 @@ def run_one(env_id: str, method: str, seed: int, out: str) -> dict:
     from srl_gym.evaluate import evaluate_run
     from srl_gym.train import build_config, build_parser, train
 
-    budget = ENVS[env_id][0]
+    budget = ENVS[env_id]
     args = ["--env", env_id, "--seed", str(seed), "--total-timesteps", str(budget), "--out", out, "--no-progress",
             "--eval-freq", str(max(budget // 10, 2_000)), "--eval-episodes", "5", *METHODS[method]]
     cfg = build_config(build_parser().parse_args(args))
@@ -133,11 +131,11 @@ def main(argv: list[str] | None = None) -> int:
         results = [f.result() for f in futures]
     rows = []
     for e in args.envs:
-        _, key, higher, label = ENVS[e]
+        label = TASK_SCORES[e][0]
         ref = refs[e]
-        ref_score, ref_return = task_score(ref, key), ref["return_mean"]
+        ref_score, ref_return = task_score(e, ref), ref["return_mean"]
         rows.append({"env": e, "method": "scripted", "score": [ref_score], "return": [ref_return], "label": label})
-        rows.append({"env": e, "method": "random", "score": [task_score(rand[e], key)],
+        rows.append({"env": e, "method": "random", "score": [task_score(e, rand[e])],
                      "return": [rand[e]["return_mean"]], "label": label})
         for m in args.methods:
             rs = [r for r in results if r["env"] == e and r["method"] == m]
@@ -145,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
             for r in rs:
                 hit = [t for t, v in zip(r["eval_timesteps"], r["eval_returns"]) if v >= ref_return]
                 reach.append(hit[0] if hit else None)
-            rows.append({"env": e, "method": m, "label": label, "score": [task_score(r["report"], key) for r in rs],
+            rows.append({"env": e, "method": m, "label": label, "score": [task_score(e, r["report"]) for r in rs],
                          "return": [r["report"]["return_mean"] for r in rs], "reach_steps": reach,
                          "wall_s": [r["wall_s"] for r in rs], "steps_per_s": [r["train_steps_per_s"] for r in rs]})
     (out / "results.json").write_text(json.dumps({"rows": rows, "reacher_ppo_steps_per_s": reacher,
