@@ -1,8 +1,8 @@
 """Learned vs scripted controllers per env (issue #15), measured in one run.
 
 For every env and method (plain PPO in torque mode, plain PPO in the ``joint_pd`` action mode, residual PPO over the
-scripted controller, BC + PPO) and training seed: train with ``python -m srl_gym.train``'s machinery (plain and joint_pd:
-the ``configs/train/ppo.yaml`` entry; residual and BC: the configs the shipped recipes use, ``ppo_residual.yaml`` and
+scripted controller, BC + PPO) and training seed: train with ``python -m srl_gym.train``'s machinery (plain and
+joint_pd: the ``configs/train/ppo.yaml`` entry; residual and BC: the configs the shipped recipes use, ``ppo_residual.yaml`` and
 ``ppo_finetune.yaml``; the budget below), then evaluate on 20 seeded episodes (seeds 1,000,000 + e, the
 scripted controller's). Printed and written to ``--out`` (JSON + a Markdown table for ``docs/baselines.md``):
 the task score (`srl_gym.rollout.task_score`, mean ± std over seeds), the return, the steps and wall time until the periodic evaluation first
