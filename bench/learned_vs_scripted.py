@@ -2,12 +2,12 @@
 
 For every env and method (plain PPO in torque mode, plain PPO in the ``joint_pd`` action mode, residual PPO over the
 scripted controller, BC + PPO) and training seed: train with ``python -m srl_gym.train``'s machinery (plain and
-joint_pd: the ``configs/train/ppo.yaml`` entry; residual and BC: the configs the shipped recipes use, ``ppo_residual.yaml`` and
-``ppo_finetune.yaml``; the budget below), then evaluate on 20 seeded episodes (seeds 1,000,000 + e, the
-scripted controller's). Printed and written to ``--out`` (JSON + a Markdown table for ``docs/baselines.md``):
-the task score (`srl_gym.rollout.task_score`, mean ± std over seeds), the return, the steps and wall time until the periodic evaluation first
-reached the scripted controller's return (its EvalCallback; "-" if never), and training steps/s beside
-Gymnasium's Reacher-v5 trained with the same PPO settings in the same run.
+joint_pd: the ``configs/train/ppo.yaml`` entry; residual and BC: the configs of the shipped recipes,
+``ppo_residual.yaml`` and ``ppo_finetune.yaml``; the budget below), then evaluate on 20 seeded episodes (seeds
+1,000,000 + e, the scripted controller's). Printed and written to ``--out`` (JSON + a Markdown table for
+``docs/baselines.md``): the task score (`srl_gym.rollout.task_score`, mean ± std over seeds), the return, the steps
+and wall time until the periodic evaluation first reached the scripted controller's return (its EvalCallback; "-" if
+never), and training steps/s beside Gymnasium's Reacher-v5 trained with the same PPO settings in the same run.
 
     .venv/bin/python bench/learned_vs_scripted.py                        # everything (hours on 2 cores)
     .venv/bin/python bench/learned_vs_scripted.py --envs srl_gym/SitToStand-v0 --methods residual bc --seeds 1
