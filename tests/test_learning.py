@@ -111,16 +111,11 @@ def test_shipped_agent_runs_and_the_return_ranks_it_as_the_task_score(name):
     the task's scripted controller on the same episodes (design-conditioned agents: on the same random designs):
     where their task scores differ by more than 5 %, the env's return orders them the same way (issue #15: the
     reward must rank policies as the task's score does)."""
-    from srl_gym.evaluate import evaluate_controller
+    from srl_gym.pretrained.__main__ import agent_and_scripted_reports
     from srl_gym.rollout import TASK_SCORES, task_score
 
     m = pretrained.available()[name]
-    kw = dict(m.get("env_kwargs") or {})
-    rep = evaluate_controller(m["train_env_id"], 2, env_kwargs=kw or None, controller="pretrained", agent=name)
-    if m.get("design_conditioned"):
-        ref = evaluate_controller(m["train_env_id"], 2, env_kwargs=kw, controller="scripted")
-    else:
-        ref = evaluate_controller(m["env_id"], 2, env_kwargs=kw or None, controller="scripted")
+    rep, ref = agent_and_scripted_reports(name, m, 2)
     assert np.isfinite(rep["return_mean"]) and rep["episodes"] == 2
     s, s_ref = task_score(m["env_id"], rep), task_score(m["env_id"], ref)
     assert s is not None and s_ref is not None, (name, m["env_id"])

@@ -177,21 +177,26 @@ def export_run(run: Path, name: str, command: str, recipe: dict, episodes: int =
     return score_agent(name, episodes)
 
 
+def agent_and_scripted_reports(name: str, manifest: dict, episodes: int) -> tuple[dict, dict]:
+    """`srl_gym.evaluate` reports of the shipped agent ``name`` and of its task's scripted controller on the same
+    seeded episodes (seeds 1,000,000 + e) of the agent's env (design-conditioned: the same random designs)."""
+    from srl_gym.evaluate import evaluate_controller
+
+    kw = dict(manifest.get("env_kwargs") or {})
+    rep = evaluate_controller(manifest["train_env_id"], episodes, env_kwargs=kw or None, controller="pretrained",
+                              agent=name)
+    ref_id = manifest["train_env_id"] if manifest.get("design_conditioned") else manifest["env_id"]
+    ref = evaluate_controller(ref_id, episodes, env_kwargs=kw or None, controller="scripted")
+    return rep, ref
+
+
 def score_agent(name: str, episodes: int = 20) -> dict:
     """Measure the shipped agent ``name`` beside the scripted controller on ``episodes`` seeded episodes and write
     the scores into its manifest (``export`` does it; ``score`` redoes it, e.g. after a reward change)."""
-    from srl_gym.evaluate import evaluate_controller
     from srl_gym.pretrained import PretrainedAgent
 
     manifest = dict(PretrainedAgent(name).manifest)
-    kw = {k: v for k, v in manifest["env_kwargs"].items() if k not in ("env_id",)}
-    rep = evaluate_controller(manifest["train_env_id"], episodes, env_kwargs=manifest["env_kwargs"] or None,
-                              controller="pretrained", agent=name)
-    if manifest.get("design_conditioned"):  # the task's scripted controller on the same random designs
-        ref = evaluate_controller(manifest["train_env_id"], episodes, env_kwargs=manifest["env_kwargs"],
-                                  controller="scripted")
-    else:
-        ref = evaluate_controller(manifest["env_id"], episodes, env_kwargs=kw or None, controller="scripted")
+    rep, ref = agent_and_scripted_reports(name, manifest, episodes)
     manifest["score"] = score_summary(rep)
     manifest["scripted_score"] = score_summary(ref)
     manifest["evaluation"] = f"{episodes} episodes, seeds 1,000,000 + e, deterministic"
