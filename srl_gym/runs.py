@@ -73,8 +73,6 @@ def load_model(cfg: dict, path: str | Path, spaces, env=None, trust: bool = Fals
                 raise ConfigError(f"{path}: holds a pickled {key!r} that srl_gym does not rebuild; loading it would "
                                   f"run code from the file (evaluate --trust loads it anyway, only for files you made)")
             custom[key] = rebuilt[key]
-    if "clip_range" in data and "clip_range" not in custom:
-        custom["clip_range"] = rebuilt["clip_range"]
     try:
         return cls.load(path, env=env, custom_objects=custom, **kwargs)
     except (OSError, KeyError, ValueError, RuntimeError, zipfile.BadZipFile) as exc:
