@@ -142,12 +142,15 @@ class EMGProxy:
         if not np.isfinite(tau).all():
             raise ValueError("joint torques contain NaN or inf")
         if tau.ndim == 1:
-            lam = self._solve_active_set(tau, tol)
-            if lam is None:
+            hit = self._solve_active_set(tau, tol)
+            if hit is None:
                 lam = self._solve_one(tau, self._lam, tol, max_iter)
-            self._remember_active(lam)
+                z = lam @ self.M
+                self._last_active = (z >= 0).tobytes()
+            else:
+                lam, z, self._last_active = hit
             self._lam = lam
-            return np.maximum(lam @ self.M, 0.0)
+            return np.maximum(z, 0.0)
         T = tau.reshape(-1, tau.shape[-1])
         lam = self._solve(T, np.zeros_like(T), tol, max_iter)
         a = np.maximum(lam @ self.M, 0.0)
@@ -160,32 +163,33 @@ class EMGProxy:
             S = np.frombuffer(key, dtype=bool)
             Ms = self.M[:, S]
             inv = np.linalg.inv(Ms @ Ms.T + self._ridge_eye)
-            if len(self._active_cache) > 256:
+            if len(self._active_cache) > 4096:
                 self._active_cache.clear()
             self._active_cache[key] = inv
         return inv
 
-    def _remember_active(self, lam: np.ndarray) -> None:
-        self._last_active = ((lam @ self.M) >= 0).tobytes()
-
-    def _solve_active_set(self, tau: np.ndarray, tol: float, iters: int = 6) -> np.ndarray | None:
+    def _solve_active_set(self, tau: np.ndarray, tol: float, iters: int = 6) -> tuple | None:
         """Primal-dual active-set steps from the previous step's active set: within an active set S the dual is
         quadratic and its maximiser is lam = (M_S M_S^T + rho I)^-1 tau (cached per S); S <- {M^T lam >= 0} until
-        it repeats (full semismooth-Newton steps; typically one or two between env steps). None after ``iters``
-        steps without a fixed point (the safeguarded Newton iteration takes over) or on a cold start."""
+        it repeats (full semismooth-Newton steps; typically one or two between env steps). Returns (lam, M^T lam,
+        the set's key), or None after ``iters`` steps without a fixed point (the safeguarded Newton iteration takes
+        over) or on a cold start."""
         key = self._last_active
         if key is None:
             return None
-        M = self.M
+        M, cache = self.M, self._active_cache
         for _ in range(iters):
-            lam = self._active_matrix(key) @ tau
+            inv = cache.get(key)
+            if inv is None:
+                inv = self._active_matrix(key)
+            lam = inv @ tau
             z = lam @ M
             new = (z >= 0).tobytes()
             if new == key:
                 g = tau - M @ np.maximum(z, 0.0) - self._ridge * lam
                 if np.abs(g).max() > tol * max(float(np.abs(tau).max()), 1.0):
                     return None
-                return lam
+                return lam, z, key
             key = new
         return None
 
@@ -266,18 +270,19 @@ class EMGProxy:
         lam = np.empty_like(T)
         misses = []
         for i, (p, tau) in enumerate(zip(proxies, T)):
-            li = p._solve_active_set(tau, tol)
-            if li is None:
+            hit = p._solve_active_set(tau, tol)
+            if hit is None:
                 misses.append(i)
             else:
-                lam[i] = li
+                lam[i] = hit[0]
         if misses:
             lam0 = np.array([proxies[i]._lam for i in misses])
             lam[misses] = proxies[0]._solve(T[misses], lam0, tol, max_iter)
-        for p, li in zip(proxies, lam):
-            p._remember_active(li)
+        Z = lam @ proxies[0].M
+        for p, li, zi in zip(proxies, lam, Z):
+            p._last_active = (zi >= 0).tobytes()
             p._lam = li
-        return np.minimum(np.maximum(lam @ proxies[0].M, 0.0), 1.0)
+        return np.minimum(np.maximum(Z, 0.0), 1.0)
 
     def as_dict(self, a: np.ndarray) -> dict[str, float]:
         return {n: float(v) for n, v in zip(self.muscle_names, a)}

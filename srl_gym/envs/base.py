@@ -38,10 +38,14 @@ DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWAR
                        mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL)
 #: Reward given on the step a simulation diverges (finite, so learning code does not break).
 DIVERGENCE_REWARD = -10.0
-#: How the unassisted EMG reference is delivered: "episode" = the unassisted torques every step
-#: (``info["tau_unassisted"]``) and their activations in ``episode_metrics`` (one batched solve), "step" = also the
-#: activations in every ``info["emg_unassisted"]`` (one more EMG solve per step).
-UNASSISTED_EMG = ("episode", "step")
+#: How the unassisted EMG reference is delivered (issue 17's speed item: computed only when requested):
+#: "episode" = each step's ``info["unassisted_state"]`` records what the reference needs (the human's joint
+#: positions, velocities, accelerations and, where the env's reference uses them, its measured ground reactions); the
+#: unassisted torques and their activations are computed from those records in ``episode_metrics`` (batched at the
+#: episode's end); "torque" = the unassisted torques every step (``info["tau_unassisted"]``), their activations in
+#: ``episode_metrics``; "step" = also the activations in every ``info["emg_unassisted"]`` (one more EMG solve per
+#: step). The three give the same ``episode_metrics``.
+UNASSISTED_EMG = ("episode", "torque", "step")
 
 
 def checked_action(env_id: str, space: spaces.Box, action) -> np.ndarray:
@@ -171,9 +175,10 @@ def percent_change(value: float, reference: float) -> float | None:
     return 100.0 * (value - reference) / reference if reference >= MIN_REFERENCE_ACTIVATION else None
 
 
-def emg_episode_summary(pair: EMGPair, infos: list[dict]) -> dict:
+def emg_episode_summary(pair: EMGPair, infos: list[dict], env: SRLEnv | None = None) -> dict:
     """EMG-proxy means of an episode from its per-step ``info`` dicts: ``emg_mean`` (with the device),
-    ``emg_unassisted_mean`` (the activations of the episode's ``tau_unassisted`` series, one batched solve) and
+    ``emg_unassisted_mean`` (the activations of the episode's ``tau_unassisted`` series, one batched solve; computed
+    first from the steps' ``unassisted_state`` records by ``env.unassisted_torque`` where the env recorded those) and
     ``emg_change_pct`` = 100 (with - unassisted) / unassisted per muscle ("% vs unassisted", DESIGN.md decision 12; None
     where the unassisted mean is below ``MIN_REFERENCE_ACTIVATION``)."""
     rows = [i for i in infos if "emg" in i]
@@ -184,7 +189,14 @@ def emg_episode_summary(pair: EMGPair, infos: list[dict]) -> dict:
     if "emg_unassisted" in rows[0]:
         U = np.array([[i["emg_unassisted"][k] for k in names] for i in rows])
     else:
-        U = pair.batch(np.array([i["tau_unassisted"] for i in rows]))
+        if "tau_unassisted" in rows[0]:
+            T = np.array([i["tau_unassisted"] for i in rows])
+        elif env is not None and "unassisted_state" in rows[0]:
+            T = np.array([env.unassisted_torque(i["unassisted_state"]) for i in rows])
+        else:
+            raise ValueError("emg_episode_summary: the infos carry neither tau_unassisted nor unassisted_state "
+                             "(pass the env that recorded them)")
+        U = pair.batch(T)
         U = U[:, [pair.muscles.index(k) for k in names]]
     a, u = A.mean(axis=0), U.mean(axis=0)
     return {"emg_mean": dict(zip(names, a.tolist())), "emg_unassisted_mean": dict(zip(names, u.tolist())),
@@ -283,9 +295,26 @@ class SRLEnv(gym.Env):
         return {}
 
     def _emg_info(self) -> dict[str, Any]:
-        """The EMG entries of a step's ``info``: ``emg`` (with the device), ``tau_unassisted`` and, with
-        ``unassisted_emg="step"``, ``emg_unassisted``."""
-        return {}
+        """The EMG entries of a step's ``info``: ``emg`` (with the device) and, by ``unassisted_emg``, the record
+        ``unassisted_state`` ("episode") or ``tau_unassisted`` ("torque", "step") and ``emg_unassisted`` ("step")."""
+        out = {"emg": self.emg.as_dict(self._act)}
+        if self.unassisted_emg == "episode":
+            out["unassisted_state"] = self.unassisted_state()
+            return out
+        tau_u = self.unassisted_torque()
+        out["tau_unassisted"] = tau_u
+        if self.unassisted_emg == "step":
+            out["emg_unassisted"] = self.emg.as_dict(self.emg.unassisted_activations(tau_u))
+        return out
+
+    def unassisted_state(self) -> np.ndarray:
+        """What :meth:`unassisted_torque` needs of this step, as one flat array (``info["unassisted_state"]``)."""
+        raise NotImplementedError
+
+    def unassisted_torque(self, state: np.ndarray | None = None) -> np.ndarray:
+        """The torques the same human would need for the same motion without the device, on the EMG pair's joints
+        [N m] (DESIGN.md decision 12): of this step, or of a step recorded by :meth:`unassisted_state`."""
+        raise NotImplementedError
 
     def _terminated(self) -> bool:
         return False
@@ -305,7 +334,7 @@ class SRLEnv(gym.Env):
         if "is_success" in last:
             out["is_success"] = bool(last["is_success"])
         if self.emg is not None:
-            out.update(emg_episode_summary(self.emg, infos))
+            out.update(emg_episode_summary(self.emg, infos, self))
         return out
 
     # ------------------------------------------------------------------------------ gym API

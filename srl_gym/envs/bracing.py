@@ -314,20 +314,18 @@ class BracingEnv(SRLEnv):
     def _effort_torque(self) -> np.ndarray:
         return self._to_anatomical(self.tau_h)
 
-    def unassisted_torque(self) -> np.ndarray:
-        """The worker alone holding the crouch (its own weight): J_H^T F_ext(mass_human), anatomical signs [N m]."""
-        return self._to_anatomical(self.pm.human_only(self.posture))
+    def unassisted_state(self) -> np.ndarray:
+        return np.array(self.posture, dtype=float)
+
+    def unassisted_torque(self, state: np.ndarray | None = None) -> np.ndarray:
+        """The worker alone holding the crouch (its own weight): J_H^T F_ext(mass_human), anatomical signs [N m]
+        (of the current posture, or of a recorded one)."""
+        posture = self.posture if state is None else np.asarray(state, float)
+        return self._to_anatomical(self.pm.human_only(posture))
 
     def _get_info(self) -> dict:
         return {"tau_h": self.tau_h.copy(), "tau_r": self.tau_r.copy(), "tau_h_sq": float(self.tau_h @ self.tau_h),
                 "contact": None if self.contact is None else self.contact.copy(), "eta": self._eta}
-
-    def _emg_info(self) -> dict:
-        tau_u = self.unassisted_torque()
-        out = {"emg": self.emg.as_dict(self._act), "tau_unassisted": tau_u}
-        if self.unassisted_emg == "step":
-            out["emg_unassisted"] = self.emg.as_dict(self.emg.unassisted_activations(tau_u))
-        return out
 
     def episode_metrics(self, infos: list[dict]) -> dict:
         out = super().episode_metrics(infos)

@@ -188,20 +188,29 @@ class GaitPhysics(Physics):
         cop = np.where(force[:, None] > 0, moment / np.maximum(force[:, None], 1e-12), np.nan)
         return {"force": force, "cop": cop, "srl": srl}
 
-    def unassisted_torque(self, contacts: dict | None = None) -> np.ndarray:
+    def unassisted_state(self, contacts: dict | None = None) -> np.ndarray:
+        """What the unassisted reference needs of this step (26,): the legs' and the pelvis's (tx, tz) positions,
+        velocities and accelerations and the human feet's vertical ground reactions."""
+        d, ix = self.data, self.ix
+        v = np.concatenate([ix["v"], [ix["vx"], ix["vz"]]])
+        q = np.concatenate([ix["q"], [ix["tx"], ix["tz"]]])
+        return np.concatenate([d.qpos[q], d.qvel[v], d.qacc[v], (contacts or self.contacts())["force"]])
+
+    def unassisted_torque(self, contacts: dict | None = None, state: np.ndarray | None = None) -> np.ndarray:
         """The six leg torques the same human needs for the same motion without the SRL [N m]: inverse dynamics of
         the human-only scene along the actual motion (legs, pelvis height and belt), where the vertical force the
         unactuated pelvis height then lacks is carried by the stance feet, shared by their measured ground
         reactions, through the feet's translational Jacobians (the belt takes the horizontal)."""
-        d, rm, rd, ix, rx = self.data, self.ref_model, self.ref_data, self.ix, self.ref_ix
-        rd.qpos[rx["q"]], rd.qvel[rx["v"]], rd.qacc[rx["v"]] = d.qpos[ix["q"]], d.qvel[ix["v"]], d.qacc[ix["v"]]
-        for a, b in (("tx", "vx"), ("tz", "vz")):
-            rd.qpos[rx[a]], rd.qvel[rx[b]], rd.qacc[rx[b]] = d.qpos[ix[a]], d.qvel[ix[b]], d.qacc[ix[b]]
+        rm, rd, rx = self.ref_model, self.ref_data, self.ref_ix
+        s = self.unassisted_state(contacts) if state is None else np.asarray(state, float)
+        q = np.concatenate([rx["q"], [rx["tx"], rx["tz"]]])
+        v = np.concatenate([rx["v"], [rx["vx"], rx["vz"]]])
+        rd.qpos[q], rd.qvel[v], rd.qacc[v] = s[0:8], s[8:16], s[16:24]
         mujoco.mj_inverse(rm, rd)
         qf = rd.qfrc_inverse - rd.qfrc_passive
         tau = qf[rx["v"]].copy()
         residual = float(qf[rx["vz"]])  # vertical force on the pelvis the human-only model lacks [N]
-        force = (contacts or self.contacts())["force"]
+        force = s[24:26]
         if residual > 0 and force.sum() > 0:
             share = force / force.sum()
             for k in range(2):
@@ -641,12 +650,14 @@ class GaitFollowEnv(SRLEnv):
                 "is_success": s["is_success"], "tau_h": self._tau.copy(),
                 "tau_r": self.physics.srl.torque if self.with_srl else np.zeros(2)}
 
-    def _emg_info(self) -> dict:
-        tau_u = np.clip(self.physics.unassisted_torque(self._contact_state), self._limits[:, 0], self._limits[:, 1])
-        out = {"emg": self.emg.as_dict(self._act), "tau_unassisted": tau_u}
-        if self.unassisted_emg == "step":
-            out["emg_unassisted"] = self.emg.as_dict(self.emg.unassisted_activations(tau_u))
-        return out
+    def unassisted_state(self) -> np.ndarray:
+        return self.physics.unassisted_state(self._contact_state)
+
+    def unassisted_torque(self, state: np.ndarray | None = None) -> np.ndarray:
+        """The six leg torques the same human needs without the SRL (`GaitPhysics.unassisted_torque`), within its
+        strength [N m]."""
+        tau = self.physics.unassisted_torque(self._contact_state if state is None else None, state)
+        return np.clip(tau, self._limits[:, 0], self._limits[:, 1])
 
     def _terminated(self) -> bool:
         return self.fallen

@@ -168,11 +168,19 @@ class StandingPhysics(Physics):
             tau[c] = t
         return np.clip(tau, self.human.torque_limits[:, 0], self.human.torque_limits[:, 1])
 
-    def unassisted_torque(self) -> np.ndarray:
-        """Inverse dynamics of the human-only scene along the human's actual motion, the legs as stance legs."""
+    def unassisted_state(self) -> np.ndarray:
+        """The human's joint positions, velocities and accelerations (3 n,): what the unassisted reference needs."""
+        d, h = self.data, self.human
+        return np.concatenate([d.qpos[h.qadr], d.qvel[h.vadr], d.qacc[h.vadr]])
+
+    def unassisted_torque(self, state: np.ndarray | None = None) -> np.ndarray:
+        """Inverse dynamics of the human-only scene along the human's actual motion (or a recorded
+        ``unassisted_state``), the legs as stance legs."""
         h, r = self.human, self.ref_human
         rm, rd = self.ref_model, self.ref_data
-        qfrc = inverse_dynamics(rm, rd, r.qadr, r.vadr, h.q, h.qd, self.data.qacc[h.vadr])
+        s = self.unassisted_state() if state is None else np.asarray(state, float)
+        n = len(h)
+        qfrc = inverse_dynamics(rm, rd, r.qadr, r.vadr, s[:n], s[n:2 * n], s[2 * n:])
         tau = qfrc[r.vadr]
         legs = self.ref_stance.torques(rm, rd, self.ref_stance.hanging_torques(rm, rd, qfrc + rd.qfrc_constraint))
         for c, t in zip(self._leg_cols, legs):
@@ -475,13 +483,11 @@ class GraspReachEnv(SRLEnv):
     def _effort_torque(self) -> np.ndarray:
         return self.physics.human_effort_torque()
 
-    def _emg_info(self) -> dict:
-        p = self.physics
-        tau_u = p.unassisted_torque()
-        out = {"emg": self.emg.as_dict(self._act), "tau_unassisted": tau_u}
-        if self.unassisted_emg == "step":
-            out["emg_unassisted"] = self.emg.as_dict(self.emg.unassisted_activations(tau_u))
-        return out
+    def unassisted_state(self) -> np.ndarray:
+        return self.physics.unassisted_state()
+
+    def unassisted_torque(self, state: np.ndarray | None = None) -> np.ndarray:
+        return self.physics.unassisted_torque(state)
 
     def _get_info(self) -> dict:
         if not hasattr(self, "target"):

@@ -63,6 +63,8 @@ class SitToStandPhysics(Physics):
         self._jac = np.zeros((3, m.nv))
         self._fullM = np.zeros((m.nv, m.nv))
         self._hh = np.ix_(self.human.vadr, self.human.vadr)
+        self._acc = np.zeros(m.nv)
+        self._Macc = np.zeros(m.nv)
 
     def hip_position(self) -> np.ndarray:
         """The human's hip joint (x, z) [m]."""
@@ -96,19 +98,28 @@ class SitToStandPhysics(Physics):
         return float(self.data.cfrc_int[self.shin][5])
 
     def inertia_times(self, acc: np.ndarray) -> np.ndarray:
-        """M_hh @ acc: the human block of the joint-space inertia times a human acceleration."""
-        mujoco.mj_fullM(self.model, self.data, self._fullM)
-        return self._fullM[self._hh] @ acc
+        """M_hh @ acc: the human block of the joint-space inertia times a human acceleration (``mj_mulM`` on the
+        sparse inertia, the SRL's entries of the acceleration zero)."""
+        v = self.human.vadr
+        self._acc[v] = acc
+        mujoco.mj_mulM(self.model, self.data, self._Macc, self._acc)
+        return self._Macc[v]
 
     def human_inertia(self) -> np.ndarray:
         mujoco.mj_fullM(self.model, self.data, self._fullM)
         return self._fullM[self._hh]
 
-    def unassisted_torque(self) -> np.ndarray:
-        """Inverse dynamics of the human alone (chair, no SRL) along its actual motion: the lumped ankle, knee, hip
-        torques [N m] (the env shares them between the legs)."""
-        h, r = self.human, self.ref_human
-        qfrc = inverse_dynamics(self.ref_model, self.ref_data, r.qadr, r.vadr, h.q, h.qd, self.data.qacc[h.vadr])
+    def unassisted_state(self) -> np.ndarray:
+        """The human's joint positions, velocities and accelerations (9,): what the unassisted reference needs."""
+        d, v = self.data, self.human.vadr
+        return np.concatenate([d.qpos[self.human.qadr], d.qvel[v], d.qacc[v]])
+
+    def unassisted_torque(self, state: np.ndarray | None = None) -> np.ndarray:
+        """Inverse dynamics of the human alone (chair, no SRL) along its actual motion (or a recorded
+        ``unassisted_state``): the lumped ankle, knee, hip torques [N m] (the env shares them between the legs)."""
+        s = self.unassisted_state() if state is None else np.asarray(state, float)
+        r = self.ref_human
+        qfrc = inverse_dynamics(self.ref_model, self.ref_data, r.qadr, r.vadr, s[0:3], s[3:6], s[6:9])
         return qfrc[r.vadr]
 
 
@@ -363,13 +374,14 @@ class SitToStandEnv(SRLEnv):
         if ref_offset is not None:
             q_ref = q_ref + ref_offset
         e, ed = q_ref - d.qpos[h.qadr], qd_ref - d.qvel[h.vadr]
-        M = p.human_inertia()
-        acc = qdd_ref + self.w_h**2 * e + 2.0 * self.w_h * ed
-        tau = M @ acc + d.qfrc_bias[h.vadr] - d.qfrc_passive[h.vadr]
-        blend = float(np.clip((k * self.dt - self.ref.seat_off_time + 0.2) / 0.2, 0.0, 1.0))
-        w = self.w_h * np.sqrt(SEATED_GAIN)
-        hold = M[:2, :2] @ (w**2 * e[:2] + 2.0 * w * ed[:2])
-        tau[:2] = blend * tau[:2] + (1.0 - blend) * hold
+        w = self.w_h
+        tau = p.inertia_times(qdd_ref + (w * w) * e + (2.0 * w) * ed) + d.qfrc_bias[h.vadr] - d.qfrc_passive[h.vadr]
+        blend = min(max((k * self.dt - self.ref.seat_off_time + 0.2) / 0.2, 0.0), 1.0)
+        if blend < 1.0:  # seated: the knee and ankle only hold the posture
+            ws = w * SEATED_GAIN**0.5
+            hold = np.zeros(3)
+            hold[:2] = (ws * ws) * e[:2] + (2.0 * ws) * ed[:2]
+            tau[:2] = blend * tau[:2] + (1.0 - blend) * p.inertia_times(hold)[:2]
         return tau
 
     def split_legs(self, tau: np.ndarray) -> dict:
@@ -436,12 +448,13 @@ class SitToStandEnv(SRLEnv):
                 "is_success": self.standing, "tau_h": legs["right"] + legs["left"],
                 "tau_r": p.srl.torque if self.with_srl else np.zeros(0), "srl_power": self.power}
 
-    def _emg_info(self) -> dict:
-        tau_u = self._leg_vector(self.split_legs(self.physics.unassisted_torque()))
-        out = {"emg": self.emg.as_dict(self._act), "tau_unassisted": tau_u}
-        if self.unassisted_emg == "step":
-            out["emg_unassisted"] = self.emg.as_dict(self.emg.unassisted_activations(tau_u))
-        return out
+    def unassisted_state(self) -> np.ndarray:
+        return self.physics.unassisted_state()
+
+    def unassisted_torque(self, state: np.ndarray | None = None) -> np.ndarray:
+        """Each leg's ankle, knee, hip torques without the SRL [N m] (inverse dynamics of the human alone, shared
+        between the legs as the human's own torque is)."""
+        return self._leg_vector(self.split_legs(self.physics.unassisted_torque(state)))
 
     def step(self, action, human_torque: np.ndarray | None = None):
         """Gymnasium step; ``human_torque`` as in ``_control``."""

@@ -84,6 +84,39 @@ def emg_rms(a, dt: float, window: float = EMG_WINDOW_S) -> np.ndarray:
     return np.sqrt((c[hi] - c[lo]) / (hi - lo).reshape(shape))
 
 
+class RunningMAV:
+    """The mean over a growing record of its moving RMS (``emg_rms(a, dt, window).mean(axis=0)``, eq. 45), updated
+    per sample: only the last ``half`` windows still change when a sample arrives (they are truncated at the record's
+    end), so each update costs O(window), not O(record)."""
+
+    def __init__(self, width: int, dt: float, window: float = EMG_WINDOW_S):
+        self.half = max(int(round(0.5 * window / dt)), 0)
+        self._c = [np.zeros(width)]  # cumulative sums of a^2, c[0] = 0
+        self._done = np.zeros(width)  # sum of the RMS values whose window is complete
+        self._n_done = 0
+
+    def __len__(self) -> int:
+        return len(self._c) - 1
+
+    def append(self, a: np.ndarray) -> np.ndarray:
+        """Add one sample (width,); returns the mean moving RMS of the record so far."""
+        c = self._c
+        c.append(c[-1] + np.square(a))
+        n, h = len(c) - 1, self.half
+        while self._n_done < n - h:  # window of sample i = [i - h, i + h] is complete once n >= i + h + 1
+            i = self._n_done
+            lo, hi = max(i - h, 0), i + h + 1
+            self._done = self._done + np.sqrt((c[hi] - c[lo]) / (hi - lo))
+            self._n_done += 1
+        C = np.array(c[max(self._n_done - h, 0):])  # the open windows' sums, from c[lo of the first open window]
+        base = max(self._n_done - h, 0)
+        i = np.arange(self._n_done, n)
+        lo = np.maximum(i - h, 0) - base
+        hi = n - base
+        open_ = np.sqrt((C[hi] - C[lo]) / (n - np.maximum(i - h, 0))[:, None]).sum(axis=0)
+        return (self._done + open_) / n
+
+
 @dataclass
 class _Reference:
     """Cached reference of one motion on the env's step grid."""
@@ -371,7 +404,8 @@ class WELiBotAssistEnv(SRLEnv):
         M0 = M[np.ix_(rh.vadr, rh.vadr)]
         w = self.human_bandwidth
         self._Kh, self._Dh = M0 * w**2, 2.0 * M0 * w
-        self._hist_emg, self._hist_ref, self._sq_err = [], [], []
+        self._sq_err = []
+        self._mav_emg, self._mav_ref = (RunningMAV(len(self.emg.muscles), self.dt) for _ in range(2))
         self._recent = deque(maxlen=max(int(round(EMG_WINDOW_S / self.dt)), 1))
         self._mav = (np.zeros(len(MUSCLES)), np.zeros(len(MUSCLES)))
         return {"motion": name, "p_start": self.p_start.copy(), "p_end": self.ref.p[-1].copy()}
@@ -424,11 +458,8 @@ class WELiBotAssistEnv(SRLEnv):
         recent = np.array(self._recent)  # (n <= 300 ms, 2, muscles)
         rms, rms_ref = np.sqrt((recent**2).mean(axis=0))  # eq. 45 online: trailing window
         if self.k * self.dt <= self.ref.duration + 1e-9:  # MAV over the motion: changes only while it lasts
-            self._hist_emg.append(act)
-            self._hist_ref.append(act_ref)
             self._sq_err.append(err**2)
-            H, R = np.array(self._hist_emg), np.array(self._hist_ref)
-            self._mav = emg_rms(H, self.dt).mean(axis=0), emg_rms(R, self.dt).mean(axis=0)
+            self._mav = self._mav_emg.append(act), self._mav_ref.append(act_ref)
         self._step = (pos, p_ref, err, act, act_ref, tau_u, rms, rms_ref)
         return sum_terms(terms), terms
 

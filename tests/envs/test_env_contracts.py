@@ -83,9 +83,10 @@ def test_reward_is_the_sum_of_its_terms_and_observations_stay_in_space(env_id):
                 total += v
         assert r == total
         assert np.isfinite(obs).all() and env.observation_space.contains(obs)
-        # the EMG proxy every step; the unassisted reference as torques (activations in episode_metrics) or, where
-        # the env computes them anyway, as activations with the same muscles
-        assert "emg" in info and np.isfinite(info["tau_unassisted"]).all()
+        # the EMG proxy every step; the unassisted reference as the record it is computed from at the episode's end
+        # (the default unassisted_emg="episode"), or as torques / activations where the env computes them anyway
+        ref = info.get("tau_unassisted", info.get("unassisted_state"))
+        assert "emg" in info and ref is not None and np.isfinite(ref).all()
         if "emg_unassisted" in info:
             assert set(info["emg"]) == set(info["emg_unassisted"])
         if term or trunc:
@@ -159,3 +160,30 @@ def test_reseeding_repeats_bit_for_bit(env_id):
 
     a, _, c = episode(5), episode(11), episode(5)
     assert len(a) == len(c) and all(np.array_equal(x, y) for x, y in zip(a, c))
+
+
+EMG_IDS = [i for i in IDS if "HumanSRL" not in i]  # the HumanSRL views always ask for the per-step reference
+
+
+@pytest.mark.parametrize("env_id", EMG_IDS)
+def test_unassisted_reference_is_the_same_computed_at_the_end_or_every_step(env_id):
+    """unassisted_emg="episode" (records, computed in episode_metrics), "torque" and "step" give one reference."""
+    summaries = {}
+    for mode in ("episode", "torque", "step"):
+        env = gym.make(env_id, unassisted_emg=mode)
+        env.reset(seed=3)
+        env.action_space.seed(3)
+        infos = []
+        for _ in range(60):
+            *_, term, trunc, info = env.step(env.action_space.sample())
+            infos.append(info)
+            if term or trunc:
+                break
+        assert ("unassisted_state" in infos[-1]) == (mode == "episode" and "emg_unassisted" not in infos[-1])
+        summaries[mode] = env.unwrapped.episode_metrics(infos)
+    ref = summaries["step"]["emg_unassisted_mean"]
+    assert max(ref.values()) > 0.0
+    for mode in ("episode", "torque"):
+        got = summaries[mode]["emg_unassisted_mean"]
+        assert got.keys() == ref.keys()
+        np.testing.assert_allclose(list(got.values()), list(ref.values()), rtol=1e-6, atol=1e-9, err_msg=mode)
