@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import os
 
+import mujoco
 import numpy as np
 
 from srl_gym.config import load_yaml, resolve_config_path
@@ -156,21 +157,23 @@ class EMGProxy:
         a = np.maximum(lam @ self.M, 0.0)
         return a.reshape(tau.shape[:-1] + (len(self.muscle_names),))
 
-    def _active_matrix(self, key: bytes) -> np.ndarray:
-        """(M_S M_S^T + rho I)^-1 for the active set S coded by ``key`` (cached)."""
-        inv = self._active_cache.get(key)
-        if inv is None:
+    def _active_factor(self, key: bytes) -> np.ndarray:
+        """Cholesky factor of M_S M_S^T + rho I for the active set S coded by ``key`` (cached; MuJoCo's
+        ``mju_cholFactor`` layout, solved with ``mju_cholSolve``)."""
+        L = self._active_cache.get(key)
+        if L is None:
             S = np.frombuffer(key, dtype=bool)
             Ms = self.M[:, S]
-            inv = np.linalg.inv(Ms @ Ms.T + self._ridge_eye)
+            L = Ms @ Ms.T + self._ridge_eye
+            mujoco.mju_cholFactor(L, 0.0)
             if len(self._active_cache) > 4096:
                 self._active_cache.clear()
-            self._active_cache[key] = inv
-        return inv
+            self._active_cache[key] = L
+        return L
 
     def _solve_active_set(self, tau: np.ndarray, tol: float, iters: int = 6) -> tuple | None:
         """Primal-dual active-set steps from the previous step's active set: within an active set S the dual is
-        quadratic and its maximiser is lam = (M_S M_S^T + rho I)^-1 tau (cached per S); S <- {M^T lam >= 0} until
+        quadratic and its maximiser is lam = (M_S M_S^T + rho I)^-1 tau (its Cholesky factor cached per S); S <- {M^T lam >= 0} until
         it repeats (full semismooth-Newton steps; typically one or two between env steps). Returns (lam, M^T lam,
         the set's key), or None after ``iters`` steps without a fixed point (the safeguarded Newton iteration takes
         over) or on a cold start."""
@@ -178,11 +181,13 @@ class EMGProxy:
         if key is None:
             return None
         M, cache = self.M, self._active_cache
+        tau = np.ascontiguousarray(tau, dtype=float)
         for _ in range(iters):
-            inv = cache.get(key)
-            if inv is None:
-                inv = self._active_matrix(key)
-            lam = inv @ tau
+            L = cache.get(key)
+            if L is None:
+                L = self._active_factor(key)
+            lam = np.empty(len(tau))
+            mujoco.mju_cholSolve(lam, L, tau)
             z = lam @ M
             new = (z >= 0).tobytes()
             if new == key:

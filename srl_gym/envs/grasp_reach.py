@@ -104,6 +104,7 @@ class StandingPhysics(Physics):
         self._fullM = np.zeros((m.nv, m.nv))
         self._hh = np.ix_(self.human.vadr, self.human.vadr)
         self._Mqacc = np.zeros(m.nv)
+        self._acc = np.zeros(m.nv)
 
     # ------------------------------------------------------------------------------ geometry
     def ee_position(self) -> np.ndarray:
@@ -151,9 +152,10 @@ class StandingPhysics(Physics):
         the light wrist and shoulder chain oscillate), clipped to the strength limits (MVC x strength factor per
         direction)."""
         d, h = self.data, self.human
-        mujoco.mj_fullM(self.model, d, self._fullM)
-        acc = kp * (ref - h.q) - kd * h.qd
-        tau = self._fullM[self._hh] @ acc + h.bias
+        v = h.vadr
+        self._acc[v] = kp * (ref - d.qpos[h.qadr]) - kd * d.qvel[v]
+        mujoco.mj_mulM(self.model, d, self._Mqacc, self._acc)  # M_hh acc: the other dofs' accelerations are zero
+        tau = self._Mqacc[v] + d.qfrc_bias[v]
         return np.clip(tau, h.torque_limits[:, 0], h.torque_limits[:, 1])
 
     def human_effort_torque(self) -> np.ndarray:

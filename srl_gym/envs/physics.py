@@ -141,9 +141,15 @@ class StanceLegs:
         self._jacr = np.zeros((3, model.nv))
         if len(self.feet) != 2:
             raise ValueError(f"StanceLegs needs two legs, got {len(self.feet)}")
-        self._J = np.zeros((6, len(self.vadr[0])))
         self._F = np.zeros(6)
         self._diag = (np.arange(6), np.arange(6))
+        # both feet's Jacobians in one buffer, rows (rotation, translation) per foot; ``_take`` reads A_i^T = J_i[:, v_i]
+        # transposed, (2, n, 6), straight out of it
+        n, nv = len(self.vadr[0]), model.nv
+        self._J12 = np.zeros((12, nv))
+        rows = np.arange(6)
+        self._take = np.stack([(6 * k + rows)[None, :] * nv + self.vadr[k][:, None] for k in range(2)])
+        self._scale2 = np.stack(self.scale)[:, :, None]
 
     def ground_wrench(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
         """The wrench (torque, force) the weld and the floor apply to the human's tree (``cfrc_int`` of the pelvis plus
@@ -164,17 +170,17 @@ class StanceLegs:
         (A_r^T A_r + A_l^T A_l + 2 eps I) F_r = A_r^T b_r - A_l^T (b_l - A_l W) + eps W,
         A_i = S_i J_i^T, b_i = S_i tau_hang_i (S: 1 / MVC)."""
         mujoco.mj_rnePostConstraint(model, data)
-        W = self.ground_wrench(model, data)
+        W = data.cfrc_int[self.pelvis] + data.cfrc_ext[self.feet[0]] + data.cfrc_ext[self.feet[1]]
         ref = data.subtree_com[self.pelvis]
-        J = self._J
-        A = []
-        for foot, v, s in zip(self.feet, self.vadr, self.scale):
-            mujoco.mj_jac(model, data, self._jacp, self._jacr, ref, foot)
-            J[:3], J[3:] = self._jacr[:, v], self._jacp[:, v]  # (6, n): foot twist per joint rate
-            A.append(s[:, None] * J.T)  # normalised joint torque per unit ground wrench (with a minus sign)
-        (ar, al), (sr, sl) = A, self.scale
+        J12 = self._J12
+        for k, foot in enumerate(self.feet):
+            mujoco.mj_jac(model, data, J12[6 * k + 3:6 * k + 6], J12[6 * k:6 * k + 3], ref, foot)
+        A = J12.ravel()[self._take] * self._scale2  # (2, n, 6): normalised joint torque per unit ground wrench
+        ar, al = A
+        sr, sl = self.scale
         br, bl = sr * tau_hang[0], sl * tau_hang[1]
-        H = ar.T @ ar + al.T @ al
+        A2 = A.reshape(-1, 6)
+        H = A2.T @ A2
         eps = 1e-3 * float(np.trace(H)) / 12.0
         H[self._diag] += 2.0 * eps
         rhs = ar.T @ br - al.T @ (bl - al @ W) + eps * W
