@@ -21,6 +21,7 @@ mirrored).
 
 from __future__ import annotations
 
+import math
 import os
 
 import mujoco
@@ -132,6 +133,21 @@ class EMGProxy:
         """
         return np.minimum(self._unclipped(tau, tol, max_iter), 1.0)
 
+    def step_activations(self, tau: np.ndarray, tol: float = 1e-8, max_iter: int = 50) -> np.ndarray:
+        """:meth:`activations` of one finite torque vector of the right length (the env step's path: no shape
+        checks; a non-finite torque still raises)."""
+        if not math.isfinite(float(tau.sum())):
+            raise ValueError("joint torques contain NaN or inf")
+        hit = self._solve_active_set(tau, tol)
+        if hit is None:
+            lam = self._solve_one(tau, self._lam, tol, max_iter)
+            z = lam @ self.M
+            self._last_active = (z >= 0).tobytes()
+        else:
+            lam, z, self._last_active = hit
+        self._lam = lam
+        return np.clip(z, 0.0, 1.0)
+
     def _unclipped(self, tau: np.ndarray, tol: float = 1e-8, max_iter: int = 50) -> np.ndarray:
         """The static-optimisation activations before the clip at 1 (a group above 1 is asked for more than its
         share of the MVC torque)."""
@@ -181,12 +197,14 @@ class EMGProxy:
         if key is None:
             return None
         M, cache = self.M, self._active_cache
-        tau = np.ascontiguousarray(tau, dtype=float)
+        if not (tau.flags.c_contiguous and tau.dtype == np.float64):
+            tau = np.ascontiguousarray(tau, dtype=float)
+        n = len(tau)
         for _ in range(iters):
             L = cache.get(key)
             if L is None:
                 L = self._active_factor(key)
-            lam = np.empty(len(tau))
+            lam = np.empty(n)
             mujoco.mju_cholSolve(lam, L, tau)
             z = lam @ M
             new = (z >= 0).tobytes()

@@ -290,6 +290,13 @@ class FourierSeries:
         raise ValueError(f"derivative must be 0, 1 or 2, got {derivative}")
 
 
+def stacked_values(coef: np.ndarray, k: np.ndarray, p: float) -> np.ndarray:
+    """Values at one phase ``p`` of several `FourierSeries` with the same harmonics ``k``, their coefficients stacked
+    as columns of ``coef`` (2K+1, m): one cosine / sine evaluation for all of them."""
+    P = p * k
+    return coef[0] + np.cos(P) @ coef[1::2] + np.sin(P) @ coef[2::2]
+
+
 def _periodic_pchip(phase: np.ndarray, values: np.ndarray):
     from scipy.interpolate import PchipInterpolator
 

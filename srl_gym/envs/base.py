@@ -147,11 +147,11 @@ class EMGPair:
 
     def activations(self, tau: np.ndarray) -> np.ndarray:
         """Activations of ``muscles`` for the human's torques ``tau`` on ``joints`` [N m] (warm-started)."""
-        return self.assisted.activations(self._vector(tau))[self._mus]
+        return self.assisted.step_activations(self._vector(tau))[self._mus]
 
     def unassisted_activations(self, tau: np.ndarray) -> np.ndarray:
         """The same for the unassisted torques (its own warm start)."""
-        return self.unassisted.activations(self._vector(tau))[self._mus]
+        return self.unassisted.step_activations(self._vector(tau))[self._mus]
 
     def batch(self, T: np.ndarray) -> np.ndarray:
         """Activations (n, muscles) of a torque series (n, joints) in one batched solve (no warm start)."""

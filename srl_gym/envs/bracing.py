@@ -154,6 +154,13 @@ class BracingEnv(SRLEnv):
             raise ValueError(f"{eid}: posture_deg {np.rad2deg(self.posture).round(1).tolist()} puts the human leg at a "
                              f"singular configuration (straight knee, det J_H = {np.linalg.det(J_H):.2e}); bend the "
                              f"knee (alpha_2H in (0, 180) deg)")
+        # the crouch is fixed for the env's life: its Jacobian, load, hip point and joint angles are computed once
+        self._J_H = J_H
+        self._F_ext = external_load(self.pm.mass_total, self.pm.d_w, self.posture[2], self.pm.g)
+        self._hip = self.pm.hip(self.posture)
+        a1, a2, beta = self.posture
+        self._crouch = np.array([a1, a2, beta - a1 - a2])
+        self._placements: dict[bytes, tuple[float, float] | None] = {}
         self.profile, self.randomize_profile = profile, bool(randomize_profile)
         self.tau_max = np.asarray(self.pm.srl_tau_max, float)  # wrist, elbow, shoulder
         human = make_human()
@@ -172,12 +179,11 @@ class BracingEnv(SRLEnv):
 
     # ------------------------------------------------------------------------------ helpers
     def hip(self) -> np.ndarray:
-        return self.pm.hip(self.posture)
+        return self._hip.copy()
 
     def human_joint_posture(self) -> np.ndarray:
         """The crouch as the model's ankle, knee, hip angles [rad]."""
-        a1, a2, beta = self.posture
-        return np.array([a1, a2, beta - a1 - a2])
+        return self._crouch.copy()
 
     def _srl_jacobian(self):
         """J_R from the SRL's current angles, as a chain grounded at the contact (Parietti App. A)."""
@@ -193,23 +199,17 @@ class BracingEnv(SRLEnv):
 
     def _place_arm(self, contact: np.ndarray) -> bool:
         """Put the SRL hand on ``contact`` (elbow away from the body) and weld it there."""
-        sols = srl_ik_to_point(self.pm.srl_links, contact, self.hip())
-        if not sols:
+        key = np.asarray(contact, float).tobytes()
+        if key not in self._placements:  # the crouch is fixed, so a contact's placement is too (computed once)
+            if len(self._placements) > 1024:
+                self._placements.clear()
+            self._placements[key] = self._arm_placement(contact)
+        angles = self._placements[key]
+        if angles is None:
             return False
-        beta = self.posture[2]
-        best = None
-        for a1, a2 in sols:  # contact -> elbow -> hip
-            elbow = contact + self.pm.srl_links[0] * np.array([np.cos(a1), np.sin(a1)])
-            phi_u = np.arctan2(*(elbow - self.hip())[::-1])
-            phi_l = np.arctan2(*(contact - elbow)[::-1])
-            cand = (phi_u - beta, phi_l - phi_u)
-            J = planar_jacobian(self.pm.srl_links, a1, a2)
-            _, th = self.solve_torques(J)
-            if best is None or th @ th < best[0]:
-                best = (th @ th, cand)
         p = self.physics
         d = p.data
-        d.qpos[p.srl.qadr[2]], d.qpos[p.srl.qadr[1]] = best[1]
+        d.qpos[p.srl.qadr[2]], d.qpos[p.srl.qadr[1]] = angles
         d.qpos[p.srl.qadr[0]] = 0.0
         mujoco.mj_forward(self.model, d)
         hand = p.hand
@@ -225,6 +225,25 @@ class BracingEnv(SRLEnv):
         d.eq_active[p.brace] = 1
         return True
 
+    def _arm_placement(self, contact: np.ndarray) -> tuple[float, float] | None:
+        """(shoulder, elbow) angles putting the hand on ``contact`` with the elbow branch that needs the least human
+        torque (eq. 12 with the optimal tau_R), None out of reach."""
+        sols = srl_ik_to_point(self.pm.srl_links, contact, self._hip)
+        if not sols:
+            return None
+        beta = self.posture[2]
+        best = None
+        for a1, a2 in sols:  # contact -> elbow -> hip
+            elbow = contact + self.pm.srl_links[0] * np.array([np.cos(a1), np.sin(a1)])
+            phi_u = np.arctan2(*(elbow - self._hip)[::-1])
+            phi_l = np.arctan2(*(contact - elbow)[::-1])
+            cand = (phi_u - beta, phi_l - phi_u)
+            J = planar_jacobian(self.pm.srl_links, a1, a2)
+            _, th = self.solve_torques(J)
+            if best is None or th @ th < best[0]:
+                best = (th @ th, cand)
+        return best[1]
+
     @staticmethod
     def _to_anatomical(tau: np.ndarray) -> np.ndarray:
         """Parietti's (tau_1H, tau_2H, tau_3H) -> our (ankle dorsiflexion, knee flexion, hip flexion) torques.
@@ -238,8 +257,7 @@ class BracingEnv(SRLEnv):
     def solve_torques(self, J_R, tau_r=None):
         """(tau_R, tau_H): tau_H = J_H^T (F_ext - J_R^-T tau_R) (Parietti eq. 12); tau_R optimal under the torque
         limits (eqs. 12-14) if not given."""
-        J_H = self.pm.J_H(self.posture)
-        F = external_load(self.pm.mass_total, self.pm.d_w, self.posture[2], self.pm.g)
+        J_H, F = self._J_H, self._F_ext
         if tau_r is None:
             return optimal_srl_torques(J_H, J_R, F, self.tau_max)
         return tau_r, J_H.T @ (F - np.linalg.solve(J_R.T, tau_r))
@@ -260,8 +278,10 @@ class BracingEnv(SRLEnv):
         self.J_R = None
         self._eta = None
         self.tau_r = np.zeros(3)
-        self.tau_h = self.pm.J_H(self.posture).T @ external_load(self.pm.mass_total, self.pm.d_w, self.posture[2],
-                                                                 self.pm.g)
+        self.tau_h = self._J_H.T @ self._F_ext
+        hip = self._hip
+        self._cand_obs = np.column_stack([np.nan_to_num(self.candidates - hip, nan=0.0),
+                                          np.isfinite(self.candidates[:, 0]).astype(float)]).ravel()
         return {"candidates": self.candidates.copy()}
 
     def _get_obs(self) -> np.ndarray:
@@ -269,12 +289,8 @@ class BracingEnv(SRLEnv):
         q, v = p.human.q, p.human.qd
         # shoulder, elbow, wrist as the observation has always listed the SRL joints
         sq, sv = p.srl.q[::-1], p.srl.qd[::-1]
-        hip = self.hip()
-        chosen = np.zeros(2) if self.contact is None else self.contact - hip
-        cand = np.nan_to_num(self.candidates - hip, nan=0.0)
-        valid = np.isfinite(self.candidates[:, 0]).astype(float)
-        return np.concatenate([q, v, sq, sv, [float(self.contact is not None)], chosen,
-                               np.column_stack([cand, valid]).ravel()]).astype(np.float64)
+        chosen = np.zeros(2) if self.contact is None else self.contact - self._hip
+        return np.concatenate([q, v, sq, sv, [float(self.contact is not None)], chosen, self._cand_obs])
 
     def candidate_index(self, a0: float) -> int:
         """The candidate ``action[0]`` picks: round((a0 + 1) / 2 (K - 1)), moved to the nearest valid one."""
@@ -297,7 +313,7 @@ class BracingEnv(SRLEnv):
         # static analysis); the SRL applies tau_R through the welded, closed chain. tau_H is the static
         # torque the worker needs given tau_R (eq. 12), at the braced configuration.
         kp, kd = self.hold
-        d.ctrl[p.human.act] = kp * (self.human_joint_posture() - p.human.q) - kd * p.human.qd + p.human.bias
+        d.ctrl[p.human.act] = kp * (self._crouch - p.human.q) - kd * p.human.qd + p.human.bias
         d.ctrl[p.srl.act] = self.tau_r  # wrist, elbow, shoulder
 
     def _get_rew(self, a: np.ndarray) -> tuple[float, dict[str, float]]:
@@ -308,7 +324,7 @@ class BracingEnv(SRLEnv):
             "reward_emg": -self.w["emg"] * float(np.mean(act)),
         }
         if self.contact is not None and self._eta is None:
-            self._eta = load_bearing_efficiency(self.J_R, self.pm.J_H(self.posture))
+            self._eta = load_bearing_efficiency(self.J_R, self._J_H)
         return sum_terms(terms), terms
 
     def _effort_torque(self) -> np.ndarray:

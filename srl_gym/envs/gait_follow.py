@@ -11,7 +11,7 @@ from srl_gym.envs.base import EMGPair, SRLEnv, check_number, sum_terms
 from srl_gym.envs.physics import JointGroup, Physics
 from srl_gym.envs.sit_to_stand import LowerLimbFoot
 from srl_gym.human import SIDE_SUFFIX, SIDES, make_human
-from srl_gym.human_motion import FourierSeries, GaitLeg, gait_reference
+from srl_gym.human_motion import FourierSeries, GaitLeg, gait_reference, stacked_values
 from srl_gym.kinematics import srl_chain, srl_lower_ik
 from srl_gym.models.gait import LEG_DOFS, build_gait_scene, leg_joint_names
 from srl_gym.robot import SRLStructure
@@ -90,10 +90,13 @@ class PhaseEstimator:
         f = np.stack([hip(self.p), knee(self.p), hip(self.p, 1) / (2 * np.pi), knee(self.p, 1) / (2 * np.pi)], 1)
         self.std = f.std(0)
         self.grid = f / self.std
+        self._half_sq = 0.5 * (self.grid**2).sum(1)
+        self._w = 1.0 / (np.array([1.0, 1.0, self.scale, self.scale]) * self.std)
 
     def __call__(self, angles: np.ndarray, velocities: np.ndarray) -> float:
-        x = np.concatenate([angles, np.asarray(velocities) / self.scale]) / self.std
-        return float(self.p[np.argmin(((self.grid - x) ** 2).sum(1))])
+        """The nearest grid point: argmin ||g - x||^2 = argmin (||g||^2 / 2 - g . x), one product with the grid."""
+        x = np.concatenate([angles, velocities]) * self._w
+        return float(self.p[np.argmin(self._half_sq - self.grid @ x)])
 
 
 def wrap_phase(d) -> np.ndarray:
@@ -122,6 +125,12 @@ class GaitPhysics(Physics):
         self._jac = np.zeros((3, m.nv))
         self._jac_ref = np.zeros((3, ref_model.nv))
         self._f6 = np.zeros(6)
+        # the legs' and the pelvis's (tx, tz) addresses in the scene and in the human-only scene
+        self._qv_all, self._qv_ref = (
+            (np.concatenate([x["q"], [x["tx"], x["tz"]]]), np.concatenate([x["v"], [x["vx"], x["vz"]]]))
+            for x in (self.ix, self.ref_ix))
+        self._acc = np.zeros(m.nv)
+        self._Macc = np.zeros(m.nv)
 
     @staticmethod
     def _indices(m, with_srl: bool) -> dict:
@@ -161,6 +170,14 @@ class GaitPhysics(Physics):
         mujoco.mj_fullM(self.model, self.data, self._fullM)
         return self._fullM[self._hh]
 
+    def inertia_times(self, acc: np.ndarray) -> np.ndarray:
+        """M_hh @ acc: the legs' block of the joint-space inertia times a leg acceleration (``mj_mulM``, the other
+        dofs' accelerations zero)."""
+        v = self.human.vadr
+        self._acc[v] = acc
+        mujoco.mj_mulM(self.model, self.data, self._Macc, self._acc)
+        return self._Macc[v]
+
     def contacts(self) -> dict:
         """Vertical contact force and centre of pressure of each human foot and of the SRL foot."""
         m, d, ix = self.model, self.data, self.ix
@@ -173,16 +190,19 @@ class GaitPhysics(Physics):
             g1, g2 = con.geom1[:n], con.geom2[:n]
             fl = ix["floor"]
             other = np.where(g2 == fl, g1, np.where(g1 == fl, g2, -1))
-            for i in np.flatnonzero(other >= 0).tolist():  # floor contacts only
-                g = int(other[i])
-                k = 0 if g == ix["feet"][0] else 1 if g == ix["feet"][1] else (2 if ix.get("sfoot") == g else -1)
+            frame_z, pos = con.frame[:n, 2], con.pos[:n, :2]
+            feet, sfoot, f6 = ix["feet"], ix.get("sfoot"), self._f6
+            for i, g in enumerate(other.tolist()):  # floor contacts only
+                if g < 0:
+                    continue
+                k = 0 if g == feet[0] else 1 if g == feet[1] else (2 if sfoot == g else -1)
                 if k < 0:
                     continue
-                mujoco.mj_contactForce(m, d, i, self._f6)
-                fz = abs(float(self._f6[0] * con.frame[i, 2]))
+                mujoco.mj_contactForce(m, d, i, f6)
+                fz = abs(float(f6[0] * frame_z[i]))
                 if k < 2:
                     force[k] += fz
-                    moment[k] += fz * con.pos[i, :2]
+                    moment[k] += fz * pos[i]
                 else:
                     srl += fz
         cop = np.where(force[:, None] > 0, moment / np.maximum(force[:, None], 1e-12), np.nan)
@@ -191,9 +211,7 @@ class GaitPhysics(Physics):
     def unassisted_state(self, contacts: dict | None = None) -> np.ndarray:
         """What the unassisted reference needs of this step (26,): the legs' and the pelvis's (tx, tz) positions,
         velocities and accelerations and the human feet's vertical ground reactions."""
-        d, ix = self.data, self.ix
-        v = np.concatenate([ix["v"], [ix["vx"], ix["vz"]]])
-        q = np.concatenate([ix["q"], [ix["tx"], ix["tz"]]])
+        d, (q, v) = self.data, self._qv_all
         return np.concatenate([d.qpos[q], d.qvel[v], d.qacc[v], (contacts or self.contacts())["force"]])
 
     def unassisted_torque(self, contacts: dict | None = None, state: np.ndarray | None = None) -> np.ndarray:
@@ -203,8 +221,7 @@ class GaitPhysics(Physics):
         reactions, through the feet's translational Jacobians (the belt takes the horizontal)."""
         rm, rd, rx = self.ref_model, self.ref_data, self.ref_ix
         s = self.unassisted_state(contacts) if state is None else np.asarray(state, float)
-        q = np.concatenate([rx["q"], [rx["tx"], rx["tz"]]])
-        v = np.concatenate([rx["v"], [rx["vx"], rx["vz"]]])
+        q, v = self._qv_ref
         rd.qpos[q], rd.qvel[v], rd.qacc[v] = s[0:8], s[8:16], s[16:24]
         mujoco.mj_inverse(rm, rd)
         qf = rd.qfrc_inverse - rd.qfrc_passive
@@ -417,8 +434,10 @@ class GaitFollowEnv(SRLEnv):
             q[i], path[i], prev = qi, tgt[[0, 2]], qi
         self.replay = tuple(FourierSeries.fit(p, q[:, j], REPLAY_HARMONICS) for j in range(2))
         self.replay_path = tuple(FourierSeries.fit(p, path[:, j], REPLAY_HARMONICS) for j in range(2))
+        self._path_coef = np.stack([f.coef for f in self.replay_path], 1)
         self._replay_p = np.arange(360) / 360
         self._replay_grid = np.stack([f(self._replay_p) for f in self.replay], 1)
+        self._replay_half_sq = 0.5 * (self._replay_grid**2).sum(1)  # nearest point by one product (`srl_phase`)
 
     def replay_q(self, p: float) -> tuple[np.ndarray, np.ndarray]:
         """SRL (q2, q3) and their time derivatives on the replay trajectory at phase ``p``."""
@@ -426,7 +445,8 @@ class GaitFollowEnv(SRLEnv):
         return np.array([q0, q1]), np.array([d0, d1]) / self.ref.stride_time
 
     def replay_foot(self, p: float) -> np.ndarray:
-        return np.array([f.value_and_derivatives(p)[0] for f in self.replay_path])
+        """The SRL foot's replay path point (x, z) relative to the hip [m] at phase ``p``."""
+        return stacked_values(self._path_coef, self.replay_path[0].k, p)
 
     # ---------------------------------------------------------------------------- state
     def clock_phase(self, side: str = "right") -> float:
@@ -451,8 +471,7 @@ class GaitFollowEnv(SRLEnv):
         if not self.with_srl:
             return float("nan")
         q = self.physics.srl.q
-        grid = self._replay_grid
-        return float(self._replay_p[np.argmin(((grid - q) ** 2).sum(1))])
+        return float(self._replay_p[np.argmin(self._replay_half_sq - self._replay_grid @ q)])
 
     # ---------------------------------------------------------------------------- the scripted human
     def _human_torque(self, contacts: dict, srl_force: float, mass: float, lag_s: float = 0.0,
@@ -466,17 +485,20 @@ class GaitFollowEnv(SRLEnv):
         p = self.physics
         m, d, ix, jac = p.model, p.data, p.ix, p._jac
         g = p.gravity
-        shift = lag_s / self.ref.stride_time
-        pr, pl = self.clock_phase("right") - shift, self.clock_phase("left") - shift
-        q_ref, qd_ref, qdd_ref = (x.ravel() for x in self.ref.state(np.array([pr, pl])))
+        if lag_s == 0.0:
+            pr, pl, q_ref, qd_ref, qdd_ref, (z_ref, zd_ref, zdd_ref) = self._reference_now()
+        else:
+            shift = lag_s / self.ref.stride_time
+            pr, pl = self.clock_phase("right") - shift, self.clock_phase("left") - shift
+            q_ref, qd_ref, qdd_ref = (x.ravel() for x in self.ref.state(np.array([pr, pl])))
+            z_ref, zd_ref, zdd_ref = self.ref.pelvis_state(pr)
         if ref_offset is not None:
             q_ref = q_ref + ref_offset
         v = ix["v"]
         e, ed = q_ref - d.qpos[ix["q"]], qd_ref - d.qvel[v]
-        M = p.human_inertia()
-        tau = M @ (qdd_ref + self.w_h**2 * e + 2.0 * self.w_h * ed) + d.qfrc_bias[v] - d.qfrc_passive[v]
+        w = self.w_h
+        tau = p.inertia_times(qdd_ref + (w * w) * e + (2.0 * w) * ed) + d.qfrc_bias[v] - d.qfrc_passive[v]
         z, zd = d.qpos[ix["tz"]], d.qvel[ix["vz"]]
-        z_ref, zd_ref, zdd_ref = self.ref.pelvis_state(pr)
         ez = z_ref - z
         ezd = zd_ref - zd
         F = mass * (g + zdd_ref + self.w_z**2 * ez + 2.0 * self.w_z * ezd) - srl_force
@@ -503,6 +525,28 @@ class GaitFollowEnv(SRLEnv):
                 tau[3 * k:3 * k + 3] -= jac[:, cols].T @ f
         return tau
 
+    #: steps of the episode's reference tabulated at a time (`_reference_now`)
+    REFERENCE_BLOCK = 512
+
+    def _reference_now(self) -> tuple:
+        """The scripted human's reference at this step without lag: (phase right, phase left, q, qd, qdd (6,) and the
+        pelvis's (z, zd, zdd)), read from a table of the episode's clock phases that is extended
+        ``REFERENCE_BLOCK`` steps at a time (the clock phase advances by dt / stride time per step)."""
+        k = self.k
+        tab = self._ref_table
+        if tab is None or k >= tab[0] + len(tab[1]):
+            ks = np.arange(k, k + self.REFERENCE_BLOCK)
+            base = self._p0 + ks * self.dt / self.ref.stride_time
+            pr, pl = np.mod(base, 1.0), np.mod(base + 0.5, 1.0)
+            q, qd, qdd = self.ref.state(np.stack([pr, pl], 1).ravel())  # (2 n, 3), right then left per step
+            T = self.ref.stride_time
+            pel = self.ref.pelvis
+            z, zd, zdd = pel(pr), pel(pr, 1) / T, pel(pr, 2) / T**2
+            tab = self._ref_table = (k, [(float(pr[i]), float(pl[i]), q[2 * i:2 * i + 2].ravel(),
+                                          qd[2 * i:2 * i + 2].ravel(), qdd[2 * i:2 * i + 2].ravel(),
+                                          (float(z[i]), float(zd[i]), float(zdd[i]))) for i in range(len(ks))])
+        return tab[1][k - tab[0]]
+
     def human_tracking_torque(self, lag_s: float = 0.0, ref_offset: np.ndarray | None = None) -> np.ndarray:
         """The built-in human's six leg torques at the current state, clipped to its strength (for scripted humans
         that drive ``step(..., human_torque=...)``)."""
@@ -520,6 +564,7 @@ class GaitFollowEnv(SRLEnv):
             raise ValueError(f"{self.env_id}: options['phase'] must be in [0, 1), got {p0!r}")
         self._p0 = float(self.np_random.uniform(0.0, 1.0) if p0 is None else p0)
         self.k = 0
+        self._ref_table = None
         self._phase_cache = (-1, 0.0)
         ix = p.ix
         pr, pl = self.clock_phase("right"), self.clock_phase("left")
