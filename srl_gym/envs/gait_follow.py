@@ -179,34 +179,38 @@ class GaitPhysics(Physics):
         return self._Macc[v]
 
     def contacts(self) -> dict:
-        """Vertical contact force and centre of pressure of each human foot and of the SRL foot."""
+        """Vertical contact force and centre of pressure of each human foot (and their force x CoP ``moment``) and
+        the SRL foot's vertical force."""
         m, d, ix = self.model, self.data, self.ix
-        force = np.zeros(2)
-        moment = np.zeros((2, 2))
+        force = [0.0, 0.0]
+        moment = [[0.0, 0.0], [0.0, 0.0]]
         srl = 0.0
         n = d.ncon
         if n:
             con = d.contact
-            g1, g2 = con.geom1[:n], con.geom2[:n]
             fl = ix["floor"]
-            other = np.where(g2 == fl, g1, np.where(g1 == fl, g2, -1))
-            frame_z, pos = con.frame[:n, 2], con.pos[:n, :2]
+            frame_z, pos = con.frame[:n, 2].tolist(), con.pos[:n, :2].tolist()
             feet, sfoot, f6 = ix["feet"], ix.get("sfoot"), self._f6
-            for i, g in enumerate(other.tolist()):  # floor contacts only
+            for i, (a, b) in enumerate(zip(con.geom1[:n].tolist(), con.geom2[:n].tolist())):
+                g = a if b == fl else (b if a == fl else -1)  # floor contacts only
                 if g < 0:
                     continue
                 k = 0 if g == feet[0] else 1 if g == feet[1] else (2 if sfoot == g else -1)
                 if k < 0:
                     continue
                 mujoco.mj_contactForce(m, d, i, f6)
-                fz = abs(float(f6[0] * frame_z[i]))
+                fz = abs(float(f6[0]) * frame_z[i])
                 if k < 2:
                     force[k] += fz
-                    moment[k] += fz * pos[i]
+                    moment[k][0] += fz * pos[i][0]
+                    moment[k][1] += fz * pos[i][1]
                 else:
                     srl += fz
-        cop = np.where(force[:, None] > 0, moment / np.maximum(force[:, None], 1e-12), np.nan)
-        return {"force": force, "cop": cop, "srl": srl}
+        nan = float("nan")
+        cop = np.array([[mk[0] / max(fk, 1e-12), mk[1] / max(fk, 1e-12)] if fk > 0 else [nan, nan]
+                        for fk, mk in zip(force, moment)])
+        force, moment = np.array(force), np.array(moment)
+        return {"force": force, "cop": cop, "srl": srl, "moment": moment}
 
     def unassisted_state(self, contacts: dict | None = None) -> np.ndarray:
         """What the unassisted reference needs of this step (26,): the legs' and the pelvis's (tx, tz) positions,
@@ -498,31 +502,39 @@ class GaitFollowEnv(SRLEnv):
         e, ed = q_ref - d.qpos[ix["q"]], qd_ref - d.qvel[v]
         w = self.w_h
         tau = p.inertia_times(qdd_ref + (w * w) * e + (2.0 * w) * ed) + d.qfrc_bias[v] - d.qfrc_passive[v]
-        z, zd = d.qpos[ix["tz"]], d.qvel[ix["vz"]]
-        ez = z_ref - z
-        ezd = zd_ref - zd
-        F = mass * (g + zdd_ref + self.w_z**2 * ez + 2.0 * self.w_z * ezd) - srl_force
-        on_belt = contacts["force"] > CONTACT_BW * mass * g
-        share = stance_load([pr, pl], self.ref.contact_on, self.ref.contact_off) * on_belt
-        if F > 0 and share.sum() > 0:
-            share = share / share.sum()
-            hip = d.site_xpos[ix["hip"]]
-            for k, p in enumerate((pr, pl)):
-                if share[k] == 0:
-                    continue
-                body = ix["foot_bodies"][k]
-                # the support point rolls from the heel to the forefoot over stance (heel, ankle, forefoot rockers)
-                on, off = self.ref.contact_on, self.ref.contact_off
-                roll = float(np.clip((np.mod(p, 1.0) - on) / (off - on), 0.0, 1.0))
-                local = np.array([-self.leg.heel + roll * ROLL_END * self.leg.foot, 0.0, -self.leg.ankle_height])
-                point = d.xpos[body] + d.xmat[body].reshape(3, 3) @ local
-                # the push acts along the line from the support point to the hip (as a leg's ground reaction does,
-                # roughly): vertical component F share, the horizontal one taken by the harness
-                line = hip - point
-                f = F * share[k] * np.array([line[0] / max(line[2], 0.2), 0.0, 1.0])
-                mujoco.mj_jac(m, d, jac, None, point, body)
-                cols = v[3 * k:3 * k + 3]
-                tau[3 * k:3 * k + 3] -= jac[:, cols].T @ f
+        z, zd = float(d.qpos[ix["tz"]]), float(d.qvel[ix["vz"]])
+        wz = self.w_z
+        F = mass * (g + zdd_ref + wz**2 * (z_ref - z) + 2.0 * wz * (zd_ref - zd)) - srl_force
+        if F <= 0:
+            return tau
+        # each leg's share of the support: its phase's load share (`stance_load`, scalar form) while on the belt
+        on, off = self.ref.contact_on, self.ref.contact_off
+        lim = CONTACT_BW * mass * g
+        shares = []
+        for ph, fz in zip((pr, pl), contacts["force"].tolist()):
+            x = ph % 1.0
+            load = min(max(min((x - on) / LOAD_RAMP, (off - x) / LOAD_RAMP), 0.0), 1.0)
+            shares.append(load if fz > lim else 0.0)
+        total = shares[0] + shares[1]
+        if total <= 0:
+            return tau
+        hip = d.site_xpos[ix["hip"]]
+        leg = self.leg
+        for k, ph in enumerate((pr, pl)):
+            if shares[k] == 0:
+                continue
+            body = ix["foot_bodies"][k]
+            # the support point rolls from the heel to the forefoot over stance (heel, ankle, forefoot rockers)
+            roll = min(max(((ph % 1.0) - on) / (off - on), 0.0), 1.0)
+            local = np.array([-leg.heel + roll * ROLL_END * leg.foot, 0.0, -leg.ankle_height])
+            point = d.xpos[body] + d.xmat[body].reshape(3, 3) @ local
+            # the push acts along the line from the support point to the hip (as a leg's ground reaction does,
+            # roughly): vertical component F share, the horizontal one taken by the harness
+            lx, lz = float(hip[0] - point[0]), float(hip[2] - point[2])
+            fk = F * (shares[k] / total)
+            mujoco.mj_jac(m, d, jac, None, point, body)
+            cols = v[3 * k:3 * k + 3]
+            tau[3 * k:3 * k + 3] -= jac[0, cols] * (fk * (lx / max(lz, 0.2))) + jac[2, cols] * fk
         return tau
 
     #: steps of the episode's reference tabulated at a time (`_reference_now`)
@@ -642,8 +654,8 @@ class GaitFollowEnv(SRLEnv):
         self.grf_peak = np.maximum(self.grf_peak, self._grf_f)
         self._cop_now = None
         if total > COP_MIN_BW * self.human_weight:
-            cop_xy = np.nansum(c["cop"] * c["force"][:, None], axis=0) / total
-            self._cop_now = (float(cop_xy[0] - hip[0]), float(cop_xy[1]))
+            mx, my = c["moment"].sum(axis=0).tolist()  # sum over the feet of force x CoP
+            self._cop_now = (mx / total - float(hip[0]), my / total)
             if self.k * self.dt >= COP_SKIP_S:
                 self._cop.add(*self._cop_now)
         self.fallen = bool(p.data.qpos[p.ix["tz"]] < self._fall_z)
