@@ -91,30 +91,52 @@ class RunningMAV:
 
     def __init__(self, width: int, dt: float, window: float = EMG_WINDOW_S):
         self.half = max(int(round(0.5 * window / dt)), 0)
-        self._c = [np.zeros(width)]  # cumulative sums of a^2, c[0] = 0
+        self._c = np.zeros((256, width))  # cumulative sums of a^2, row 0 = 0 (grown as needed)
+        self._n = 0
         self._done = np.zeros(width)  # sum of the RMS values whose window is complete
         self._n_done = 0
 
     def __len__(self) -> int:
-        return len(self._c) - 1
+        return self._n
 
     def append(self, a: np.ndarray) -> np.ndarray:
         """Add one sample (width,); returns the mean moving RMS of the record so far."""
-        c = self._c
-        c.append(c[-1] + np.square(a))
-        n, h = len(c) - 1, self.half
-        while self._n_done < n - h:  # window of sample i = [i - h, i + h] is complete once n >= i + h + 1
+        n = self._n = self._n + 1
+        if n >= len(self._c):
+            self._c = np.concatenate([self._c, np.zeros_like(self._c)])
+        c, h = self._c, self.half
+        c[n] = c[n - 1] + np.square(a)
+        if self._n_done == n - h - 1:  # the usual case: one more window [i - h, i + h] complete
             i = self._n_done
-            lo, hi = max(i - h, 0), i + h + 1
-            self._done = self._done + np.sqrt((c[hi] - c[lo]) / (hi - lo))
-            self._n_done += 1
-        C = np.array(c[max(self._n_done - h, 0):])  # the open windows' sums, from c[lo of the first open window]
-        base = max(self._n_done - h, 0)
-        i = np.arange(self._n_done, n)
-        lo = np.maximum(i - h, 0) - base
-        hi = n - base
-        open_ = np.sqrt((C[hi] - C[lo]) / (n - np.maximum(i - h, 0))[:, None]).sum(axis=0)
+            lo = max(i - h, 0)
+            self._done = self._done + np.sqrt((c[i + h + 1] - c[lo]) / (i + h + 1 - lo))
+            self._n_done = n - h
+        elif self._n_done < n - h:  # windows [i - h, i + h] complete once n >= i + h + 1
+            i = np.arange(self._n_done, n - h)
+            lo = np.maximum(i - h, 0)
+            self._done = self._done + np.sqrt((c[i + h + 1] - c[lo]) / (i + h + 1 - lo)[:, None]).sum(axis=0)
+            self._n_done = n - h
+        i = np.arange(self._n_done, n)  # the open windows, truncated at the record's end
+        lo = np.maximum(i - h, 0)
+        open_ = np.sqrt(np.maximum(c[n] - c[lo], 0.0) / (n - lo)[:, None]).sum(axis=0)
         return (self._done + open_) / n
+
+
+class TrailingRMS:
+    """RMS of the last ``size`` samples of a signal (the online form of eq. 45's window), from running sums of
+    squares (clamped at 0 against round-off)."""
+
+    def __init__(self, size: int, shape: tuple):
+        self._buf = deque(maxlen=max(int(size), 1))
+        self._sum = np.zeros(shape)
+
+    def append(self, x: np.ndarray) -> np.ndarray:
+        sq = np.square(x)
+        if len(self._buf) == self._buf.maxlen:
+            self._sum = self._sum - self._buf[0]
+        self._buf.append(sq)
+        self._sum = self._sum + sq
+        return np.sqrt(np.maximum(self._sum, 0.0) / len(self._buf))
 
 
 @dataclass
@@ -405,8 +427,8 @@ class WELiBotAssistEnv(SRLEnv):
         w = self.human_bandwidth
         self._Kh, self._Dh = M0 * w**2, 2.0 * M0 * w
         self._sq_err = []
-        self._mav_emg, self._mav_ref = (RunningMAV(len(self.emg.muscles), self.dt) for _ in range(2))
-        self._recent = deque(maxlen=max(int(round(EMG_WINDOW_S / self.dt)), 1))
+        self._mav_both = RunningMAV(2 * len(self.emg.muscles), self.dt)  # with the device, then unassisted
+        self._recent = TrailingRMS(round(EMG_WINDOW_S / self.dt), (2, len(self.emg.muscles)))
         self._mav = (np.zeros(len(MUSCLES)), np.zeros(len(MUSCLES)))
         return {"motion": name, "p_start": self.p_start.copy(), "p_end": self.ref.p[-1].copy()}
 
@@ -454,12 +476,11 @@ class WELiBotAssistEnv(SRLEnv):
         terms = {"reward_tracking": -self.w["tracking"] * min(err / self.tracking_scale, 10.0),
                  "reward_emg": -self.w["emg"] * float(act.sum()),
                  "reward_ctrl": -self.w["ctrl"] * float(u @ u)}
-        self._recent.append((act, act_ref))
-        recent = np.array(self._recent)  # (n <= 300 ms, 2, muscles)
-        rms, rms_ref = np.sqrt((recent**2).mean(axis=0))  # eq. 45 online: trailing window
+        rms, rms_ref = self._recent.append(np.stack([act, act_ref]))  # eq. 45 online: trailing window
         if self.k * self.dt <= self.ref.duration + 1e-9:  # MAV over the motion: changes only while it lasts
             self._sq_err.append(err**2)
-            self._mav = self._mav_emg.append(act), self._mav_ref.append(act_ref)
+            mav = self._mav_both.append(np.concatenate([act, act_ref]))
+            self._mav = mav[:len(act)], mav[len(act):]
         self._step = (pos, p_ref, err, act, act_ref, tau_u, rms, rms_ref)
         return sum_terms(terms), terms
 

@@ -106,3 +106,27 @@ def test_evaluate_cli_prints_emg_change_and_repeatability_per_motion(capsys):
     assert evaluate.main(["--controller", "scripted", "--env", "srl_gym/WELiBotAssist-v0", "--episodes", "2"]) == 0
     out = capsys.readouterr().out
     assert "repeatability R" in out and "motion=rising" in out and "biceps_brachii_r" in out
+
+
+@pytest.mark.parametrize("dt", [0.01, 0.005, 0.3])
+def test_running_emg_mav_equals_the_batch_eq45_over_the_record_so_far(dt):
+    """The per-step MAV update (O(window)) equals eq. 45's moving RMS of the whole record, averaged, at every length
+    (also past its buffer's first growth at 256 samples)."""
+    from srl_gym.envs.welibot import RunningMAV, emg_rms
+
+    a = np.random.default_rng(0).random((300, 3))
+    mav = RunningMAV(3, dt)
+    for n in range(1, 301):
+        got = mav.append(a[n - 1])
+        if n % 7 == 0 or n in (1, 2, 255, 256, 257, 300):
+            np.testing.assert_allclose(got, emg_rms(a[:n], dt).mean(axis=0), rtol=1e-12, atol=1e-14)
+
+
+def test_trailing_rms_equals_the_rms_of_the_last_window():
+    from srl_gym.envs.welibot import TrailingRMS
+
+    x = np.random.default_rng(1).random((100, 2, 3))
+    rms = TrailingRMS(30, (2, 3))
+    for n in range(1, 101):
+        got = rms.append(x[n - 1])
+        np.testing.assert_allclose(got, np.sqrt((x[max(n - 30, 0):n] ** 2).mean(axis=0)), rtol=1e-10)
