@@ -10,6 +10,11 @@ same episodes ("% vs unassisted": the torques the same human needs for the same 
 without the device ("% vs no device"), and the env's task metrics. Videos are rendered offscreen: set
 ``MUJOCO_GL=egl`` (Mesa) or ``osmesa`` on a machine without a display.
 
+Errors are one line on stderr naming the file or option and what is wrong: exit code 2 for a usage error (a bad
+option, a path that is not a run folder, a pickle that needs ``--trust``), 1 for a failure (an empty or damaged
+``model.zip`` or normalisation file, a broken ``config.yaml``, a config whose ``algo`` is not the model's); Ctrl-C
+stops with one line and exit code 130. ``--debug`` shows the traceback instead.
+
 The pieces: rollouts and per-episode metrics (`srl_gym.rollout`), the assistance report (`srl_gym.assistance`),
 run folders (`srl_gym.runs`), media (`srl_gym.media`); this module is the command line on top.
 """
@@ -39,10 +44,10 @@ from srl_gym.assistance import (  # noqa: E402
 from srl_gym.errors import ConfigError, SRLGymError  # noqa: E402
 from srl_gym.policy import scripted_controller  # noqa: E402
 from srl_gym.rollout import EpisodeRecord, run_episodes  # noqa: E402
-from srl_gym.runs import check_env_id, design_kwargs, open_run, run_env_kwargs  # noqa: E402
+from srl_gym.runs import RunFileError, check_env_id, design_kwargs, open_run, run_env_kwargs  # noqa: E402
 
-__all__ = ["ConfigError", "assistance_report", "evaluate_controller", "evaluate_run", "format_rate", "main",
-           "open_run", "run_episodes", "scripted_controller", "ControllerPolicy"]
+__all__ = ["ConfigError", "RunFileError", "assistance_report", "evaluate_controller", "evaluate_run", "format_rate",
+           "main", "open_run", "run_episodes", "scripted_controller", "ControllerPolicy"]
 
 
 def _env_design(env) -> list | None:
@@ -53,26 +58,41 @@ def _env_design(env) -> list | None:
 class ControllerPolicy:
     """A controller with SB3's ``predict()`` as the ``policy(obs) -> action`` of :func:`run_episodes`."""
 
-    def __init__(self, ctrl):
+    def __init__(self, ctrl, deterministic: bool = True):
         self.ctrl = ctrl
+        self.deterministic = deterministic
 
     def __call__(self, obs):
-        return self.ctrl.predict(obs)[0]
+        return self.ctrl.predict(obs, deterministic=self.deterministic)[0]
 
     def reset(self):
         self.ctrl.reset()
 
 
+def _seed_sampling(seed: int) -> None:
+    """Stochastic actions drawn reproducibly: torch's generator (SB3's policies sample with it) seeded."""
+    import torch
+
+    torch.manual_seed(seed)
+
+
 def evaluate_run(run_dir: str | Path, episodes: int = 10, design: str | None = None, seed: int = 1_000_000,
-                 video: str | Path | None = None, plot: str | Path | None = None, trust: bool = False) -> dict:
-    """Evaluate a run folder of ``srl_gym.train`` deterministically (nothing unpickled unless ``trust``)."""
+                 video: str | Path | None = None, plot: str | Path | None = None, trust: bool = False,
+                 deterministic: bool = True) -> dict:
+    """Evaluate a run folder of ``srl_gym.train`` (nothing unpickled unless ``trust``): the policy's deterministic
+    action, or with ``deterministic=False`` actions sampled from it (reproducibly: sampling is seeded with
+    ``seed``)."""
     from srl_gym.media import write_media
 
-    cfg, env, vec, policy = open_run(run_dir, design, "rgb_array" if video else None, trust=trust)
+    cfg, env, vec, policy = open_run(run_dir, design, "rgb_array" if video else None, trust=trust,
+                                     deterministic=deterministic)
     frames = [] if video else None
     rec = EpisodeRecord() if plot else None
+    if not deterministic:
+        _seed_sampling(seed)
     out = run_episodes(env, policy, episodes, seed, frames, rec, vec=vec)
-    out = {"env": cfg["env"], "algo": cfg["algo"], "design": _env_design(env), **out}
+    out = {"env": cfg["env"], "algo": cfg["algo"], "design": _env_design(env), "deterministic": deterministic,
+           **out}
     out["files"] = write_media(env, frames, rec, video, plot)
     if env_kwargs_no_device(cfg["env"]):
         out.update(compare_without_device(cfg["env"], out, episodes, seed, run_env_kwargs(cfg, design)))
@@ -93,12 +113,18 @@ def make_controller(env, controller: str = "scripted", agent: str | None = None)
 
 def evaluate_controller(env_id: str, episodes: int = 10, design: str | None = None, env_kwargs: dict | None = None,
                         seed: int = 1_000_000, video=None, plot=None, controller: str = "scripted",
-                        agent: str | None = None) -> dict:
+                        agent: str | None = None, deterministic: bool = True) -> dict:
     """Evaluate the env's scripted controller (or its shipped pretrained agent) through the same loop as trained
-    policies."""
+    policies; ``deterministic=False`` samples the pretrained agent's actions (a scripted controller has none to
+    sample)."""
     from srl_gym.media import write_media
 
     check_env_id(env_id)
+    if not deterministic and controller == "scripted":
+        raise ConfigError("--stochastic: the scripted controller's actions are deterministic (stochastic actions are "
+                          "for a run folder or --controller pretrained)")
+    if not deterministic:
+        _seed_sampling(seed)
     render = {"render_mode": "rgb_array"} if video else {}
     env_kwargs = dict(env_kwargs or {})
     if controller == "pretrained" and not env_kwargs:
@@ -113,7 +139,8 @@ def evaluate_controller(env_id: str, episodes: int = 10, design: str | None = No
     rec = EpisodeRecord() if plot else None
     ctrl = make_controller(env, controller, agent)
     out = {"env": env_id, "algo": controller if controller == "scripted" else f"pretrained:{ctrl.name}",
-           "design": _env_design(env), **run_episodes(env, ControllerPolicy(ctrl), episodes, seed, frames, rec)}
+           "design": _env_design(env), "deterministic": deterministic,
+           **run_episodes(env, ControllerPolicy(ctrl, deterministic), episodes, seed, frames, rec)}
     out["files"] = write_media(env, frames, rec, video, plot)
     if env_kwargs_no_device(env_id):  # e.g. SitToStand-v0: the same human without the SRL
         out.update(compare_without_device(env_id, out, episodes, seed,
@@ -125,8 +152,8 @@ def evaluate_controller(env_id: str, episodes: int = 10, design: str | None = No
         out["variants"] = {}
         for v in values:
             venv = gym.make(env_id, **{**env_kwargs, key: v}, **design_kwargs(design))
-            out["variants"][f"{key}={v}"] = run_episodes(venv, ControllerPolicy(make_controller(venv, controller,
-                                                                                                agent)), episodes, seed)
+            vctrl = ControllerPolicy(make_controller(venv, controller, agent), deterministic)
+            out["variants"][f"{key}={v}"] = run_episodes(venv, vctrl, episodes, seed)
             venv.close()
     return out
 
@@ -137,7 +164,8 @@ def fmt_pct(v: float | None) -> str:
 
 
 def _print(rep: dict) -> None:
-    print(f"{rep['env']} ({rep['algo']}), design {rep.get('design')}: {rep['episodes']} episodes")
+    actions = "" if rep.get("deterministic", True) else ", stochastic actions"
+    print(f"{rep['env']} ({rep['algo']}{actions}), design {rep.get('design')}: {rep['episodes']} episodes")
     print(f"  success rate {format_rate(rep['success_rate'])}, "
           f"return {rep['return_mean']:.2f} ± {rep['return_std']:.2f}")
     for k in ("tau_h_sq_mean", "distance_final"):
@@ -152,8 +180,6 @@ def _print(rep: dict) -> None:
     for name, sub in rep.get("variants", {}).items():
         print(f"  {name}: success {format_rate(sub['success_rate'])}, return {sub['return_mean']:.1f}")
         _print_final(sub, "    ")
-    for kind, path in (rep.get("files") or {}).items():
-        print(f"  wrote {kind}: {path}")
 
 
 def _print_assistance(rep: dict) -> None:
@@ -191,62 +217,151 @@ def _print_final(rep: dict, pad: str) -> None:
         print(f"{pad}mean displacement ({dx}) mm, repeatability R = {rep['repeatability_mm']:.3f} mm (eq. 46)")
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m srl_gym.evaluate", description=__doc__.splitlines()[0])
+class _ArgumentParser(argparse.ArgumentParser):
+    """``argparse`` whose usage errors are one line (exit code 2)."""
+
+    def error(self, message: str):
+        print(f"error: {message} (see {self.prog} --help)", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = _ArgumentParser(prog="python -m srl_gym.evaluate", description=__doc__.splitlines()[0])
     ap.add_argument("run", nargs="?", help="run folder of srl_gym.train")
     ap.add_argument("--model", default=None, help="same as RUN (a run folder)")
     ap.add_argument("--controller", choices=["scripted", "pretrained"], default=None,
                     help="evaluate the env's scripted controller or its shipped pretrained agent")
     ap.add_argument("--agent", default=None, help="with --controller pretrained: the agent's name "
                                                   "(python -m srl_gym.pretrained list; default the env's)")
-    ap.add_argument("--env", default=None, help="env id for --controller")
+    ap.add_argument("--env", default=None, help="env id for --controller (a run folder is evaluated on its own env)")
     ap.add_argument("--design", default=None, help="SRL design: preset or 'l1,l2,l3,l4,c'")
-    ap.add_argument("--episodes", type=int, default=10, help="number of evaluation episodes (default 10)")
+    ap.add_argument("--episodes", type=int, default=10, metavar="N",
+                    help="number of evaluation episodes, seeds SEED .. SEED+N-1 (default 10)")
     ap.add_argument("--seed", type=int, default=1_000_000, help="first evaluation seed (episode e uses seed + e)")
-    ap.add_argument("--video", default=None, help="MP4 path for one episode")
-    ap.add_argument("--plot", default=None, help="PNG path for the EMG / torque time series")
-    ap.add_argument("--json", action="store_true", help="print one JSON object")
+    mode = ap.add_mutually_exclusive_group()
+    mode.add_argument("--deterministic", dest="deterministic", action="store_true", default=True,
+                      help="the policy's most likely action (the default, as rl_zoo3's enjoy)")
+    mode.add_argument("--stochastic", dest="deterministic", action="store_false",
+                      help="actions sampled from the policy (seeded with --seed: reproducible)")
+    ap.add_argument("--video", default=None, metavar="PATH", help="MP4 path for the first episode")
+    ap.add_argument("--plot", default=None, metavar="PATH", help="PNG path for the first episode's EMG / torque "
+                                                                 "time series")
+    ap.add_argument("--json", action="store_true", help="print one JSON object (the paths of written files then go "
+                                                        "to stderr)")
+    ap.add_argument("--json-file", default=None, metavar="PATH", help="also write the report as JSON to PATH")
     ap.add_argument("--assistance", default=None, metavar="DESIGNS",
                     help="with --controller scripted: assistance_report over these comma-separated designs "
                          "(e.g. huo2025_baseline,huo2025_optimal), printed as a table beside the paper's numbers")
     ap.add_argument("--trust", action="store_true",
                     help="load pickled objects of the run folder (an old vecnormalize.pkl, unknown objects in "
                          "model.zip); they can run code: only for files you made")
-    args = ap.parse_args(argv)
-    try:
-        if args.episodes < 1:
-            raise ConfigError(f"--episodes must be >= 1, got {args.episodes}")
-        if args.assistance is not None:
-            if not (args.controller and args.env):
-                raise ConfigError("--assistance needs --controller scripted --env ID")
-            designs = tuple(d.strip() for d in args.assistance.split(",") if d.strip())
-            if not designs:
-                raise ConfigError(f"--assistance needs at least one design, got {args.assistance!r}")
-            rep = assistance_report(args.env, args.controller, designs, args.episodes, args.seed)
-            print(json.dumps(rep) if args.json else format_assistance_table(rep))
-            return 0
-        if args.controller:
-            if not args.env:
-                raise ConfigError(f"--controller {args.controller} needs --env ID")
-            rep = evaluate_controller(args.env, args.episodes, args.design, seed=args.seed, video=args.video,
-                                      plot=args.plot, controller=args.controller, agent=args.agent)
-        else:
-            run = args.run or args.model
-            if not run:
-                raise ConfigError("give a run folder (or --controller scripted --env ID)")
-            if args.env:
-                raise ConfigError(f"--env {args.env} with a run folder: the run is evaluated on its own env (its "
-                                  f"config.yaml); --env is for --controller")
-            rep = evaluate_run(run, args.episodes, args.design, args.seed, args.video, args.plot, trust=args.trust)
-    except SRLGymError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    ap.add_argument("--debug", action="store_true", help="show the traceback of an error")
+    return ap
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())
+
+
+def _check_output(flag: str, path: str | None) -> None:
+    """A usage error before any rollout for an output path that cannot be written."""
+    if path is None:
+        return
+    p = Path(path)
+    if p.is_dir():
+        raise ConfigError(f"{flag} {path}: is a folder, give a file path")
+    parent = next((a for a in p.absolute().parents if a.exists()), None)
+    if parent is None or not parent.is_dir():
+        raise ConfigError(f"{flag} {path}: {parent} is not a folder")
+    import os
+
+    if not os.access(parent, os.W_OK):
+        raise ConfigError(f"{flag} {path}: {parent} is not writable")
+
+
+def _evaluate(args) -> int:
+    if args.episodes < 1:
+        raise ConfigError(f"--episodes must be >= 1, got {args.episodes}")
+    for flag in ("video", "plot", "json_file"):
+        _check_output(f"--{flag.replace('_', '-')}", getattr(args, flag))
+    if args.assistance is not None:
+        if not (args.controller and args.env):
+            raise ConfigError("--assistance needs --controller scripted --env ID")
+        if not args.deterministic:
+            raise ConfigError("--stochastic does not apply to --assistance (scripted controllers)")
+        designs = tuple(d.strip() for d in args.assistance.split(",") if d.strip())
+        if not designs:
+            raise ConfigError(f"--assistance needs at least one design, got {args.assistance!r}")
+        rep = assistance_report(args.env, args.controller, designs, args.episodes, args.seed)
+        _write_json(rep, args)
+        print(json.dumps(rep) if args.json else format_assistance_table(rep))
+        if args.json_file:
+            print(f"wrote json: {args.json_file}", file=sys.stderr if args.json else sys.stdout)
+        return 0
+    if args.controller:
+        if not args.env:
+            raise ConfigError(f"--controller {args.controller} needs --env ID")
+        rep = evaluate_controller(args.env, args.episodes, args.design, seed=args.seed, video=args.video,
+                                  plot=args.plot, controller=args.controller, agent=args.agent,
+                                  deterministic=args.deterministic)
+    else:
+        run = args.run or args.model
+        if not run:
+            raise ConfigError("give a run folder (or --controller scripted --env ID)")
+        if args.env:
+            raise ConfigError(f"--env {args.env} with a run folder: the run is evaluated on its own env (its "
+                              f"config.yaml); --env is for --controller")
+        rep = evaluate_run(run, args.episodes, args.design, args.seed, args.video, args.plot, trust=args.trust,
+                           deterministic=args.deterministic)
+    for kind, flag in (("video", args.video), ("plot", args.plot)):
+        if flag and kind not in rep["files"]:
+            print(f"warning: no {kind} written to {flag} (the episode produced no "
+                  f"{'frames' if kind == 'video' else 'per-step infos'})", file=sys.stderr)
+    _write_json(rep, args)
     if args.json:
         print(json.dumps(rep))
     else:
         rep.pop("returns", None)
         _print(rep)
+    # every written file, on stderr when stdout is one JSON object
+    for kind, path in rep["files"].items():
+        print(f"wrote {kind}: {path}", file=sys.stderr if args.json else sys.stdout)
     return 0
+
+
+def _write_json(rep: dict, args) -> None:
+    if not args.json_file:
+        return
+    path = Path(args.json_file)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    rep.setdefault("files", {})["json"] = str(path)
+    path.write_text(json.dumps(rep, indent=2) + "\n")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The command line; returns the exit code (0 ok, 1 failure, 2 usage error, 130 Ctrl-C)."""
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # --help (0) or a usage error, already printed on one line (2)
+        return int(exc.code or 0)
+    try:
+        return _evaluate(args)
+    except KeyboardInterrupt:
+        if args.debug:
+            raise
+        print("evaluation interrupted (Ctrl-C); nothing more written", file=sys.stderr)
+        return 130
+    except SRLGymError as exc:
+        if args.debug:
+            raise
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
+        return 2 if isinstance(exc, ConfigError) else 1
+    except Exception as exc:  # noqa: BLE001 - one line unless --debug
+        if args.debug:
+            raise
+        print(f"error: {type(exc).__name__}: {_one_line(exc)} (rerun with --debug for the traceback)",
+              file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":
