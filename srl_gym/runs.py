@@ -70,8 +70,9 @@ def _read_model_data(path: Path) -> dict:
         with zipfile.ZipFile(path) as z:
             names = z.namelist()
             if "data" not in names:
-                held = ", ".join(names[:6]) or "nothing"
-                raise RunFileError(f"{path}: a zip without SB3's 'data' entry (holds {held}); not a model saved by SB3")
+                held = ", ".join(names[:4]) + (", ..." if len(names) > 4 else "") if names else "nothing"
+                raise RunFileError(f"{path}: not a model saved by SB3: a zip without SB3's 'data' entry (truncated, "
+                                   f"damaged or another kind of zip? it holds {held})")
             data = json.loads(z.read("data"))
             if "policy.pth" not in names:
                 raise RunFileError(f"{path}: a zip without SB3's 'policy.pth' entry (the weights); the file is "
