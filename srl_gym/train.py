@@ -177,6 +177,8 @@ def parse_hyperparams(items: list[str] | None, flag: str = "-params") -> dict:
             raise ConfigError(f"{flag} expects key:value (e.g. learning_rate:0.0003), got {item!r}")
         if not value.strip():
             raise ConfigError(f"{flag} {item!r}: no value after the colon")
+        if value.strip().startswith(("lin_", "'lin_", '"lin_')):
+            raise ConfigError(f"{flag} {key}: rl-zoo schedules ({value.strip()}) are not supported; give a number")
         out[key] = parse_literal(value, f"{flag} {key}")
     return out
 
@@ -901,10 +903,10 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--n-envs", type=int, default=None, help="parallel envs (default: the config's n_envs)")
     ap.add_argument("--vec-env", choices=["dummy", "subproc"], default=None,
                     help="vectorised env class (default: dummy)")
-    ap.add_argument("--total-timesteps", "-n", "--n-timesteps", dest="total_timesteps", type=int, default=None,
+    ap.add_argument("-n", "--n-timesteps", "--total-timesteps", dest="total_timesteps", type=int, default=None,
                     metavar="N",
-                    help="training steps (default: the config's n_timesteps); with -i/--resume the steps to add to "
-                         "the model's counter (default with --resume: the rest up to the config's n_timesteps)")
+                    help="training steps (default: the config's n_timesteps); with -i/--resume: the steps to add to "
+                         "the model's counter (--resume without -n trains the rest up to the config's n_timesteps)")
     ap.add_argument("--seed", type=int, default=None,
                     help="random seed; -1 draws one (default: 0; CPU runs are reproducible for one --vec-env: dummy "
                          "and subproc runs differ)")
