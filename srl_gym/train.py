@@ -670,8 +670,7 @@ def resolve_start(path: str | Path, flag: str) -> Start:
     candidates = [here / "vecnormalize.npz", here / "vecnormalize.pkl"]
     if stem.startswith("model_") and stem.endswith("_steps"):  # CheckpointCallback's model_<n>_steps.zip
         candidates.append(here / stem.replace("model_", "model_vecnormalize_", 1).replace("_steps", "_steps.pkl"))
-    if start.cfg:
-        candidates.append(here / env_name(start.cfg["env"]) / "vecnormalize.pkl")  # rl-zoo's layout
+    candidates.append(here / stem / "vecnormalize.pkl")  # rl-zoo's <env-name>.zip beside <env-name>/
     start.norm = next((c for c in candidates if c.is_file()), None)
     if start.run is not None:
         try:
@@ -1029,7 +1028,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("error: interrupted before training started; nothing trained", file=sys.stderr)
+        print("error: interrupted", file=sys.stderr)
         return 130
 
 

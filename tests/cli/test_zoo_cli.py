@@ -237,3 +237,33 @@ def test_help_shows_each_default_once(capsys):
                  "--trained-agent", "--eval-freq", "--eval-episodes", "--n-eval-envs", "--seed", "--vec-env",
                  "--resume"):
         assert flag in text, flag
+
+
+def test_ctrl_c_saves_the_run_and_resume_goes_on(tmp_path):
+    """Ctrl-C during training: one line, the model and statistics saved with the steps trained so far, and --resume
+    continues from them (issue #19: Ctrl-C stops cleanly with one line)."""
+    import signal
+    import time
+
+    out = tmp_path / "run"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    cmd = [sys.executable, "-m", "srl_gym.train", "--env", ENV, "-n", "200000", "-params", "n_steps:256",
+           "--out", str(out), *FAST]
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path, env=env)
+    try:
+        deadline = time.monotonic() + 60
+        while not list((out / "tb").glob("run_1/events.out.tfevents*")) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        time.sleep(2.0)  # inside model.learn
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=60)
+    finally:
+        p.kill()
+    assert p.returncode == 130, err
+    assert len(err.strip().splitlines()) == 1 and "interrupted" in err and "--resume" in err
+    done = steps_of(out / "model.zip")
+    assert 0 < done < 200_000
+    assert json.loads((out / "metrics.json").read_text())["interrupted"] is True
+    assert (out / "vecnormalize.npz").is_file()
+    assert train.main(["--out", str(out), "--resume", "-n", "512", "--no-progress", "--eval-episodes", "1"]) == 0
+    assert steps_of(out / "model.zip") == done + 512
