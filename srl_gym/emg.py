@@ -189,8 +189,9 @@ class EMGProxy:
 
     def _solve_active_set(self, tau: np.ndarray, tol: float, iters: int = 6) -> tuple | None:
         """Primal-dual active-set steps from the previous step's active set: within an active set S the dual is
-        quadratic and its maximiser is lam = (M_S M_S^T + rho I)^-1 tau (its Cholesky factor cached per S); S <- {M^T lam >= 0} until
-        it repeats (full semismooth-Newton steps; typically one or two between env steps). Returns (lam, M^T lam,
+        quadratic and its maximiser is lam = (M_S M_S^T + rho I)^-1 tau (its Cholesky factor cached per S);
+        S <- {M^T lam >= 0} until it repeats (full semismooth-Newton steps; typically one or two between env steps).
+        Returns (lam, M^T lam,
         the set's key), or None after ``iters`` steps without a fixed point (the safeguarded Newton iteration takes
         over) or on a cold start."""
         key = self._last_active

@@ -143,9 +143,9 @@ class StanceLegs:
             raise ValueError(f"StanceLegs needs two legs, got {len(self.feet)}")
         self._F = np.zeros(6)
         self._diag = (np.arange(6), np.arange(6))
-        # both feet's Jacobians in one buffer, rows (rotation, translation) per foot; ``_take`` reads A_i^T = J_i[:, v_i]
-        # transposed, (2, n, 6), straight out of it
-        n, nv = len(self.vadr[0]), model.nv
+        # both feet's Jacobians in one buffer, rows (rotation, translation) per foot; ``_take`` reads
+        # A_i^T = J_i[:, v_i]^T, (2, n, 6), straight out of it
+        nv = model.nv
         self._J12 = np.zeros((12, nv))
         rows = np.arange(6)
         self._take = np.stack([(6 * k + rows)[None, :] * nv + self.vadr[k][:, None] for k in range(2)])
