@@ -29,6 +29,7 @@ import numpy as np
 
 from srl_gym.config import load_yaml, resolve_config_path
 from srl_gym.errors import ConfigError
+from srl_gym.fastmath import clip
 from srl_gym.human import SIDE_SUFFIX, SIDES, TRUNK_JOINTS, Human
 
 _MIRRORED_MIDLINE = ("lumbar_bend", "lumbar_rot")  # a left-side muscle acts in the opposite direction
@@ -146,7 +147,7 @@ class EMGProxy:
         else:
             lam, z, self._last_active = hit
         self._lam = lam
-        return np.clip(z, 0.0, 1.0)
+        return clip(z, 0.0, 1.0)
 
     def _unclipped(self, tau: np.ndarray, tol: float = 1e-8, max_iter: int = 50) -> np.ndarray:
         """The static-optimisation activations before the clip at 1 (a group above 1 is asked for more than its
@@ -209,9 +210,9 @@ class EMGProxy:
             mujoco.mju_cholSolve(lam, L, tau)
             z = lam @ M
             new = (z >= 0).tobytes()
-            if new == key:
+            if new == key:  # round-off guard: the residual within the tolerance (2-norms)
                 g = tau - M @ np.maximum(z, 0.0) - self._ridge * lam
-                if np.abs(g).max() > tol * max(float(np.abs(tau).max()), 1.0):
+                if g @ g > tol * tol * max(float(tau @ tau), 1.0):
                     return None
                 return lam, z, key
             key = new

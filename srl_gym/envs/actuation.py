@@ -24,6 +24,7 @@ import mujoco
 import numpy as np
 
 from srl_gym.envs.physics import JointGroup
+from srl_gym.fastmath import clip
 from srl_gym.models.actuators import set_pd_servos, set_torque_motors
 
 ACTION_MODES = ("torque", "joint_pd", "ee_delta")
@@ -99,27 +100,27 @@ class SRLActuation:
 
     def targets(self, a: np.ndarray) -> np.ndarray:
         """Joint set points of an action [rad] (``joint_pd``, ``ee_delta``)."""
-        a = np.clip(a, -1.0, 1.0)
+        a = clip(a, -1.0, 1.0)
         if self.mode == "joint_pd":
             return self.lo + 0.5 * (a + 1.0) * (self.hi - self.lo)
         ee = self.end_effector
         x = ee.position()
-        self.goal = np.clip(self.goal + a * self.ee_step, x - self.ee_leash, x + self.ee_leash)
+        self.goal = clip(self.goal + a * self.ee_step, x - self.ee_leash, x + self.ee_leash)
         J = ee.jacobian()
         dq = J.T @ np.linalg.solve(J @ J.T + self.damping**2 * np.eye(len(x)), self.goal - x)
-        return np.clip(self.joints.q + dq, self.lo, self.hi)
+        return clip(self.joints.q + dq, self.lo, self.hi)
 
     def normalized_targets(self, q: np.ndarray) -> np.ndarray:
         """The ``joint_pd`` action whose set points are ``q`` [rad] (clipped to [-1, 1])."""
-        return np.clip(2.0 * (np.asarray(q, float) - self.lo) / (self.hi - self.lo) - 1.0, -1.0, 1.0)
+        return clip(2.0 * (np.asarray(q, float) - self.lo) / (self.hi - self.lo) - 1.0, -1.0, 1.0)
 
     def apply(self, a: np.ndarray, extra_torque: np.ndarray | None = None) -> None:
         """Set the SRL's controls for action ``a``; ``extra_torque`` [N m] is added before the limits (motor
         noise)."""
         if self.mode == "torque":
-            tau = np.clip(a, -1.0, 1.0) * self.peak
+            tau = clip(a, -1.0, 1.0) * self.peak
             if extra_torque is not None:
-                tau = np.clip(tau + extra_torque, -self.peak, self.peak)
+                tau = clip(tau + extra_torque, -self.peak, self.peak)
             self.data.ctrl[self.joints.act] = tau
             return
         self.target = self.targets(a)

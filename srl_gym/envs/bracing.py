@@ -7,6 +7,7 @@ import numpy as np
 
 from srl_gym.envs.base import EMGPair, SRLEnv, check_number, sum_terms
 from srl_gym.envs.physics import JointGroup, Physics
+from srl_gym.fastmath import clip
 from srl_gym.human import make_human
 from srl_gym.models.bracing import build_bracing_scene, profile_segments
 from srl_gym.statics.bracing import (
@@ -295,7 +296,7 @@ class BracingEnv(SRLEnv):
     def candidate_index(self, a0: float) -> int:
         """The candidate ``action[0]`` picks: round((a0 + 1) / 2 (K - 1)), moved to the nearest valid one."""
         valid = np.flatnonzero(np.isfinite(self.candidates[:, 0]))
-        k = int(np.clip(np.round((a0 + 1) / 2 * (self.K - 1)), 0, self.K - 1))
+        k = int(clip(np.round((a0 + 1) / 2 * (self.K - 1)), 0, self.K - 1))
         return int(valid[np.argmin(np.abs(valid - k))]) if valid.size else -1
 
     def _control(self, a: np.ndarray) -> None:
@@ -306,7 +307,7 @@ class BracingEnv(SRLEnv):
             if k >= 0 and self._place_arm(self.candidates[k]):
                 self.contact = self.candidates[k].copy()
                 self.J_R = self._srl_jacobian()
-        tau_r = np.clip(a[1:4], -1, 1) * self.tau_max if self.contact is not None else np.zeros(3)
+        tau_r = clip(a[1:4], -1, 1) * self.tau_max if self.contact is not None else np.zeros(3)
         if self.contact is not None:
             self.tau_r, self.tau_h = self.solve_torques(self.J_R, tau_r)
         # The worker holds the crouch (a stiff posture controller: the kinematic abstraction of Parietti's

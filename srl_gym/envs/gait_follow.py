@@ -10,6 +10,7 @@ from srl_gym.envs.actuation import SRLActuation
 from srl_gym.envs.base import EMGPair, SRLEnv, check_number, sum_terms
 from srl_gym.envs.physics import JointGroup, Physics
 from srl_gym.envs.sit_to_stand import LowerLimbFoot
+from srl_gym.fastmath import clip
 from srl_gym.human import SIDE_SUFFIX, SIDES, make_human
 from srl_gym.human_motion import FourierSeries, GaitLeg, gait_reference, stacked_values
 from srl_gym.kinematics import srl_chain, srl_lower_ik
@@ -74,7 +75,7 @@ def stance_load(p, on: float, off: float) -> np.ndarray:
     heel strike ``on``, 1 in single support, 1 -> 0 over ``LOAD_RAMP`` before toe-off ``off`` (the double-support
     transfers)."""
     p = np.mod(np.asarray(p, float), 1.0)
-    return np.clip(np.minimum((p - on) / LOAD_RAMP, (off - p) / LOAD_RAMP), 0.0, 1.0)
+    return clip(np.minimum((p - on) / LOAD_RAMP, (off - p) / LOAD_RAMP), 0.0, 1.0)
 
 
 class PhaseEstimator:
@@ -564,7 +565,7 @@ class GaitFollowEnv(SRLEnv):
         that drive ``step(..., human_torque=...)``)."""
         c = self._contact_state
         tau = self._human_torque(c, c["srl"], self._mass, lag_s, ref_offset)
-        return np.clip(tau, self._limits[:, 0], self._limits[:, 1])
+        return clip(tau, self._limits[:, 0], self._limits[:, 1])
 
     # ---------------------------------------------------------------------------- gym API
     def _reset_task(self, options: dict) -> dict:
@@ -635,7 +636,7 @@ class GaitFollowEnv(SRLEnv):
             tau = np.asarray(human_torque, float)
             if tau.shape != (6,) or not np.isfinite(tau).all():
                 raise ValueError(f"{self.env_id}: human_torque must be 6 finite leg torques, got {tau.tolist()}")
-            tau = np.clip(tau, self._limits[:, 0], self._limits[:, 1])
+            tau = clip(tau, self._limits[:, 0], self._limits[:, 1])
         self._tau = tau
         d.ctrl[p.human.act] = tau
         d.ctrl[ix["tread"]] = self.ref.speed
@@ -714,7 +715,7 @@ class GaitFollowEnv(SRLEnv):
         """The six leg torques the same human needs without the SRL (`GaitPhysics.unassisted_torque`), within its
         strength [N m]."""
         tau = self.physics.unassisted_torque(self._contact_state if state is None else None, state)
-        return np.clip(tau, self._limits[:, 0], self._limits[:, 1])
+        return clip(tau, self._limits[:, 0], self._limits[:, 1])
 
     def _terminated(self) -> bool:
         return self.fallen

@@ -9,6 +9,7 @@ from srl_gym.design import DESIGN_LB, DESIGN_UB, SRLDesign
 from srl_gym.envs.actuation import SRLActuation
 from srl_gym.envs.base import EMGPair, SRLEnv, check_number, sum_terms
 from srl_gym.envs.physics import JointGroup, Physics, StanceLegs, inverse_dynamics
+from srl_gym.fastmath import clip
 from srl_gym.human import LEG_JOINTS, SIDE_SUFFIX, SIDES, Human, HumanConfig, make_human
 from srl_gym.kinematics import joint_positions, point_jacobian, srl_chain
 from srl_gym.models import make_scene
@@ -156,7 +157,7 @@ class StandingPhysics(Physics):
         self._acc[v] = kp * (ref - d.qpos[h.qadr]) - kd * d.qvel[v]
         mujoco.mj_mulM(self.model, d, self._Mqacc, self._acc)  # M_hh acc: the other dofs' accelerations are zero
         tau = self._Mqacc[v] + d.qfrc_bias[v]
-        return np.clip(tau, h.torque_limits[:, 0], h.torque_limits[:, 1])
+        return clip(tau, h.torque_limits[:, 0], h.torque_limits[:, 1])
 
     def human_effort_torque(self) -> np.ndarray:
         """The human's joint torques with the SRL [N m] (EMG joints order): motor torques, the legs as stance legs
@@ -168,7 +169,7 @@ class StandingPhysics(Physics):
         legs = self.stance.torques(m, d, self.stance.hanging_torques(m, d, hang))
         for c, t in zip(self._leg_cols, legs):
             tau[c] = t
-        return np.clip(tau, self.human.torque_limits[:, 0], self.human.torque_limits[:, 1])
+        return clip(tau, self.human.torque_limits[:, 0], self.human.torque_limits[:, 1])
 
     def unassisted_state(self) -> np.ndarray:
         """The human's joint positions, velocities and accelerations (3 n,): what the unassisted reference needs."""
@@ -187,7 +188,7 @@ class StandingPhysics(Physics):
         legs = self.ref_stance.torques(rm, rd, self.ref_stance.hanging_torques(rm, rd, qfrc + rd.qfrc_constraint))
         for c, t in zip(self._leg_cols, legs):
             tau[c] = t
-        return np.clip(tau, h.torque_limits[:, 0], h.torque_limits[:, 1])
+        return clip(tau, h.torque_limits[:, 0], h.torque_limits[:, 1])
 
 
 class GraspReachEnv(SRLEnv):
@@ -426,7 +427,7 @@ class GraspReachEnv(SRLEnv):
         p = self.physics
         self.data.ctrl[p.human.act] = self.human_control() if human_torque is None else human_torque
         self.actuation.apply(a[: self.actuation.n])
-        self._pressure = float(0.5 * (np.clip(a[-1], -1.0, 1.0) + 1.0))
+        self._pressure = float(0.5 * (clip(a[-1], -1.0, 1.0) + 1.0))
         self.data.ctrl[p.grip_act] = self._pressure
         self._t += self.dt
         if self.torso_sway:

@@ -14,6 +14,7 @@ import numpy as np
 
 from srl_gym.envs.base import check_number, sum_terms
 from srl_gym.envs.grasp_reach import GraspReachEnv
+from srl_gym.fastmath import clip
 from srl_gym.models.scene import TABLE_TOP_FRACTION
 
 
@@ -158,7 +159,7 @@ class HandoverEnv(GraspReachEnv):
         return super().step(action, human_torque=human_torque, human_grip=human_grip)
 
     def _control(self, a: np.ndarray, human_torque: np.ndarray | None = None, human_grip: float | None = None) -> None:
-        self._grip = self.grip_rule() if human_grip is None else float(np.clip(human_grip, 0.0, 1.0))
+        self._grip = self.grip_rule() if human_grip is None else float(clip(human_grip, 0.0, 1.0))
         super()._control(a, human_torque)
         self.data.ctrl[self._hand_grip_act] = self._grip
         lumbar = self._human_ref[self._lumbar_i]  # GraspReach's optional torso sway

@@ -9,6 +9,7 @@ from srl_gym.design import SRLDesign
 from srl_gym.envs.actuation import SRLActuation
 from srl_gym.envs.base import EMGPair, SRLEnv, check_number, sum_terms
 from srl_gym.envs.physics import JointGroup, Physics, inverse_dynamics
+from srl_gym.fastmath import clip
 from srl_gym.human import SIDE_SUFFIX, SIDES, Human, make_human
 from srl_gym.human_motion import seated_on, split_sides, sts_motion, sts_reference
 from srl_gym.kinematics import joint_positions, point_jacobian, srl_chain, srl_lower_ik
@@ -396,7 +397,7 @@ class SitToStandEnv(SRLEnv):
         p = self.physics
         if self.contact_c is None:  # phase 1: bracing contact selection
             lo, hi = self.contact_range
-            self.contact_c = float(lo + (np.clip(a[0], -1, 1) + 1) / 2 * (hi - lo))
+            self.contact_c = float(lo + (clip(a[0], -1, 1) + 1) / 2 * (hi - lo))
             self.braced = self.with_srl and self._place_srl(self.contact_c)
             if self.braced:
                 self.actuation.reset()

@@ -12,6 +12,7 @@ from srl_gym.devices.welibot import WELiBot, WELiBotParams
 from srl_gym.envs.actuation import SRLActuation
 from srl_gym.envs.base import EMGPair, SRLEnv, check_number, sum_terms
 from srl_gym.envs.physics import JointGroup, Physics, inverse_dynamics
+from srl_gym.fastmath import clip
 from srl_gym.human import SIDE_SUFFIX, Human, make_human
 from srl_gym.models.welibot import (
     ACTIVE,
@@ -195,7 +196,7 @@ class WELiBotPhysics(Physics):
         """Inverse dynamics of the arm alone along its actual motion (no cuff, no robot) [N m]."""
         h, r = self.human, self.ref_human
         qf = inverse_dynamics(self.arm_model, self.arm_data, r.qadr, r.vadr, h.q, h.qd, self.data.qacc[h.vadr])
-        return np.clip(qf[r.vadr], h.torque_limits[:, 0], h.torque_limits[:, 1])
+        return clip(qf[r.vadr], h.torque_limits[:, 0], h.torque_limits[:, 1])
 
 
 class WELiBotAssistEnv(SRLEnv):
@@ -346,7 +347,7 @@ class WELiBotAssistEnv(SRLEnv):
             lam = 1e-4
             dq = Jq.T @ np.linalg.solve(Jq @ Jq.T + lam * np.eye(3), err)
             dq += 0.05 * (np.eye(4) - np.linalg.pinv(Jq) @ Jq) @ (q0 - q)  # stay near the start posture
-            q = np.clip(q + dq, lo, hi)
+            q = clip(q + dq, lo, hi)
         if np.linalg.norm(err) > 1e-6:
             raise ValueError(f"{self.env_id}: the arm cannot put the cuff at {np.round(target, 4).tolist()} m "
                              f"(residual {np.linalg.norm(err):.2e} m)")
@@ -449,7 +450,7 @@ class WELiBotAssistEnv(SRLEnv):
         e = self.ref.q_arm[k] - d.qpos[p.human.qadr]
         ed = self.ref.qd_arm[k] - d.qvel[p.human.vadr]
         tau = self.human_effort * self.ref.tau_ff[k] + self._Kh @ e + self._Dh @ ed
-        return np.clip(tau, self._arm_lim[:, 0], self._arm_lim[:, 1])
+        return clip(tau, self._arm_lim[:, 0], self._arm_lim[:, 1])
 
     def _control(self, a: np.ndarray) -> None:
         noise = (self.np_random.normal(0.0, self.torque_noise, 3) * self._tau_max * 0.1

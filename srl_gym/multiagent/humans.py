@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from srl_gym.fastmath import clip
 from srl_gym.policy import ScriptedPolicy
 
 
@@ -76,10 +77,10 @@ class TrackingHuman(ScriptedPolicy):
         task = self.env.task
         a = task.tracking_action(self.lag_s, self._ref_offset())
         if self.effort < 1.0:  # the joint torques; a grip command (handover) stays as it is
-            a[: task.n_ref] = np.clip(a[: task.n_ref], -self.effort, self.effort)
+            a[: task.n_ref] = clip(a[: task.n_ref], -self.effort, self.effort)
         if self.strength < 1.0:
             cap = task.side_scale(self.side, self.strength)
-            a = np.clip(a, -cap, cap)
+            a = clip(a, -cap, cap)
         return a.astype(np.float32)
 
 

@@ -19,17 +19,19 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from srl_gym.fastmath import clip
+
 
 def torque_from_action(a: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
     """Normalised action in [-1, 1] -> torque between ``lower`` (< 0) and ``upper`` (> 0) [N m]."""
-    a = np.clip(a, -1.0, 1.0)
+    a = clip(a, -1.0, 1.0)
     return np.where(a >= 0.0, a * upper, -a * lower)
 
 
 def action_from_torque(tau: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
     """Inverse of :func:`torque_from_action`, clipped to [-1, 1] (a torque beyond the strength saturates)."""
     tau = np.asarray(tau, float)
-    return np.clip(np.where(tau >= 0.0, tau / upper, -tau / lower), -1.0, 1.0)
+    return clip(np.where(tau >= 0.0, tau / upper, -tau / lower), -1.0, 1.0)
 
 
 class TaskAdapter:
@@ -136,7 +138,7 @@ class SitToStandTask(TaskAdapter):
 
     def progress(self, info: dict) -> float:
         z = float(self.core.hip_position()[1])
-        return float(np.clip((z - self.hip_z0) / (self.hip_z1 - self.hip_z0), 0.0, 1.0))
+        return float(clip((z - self.hip_z0) / (self.hip_z1 - self.hip_z0), 0.0, 1.0))
 
 
 class HandoverTask(TaskAdapter):
@@ -171,7 +173,7 @@ class HandoverTask(TaskAdapter):
 
     def step_kwargs(self, a_human: np.ndarray) -> dict[str, Any]:
         return {"human_torque": torque_from_action(a_human[:-1], self.lower, self.upper),
-                "human_grip": 0.5 * (float(np.clip(a_human[-1], -1.0, 1.0)) + 1.0)}
+                "human_grip": 0.5 * (float(clip(a_human[-1], -1.0, 1.0)) + 1.0)}
 
     def tracking_action(self, lag_s: float = 0.0, ref_offset: np.ndarray | None = None) -> np.ndarray:
         e = self.core
