@@ -91,7 +91,8 @@ class BracingEnv(SRLEnv):
     ``info``: ``tau_h``, ``tau_r`` [N m], ``contact``, ``eta`` (load-bearing efficiency, eqs. 6-8),
     ``tau_h_sq``, ``emg`` (the right leg's muscles) and ``tau_unassisted`` (the leg torques the same human needs in
     the crouch without the SRL: its own weight, J_H^T F_ext(mass_human), Parietti's first Table I column; the static
-    model is this env's inverse dynamics).
+    model is this env's inverse dynamics; with the default ``unassisted_emg="episode"`` the record
+    ``unassisted_state`` (the crouch) instead, the torques computed from it in ``episode_metrics``).
 
     ## Arguments
     | argument | default | meaning |
@@ -106,13 +107,16 @@ class BracingEnv(SRLEnv):
     | ``frame_skip`` | 5 | physics steps (2 ms) per env step |
     | ``action_mode`` | ``"torque"`` | only ``"torque"`` (see Action) |
     | ``robot`` | ``"srl_parietti2014"`` | Parietti's model config |
-    | ``unassisted_emg`` | ``"episode"`` | ``"episode"`` or ``"step"`` |
+    | ``unassisted_emg`` | ``"episode"`` | ``"episode"``, ``"torque"`` or ``"step"`` (see Info) |
     | ``render_mode``, ``width``, ``height``, ``camera_name`` | None, 480, 360, ``"side"`` | rendering |
 
     ## Version history
     - v0: initial version; the env-layer release changed the unassisted reference from the braced worker's load
       without help (the SRL's weight included) to the worker alone (its own weight), reset the EMG warm start at
       every reset (reseeding is now bit-exact) and kept the trajectories.
+      The speed release (issue 17) computes the unassisted reference only when asked: by default ``info`` carries
+      ``unassisted_state`` and ``episode_metrics`` computes the torques and activations from it (same values);
+      ``unassisted_emg="torque"`` keeps the per-step ``tau_unassisted`` of before.
     """
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 100}

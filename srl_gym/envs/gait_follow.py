@@ -290,7 +290,8 @@ class GaitFollowEnv(SRLEnv):
     the SRL: not fallen), ``tau_h`` (six leg torques), ``tau_r``, ``tau_unassisted`` (the six leg torques the same
     human needs without the SRL: inverse dynamics of the human-only model along the actual motion, the vertical
     support the model's root then lacks carried by the stance feet in proportion to their ground reactions;
-    activations in ``episode_metrics`` or, with ``unassisted_emg="step"``, ``emg_unassisted``).
+    with ``unassisted_emg="torque"`` or ``"step"``; by default the record ``unassisted_state`` they are computed from
+    in ``episode_metrics``, together with their activations; ``"step"`` adds ``emg_unassisted`` every step).
 
     ## Arguments
     | argument | default | meaning |
@@ -309,7 +310,7 @@ class GaitFollowEnv(SRLEnv):
     | ``pd_bandwidth_hz``, ``pd_damping_ratio``, ``ee_step`` | 4, 1, 0.02 | position modes |
     | ``robot`` | ``"srl_huo2025"`` | SRL structure config |
     | ``with_srl`` | True | False: the same human without the SRL |
-    | ``unassisted_emg`` | ``"episode"`` | ``"episode"`` or ``"step"`` |
+    | ``unassisted_emg`` | ``"episode"`` | ``"episode"``, ``"torque"`` or ``"step"`` (see Info) |
     | ``render_mode``, ``width``, ``height``, ``camera_name`` | None, 480, 360, ``"side"`` | rendering |
 
     ## Version history
@@ -319,6 +320,9 @@ class GaitFollowEnv(SRLEnv):
       replay path more closely but matched the stance less (overlap 0.77, success 0.1) out-scored the replay agent
       (overlap 0.86, success 1.0) by 411 to 113; now a step of matched stance (2) outweighs what tracking and phase
       can gain per step (at most ~1), so the return ranks policies by the overlap the task scores.
+      The speed release (issue 17) computes the unassisted reference only when asked: by default ``info`` carries
+      ``unassisted_state`` and ``episode_metrics`` computes the torques and activations from it (same values);
+      ``unassisted_emg="torque"`` keeps the per-step ``tau_unassisted`` of before.
     """
 
 

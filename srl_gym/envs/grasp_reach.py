@@ -240,8 +240,9 @@ class GraspReachEnv(SRLEnv):
 
     ## Info
     The ``reward_*`` terms, ``emg`` (every muscle group, with the SRL), ``tau_unassisted`` (the unassisted torques of
-    the human's joints, `StandingPhysics.unassisted_torque`; their activations are ``episode_metrics``' or, with
-    ``unassisted_emg="step"``, every ``info["emg_unassisted"]``), ``is_success``, ``object``, ``placement``,
+    the human's joints, `StandingPhysics.unassisted_torque`, with ``unassisted_emg="torque"`` or ``"step"``; by default
+    the record ``unassisted_state`` they are computed from in ``episode_metrics``, together with their activations;
+    ``"step"`` adds every ``info["emg_unassisted"]``), ``is_success``, ``object``, ``placement``,
     ``distance``, ``held_s``.
 
     ## Arguments
@@ -263,12 +264,15 @@ class GraspReachEnv(SRLEnv):
     | ``pd_bandwidth_hz``, ``pd_damping_ratio`` | 4, 1 | PD loop of the position modes |
     | ``ee_step`` | 0.02 | largest goal move per step and axis in ``ee_delta`` [m] |
     | ``human_bandwidth_hz``, ``human_damping_ratio`` | 2, 1 | the human's posture controller |
-    | ``unassisted_emg`` | ``"episode"`` | ``"episode"`` or ``"step"`` (see Info) |
+    | ``unassisted_emg`` | ``"episode"`` | ``"episode"``, ``"torque"`` or ``"step"`` (see Info) |
     | ``render_mode``, ``width``, ``height``, ``camera_name`` | None, 480, 480, ``"track"`` | rendering |
 
     ## Version history
     - v0: initial version; the env-layer release (one base, physics accessors, action modes, stance legs in the EMG
       proxy, reward scale kwargs) kept v0's trajectories in torque mode.
+      The speed release (issue 17) computes the unassisted reference only when asked: by default ``info`` carries
+      ``unassisted_state`` and ``episode_metrics`` computes the torques and activations from it (same values);
+      ``unassisted_emg="torque"`` keeps the per-step ``tau_unassisted`` of before.
     """
 
     task = "grasp_reach"

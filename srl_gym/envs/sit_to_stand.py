@@ -172,9 +172,10 @@ class SitToStandEnv(SRLEnv):
     Reward terms, ``emg`` (vastus lateralis, rectus femoris, gluteus maximus per leg, with the SRL),
     ``tau_unassisted`` (each leg's ankle, knee, hip torques the same human needs without the SRL: inverse dynamics of
     the human-only model along the actual motion, shared between the legs as the human's own torque is; activations
-    in ``episode_metrics`` or, with ``unassisted_emg="step"``, ``emg_unassisted``), ``grf`` (vertical ground reaction
-    of the feet, per leg [N]; the sagittal model halves the total), ``grf_peak`` per leg so far (of the 50 ms
-    low-passed force), ``contact_c``, ``braced``, ``standing``, ``is_success`` (standing at this step), ``tau_h``
+    in ``episode_metrics``; with the default ``unassisted_emg="episode"`` the record ``unassisted_state`` instead,
+    the torques computed from it in ``episode_metrics``; ``"step"`` adds ``emg_unassisted``), ``grf`` (vertical
+    ground reaction of the feet, per leg [N]; the sagittal model halves the total), ``grf_peak`` per leg so far (of
+    the 50 ms low-passed force), ``contact_c``, ``braced``, ``standing``, ``is_success`` (standing at this step), ``tau_h``
     (lumped human torques), ``tau_r``, ``srl_power``.
 
     ## Arguments
@@ -194,13 +195,16 @@ class SitToStandEnv(SRLEnv):
     | ``pd_bandwidth_hz``, ``pd_damping_ratio``, ``ee_step`` | 4, 1, 0.02 | position modes (`srl_gym.envs.actuation`) |
     | ``robot`` | ``"srl_huo2025"`` | SRL structure config |
     | ``with_srl`` | True | False: the same human without the SRL (actions ignored) |
-    | ``unassisted_emg`` | ``"episode"`` | ``"episode"`` or ``"step"`` (see Info) |
+    | ``unassisted_emg`` | ``"episode"`` | ``"episode"``, ``"torque"`` or ``"step"`` (see Info) |
     | ``render_mode``, ``width``, ``height``, ``camera_name`` | None, 480, 360, ``"side"`` | rendering |
 
     ## Version history
     - v0: initial version; the env-layer release kept v0's trajectories in torque mode and raised ``emg_weight`` to 5
       and lowered ``power_weight`` to 0.05 (issue #15's reward audit: with 1 and 0.1 the zero action out-scored the
       statics controller, 45.3 vs 40.5, because its power cost outweighed its vastus saving).
+      The speed release (issue 17) computes the unassisted reference only when asked: by default ``info`` carries
+      ``unassisted_state`` and ``episode_metrics`` computes the torques and activations from it (same values);
+      ``unassisted_emg="torque"`` keeps the per-step ``tau_unassisted`` of before.
     """
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 100}
