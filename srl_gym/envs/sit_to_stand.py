@@ -175,8 +175,8 @@ class SitToStandEnv(SRLEnv):
     in ``episode_metrics``; with the default ``unassisted_emg="episode"`` the record ``unassisted_state`` instead,
     the torques computed from it in ``episode_metrics``; ``"step"`` adds ``emg_unassisted``), ``grf`` (vertical
     ground reaction of the feet, per leg [N]; the sagittal model halves the total), ``grf_peak`` per leg so far (of
-    the 50 ms low-passed force), ``contact_c``, ``braced``, ``standing``, ``is_success`` (standing at this step), ``tau_h``
-    (lumped human torques), ``tau_r``, ``srl_power``.
+    the 50 ms low-passed force), ``contact_c``, ``braced``, ``standing``, ``is_success`` (standing at this step),
+    ``tau_h`` (lumped human torques), ``tau_r``, ``srl_power``.
 
     ## Arguments
     | argument | default | meaning |
