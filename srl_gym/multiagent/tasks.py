@@ -256,6 +256,13 @@ def _make_gait(**kwargs):
     return GaitTask(GaitFollowEnv(**{"unassisted_emg": "step", **kwargs}))
 
 
+#: task name -> the single-agent env class the task drives (its kwargs are the view's too)
+CORE_ENVS = {
+    "sit_to_stand": "srl_gym.envs.sit_to_stand:SitToStandEnv",
+    "gait": "srl_gym.envs.gait_follow:GaitFollowEnv",
+    "handover": "srl_gym.envs.handover:HandoverEnv",
+}
+
 #: task name -> factory(**core env kwargs) -> adapter
 TASKS = {
     "sit_to_stand": _make_sit_to_stand,

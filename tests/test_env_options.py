@@ -1,0 +1,34 @@
+"""The README's env-options table is generated from, and agrees with, the env signatures (issue 20 item 1)."""
+
+from pathlib import Path
+
+import gymnasium as gym
+import pytest
+
+import srl_gym  # noqa: F401
+from srl_gym import env_options
+from srl_gym.registration import ENVS
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def test_readme_table_is_the_generated_one():
+    assert env_options.readme_block(README.read_text()) == env_options.table()
+    assert env_options.main(["--check", str(README)]) == 0
+
+
+def test_check_fails_on_a_stale_table(tmp_path):
+    stale = tmp_path / "README.md"
+    stale.write_text(README.read_text().replace("| `frame_skip` |", "| `frame_skips` |"))
+    assert env_options.main(["--check", str(stale)]) == 1
+
+
+@pytest.mark.parametrize("env_id", list(ENVS))
+def test_every_listed_argument_is_accepted_with_its_default(env_id):
+    kwargs = env_options.env_kwargs(env_id)
+    assert {"render_mode"} <= set(kwargs)
+    env = gym.make(env_id, **kwargs)  # every argument the table lists, with the default it shows
+    env.reset(seed=0)
+    env.close()
+    with pytest.raises(TypeError):
+        gym.make(env_id, not_an_option_of_any_env=1)
