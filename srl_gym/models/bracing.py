@@ -14,7 +14,15 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from srl_gym.models._spec import GEOM, WORLD_CONAFFINITY, WORLD_CONTYPE, add_visual_geom, new_spec, set_inertial
+from srl_gym.models._spec import (
+    GEOM,
+    WORLD_CONAFFINITY,
+    WORLD_CONTYPE,
+    add_room,
+    add_visual_geom,
+    new_spec,
+    set_inertial,
+)
 from srl_gym.statics.bracing import ParietiModel
 
 AXIS = [0.0, -1.0, 0.0]
@@ -47,7 +55,7 @@ def build_bracing_scene(pm: ParietiModel, segments: list[Segment2D]) -> mujoco.M
     equality ``srl/brace`` (hand welded to the world, inactive until a contact is chosen)."""
     spec = new_spec("srl_gym_bracing", 0.002)
     wb = spec.worldbody
-    wb.add_light(name="key", pos=[0.5, -3, 3], dir=[-0.1, 1, -1], diffuse=[0.8, 0.8, 0.8])
+    add_room(spec, (3.0, 3.0), floor_z=-0.01)  # drawn only: the profile's segments are the contact surfaces
     for s in segments:
         (x0, z0), (x1, z1) = s.p0, s.p1
         c = [(x0 + x1) / 2, 0.0, (z0 + z1) / 2]

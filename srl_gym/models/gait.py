@@ -26,6 +26,7 @@ from srl_gym.models._spec import (
     HUMAN_CONTYPE,
     WORLD_CONAFFINITY,
     WORLD_CONTYPE,
+    add_room,
     add_visual_geom,
     new_spec,
     set_inertial,
@@ -57,10 +58,7 @@ def build_gait_scene(human: Human, design: SRLDesign | None, structure: SRLStruc
     ``human/foot_r_geom``, ``human/foot_l_geom``, ``srl/foot_geom`` touch the ``floor`` (the belt)."""
     spec = new_spec("srl_gym_gait" + ("" if design else "_human"), timestep)
     wb = spec.worldbody
-    wb.add_light(name="key", pos=[0, -3, 3], dir=[0, 1, -1], diffuse=[0.8, 0.8, 0.8],
-                 mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM)
-    add_visual_geom(wb, "floor", WORLD_CONTYPE, WORLD_CONAFFINITY, type=GEOM.mjGEOM_PLANE, size=[0, 0, 0.1],
-                    rgba=[0.3, 0.3, 0.32, 1], friction=[1.0, 0.005, 0.0001])
+    add_room(spec, (0.0, 0.0), WORLD_CONTYPE, WORLD_CONAFFINITY, track_com=True, friction=[1.0, 0.005, 0.0001])
     segs = human.segments
     parts = [(_Part(segs[n].mass, segs[n].com, np.diag(segs[n].inertia)), human.segment_origin(n))
              for n in HAT_SEGMENTS]

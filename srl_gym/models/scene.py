@@ -13,7 +13,7 @@ import numpy as np
 from srl_gym.design import SRLDesign
 from srl_gym.errors import InvalidDesignError
 from srl_gym.human import Human, HumanConfig, make_human
-from srl_gym.models._spec import GEOM, WORLD_CONAFFINITY, WORLD_CONTYPE, add_visual_geom, new_spec
+from srl_gym.models._spec import GEOM, WORLD_CONAFFINITY, WORLD_CONTYPE, add_room, add_visual_geom, new_spec
 from srl_gym.models.human_model import RootType, _limb_radius, add_human
 from srl_gym.models.srl_model import add_srl
 from srl_gym.robot import Mode, SRLStructure, srl_total_mass
@@ -176,24 +176,11 @@ def make_human_scene(human: Human | HumanConfig | str | None, task: Task = "gras
 
 def _add_world(spec: mujoco.MjSpec, task: str, human: Human) -> float:
     """Floor, lights and the task's props; returns the height of the surface the human stands on."""
-    spec.add_texture(name="floor_tex", type=mujoco.mjtTexture.mjTEXTURE_2D,
-                     builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=[0.82, 0.82, 0.80],
-                     rgb2=[0.68, 0.70, 0.72], width=512, height=512)
-    spec.add_texture(name="sky_tex", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
-                     builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.75, 0.82, 0.9],
-                     rgb2=[0.25, 0.3, 0.38], width=256, height=256)
-    mat = spec.add_material(name="floor_mat", texrepeat=[8, 8], reflectance=0.05)
-    mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "floor_tex"
     wb = spec.worldbody
     deck = 0.0
     if task == "gait_follow":
         deck = 0.10  # treadmill deck top above the room floor
-    add_visual_geom(wb, "floor", WORLD_CONTYPE, WORLD_CONAFFINITY, type=GEOM.mjGEOM_PLANE, size=[6, 6, 0.1],
-                    material="floor_mat", pos=[0, 0, 0])
-    wb.add_light(name="key", pos=[1.5, -2.0, 3.5], dir=[-0.4, 0.5, -1.0], diffuse=[0.8, 0.8, 0.8],
-                 castshadow=True)
-    wb.add_light(name="fill", pos=[-2.0, 2.0, 3.0], dir=[0.5, -0.5, -1.0], diffuse=[0.35, 0.35, 0.35],
-                 castshadow=False)
+    add_room(spec, (6.0, 6.0), WORLD_CONTYPE, WORLD_CONAFFINITY)
     ct, ca = WORLD_CONTYPE, WORLD_CONAFFINITY
     H = human.height
     if task in ("grasp_reach", "handover"):

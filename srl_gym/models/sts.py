@@ -26,6 +26,7 @@ from srl_gym.models._spec import (
     SRL_CONTYPE,
     WORLD_CONAFFINITY,
     WORLD_CONTYPE,
+    add_room,
     add_visual_geom,
     new_spec,
     set_inertial,
@@ -37,6 +38,7 @@ THIGH_RADIUS = 0.07  # drawn / seat-contact radius of the lumped thighs [m]
 #: the hip to 145 deg flexion because the lumped HAT (pelvis + trunk) leans with the pelvis in STS.
 JOINT_RANGES_DEG = {"human/ankle": (-50.0, 30.0), "human/knee": (0.0, 135.0), "human/hip": (-30.0, 145.0)}
 HUMAN_RGBA, SRL_RGBA = [0.25, 0.35, 0.55, 1.0], [0.12, 0.12, 0.12, 1.0]
+SRL_JOINT_RGBA = [0.75, 0.15, 0.1, 1.0]
 
 
 def _rod_inertia(mass: float, length: float) -> np.ndarray:
@@ -69,9 +71,7 @@ def build_sts_scene(human: Human, design: SRLDesign | None, structure: SRLStruct
     pend = sts_pendulum(human, structure)
     spec = new_spec("srl_gym_sit_to_stand" + ("" if design else "_human"), timestep)
     wb = spec.worldbody
-    wb.add_light(name="key", pos=[0.5, -3, 3], dir=[-0.1, 1, -1], diffuse=[0.8, 0.8, 0.8])
-    add_visual_geom(wb, "floor", WORLD_CONTYPE, WORLD_CONAFFINITY, type=GEOM.mjGEOM_PLANE, size=[3, 3, 0.1],
-                    rgba=[0.85, 0.85, 0.85, 1])
+    add_room(spec, (3.0, 3.0), WORLD_CONTYPE, WORLD_CONAFFINITY)
     depth = 0.42
     seat_x = seat_front - 0.5 * depth
     add_visual_geom(wb, "chair_seat", WORLD_CONTYPE, WORLD_CONAFFINITY, type=GEOM.mjGEOM_BOX,
@@ -131,13 +131,20 @@ def _add_srl(spec, hat, human: Human, design: SRLDesign, structure: SRLStructure
     def xz(v):
         return [float(v[0]), float(v[1]) if lateral else 0.0, float(v[2])]
 
+    # the sagittal models put the SRL's dynamics in the human's plane; its drawing sits beside the body (towards
+    # the side camera, where the mount is), so it is not hidden inside the thigh. Drawing only: no mass, no contact.
+    dy = 0.0 if lateral else -float(abs(pivot[1])) - 0.05
+
+    def drawn(points):
+        return [float(v) + (dy if i % 3 == 1 else 0.0) for i, v in enumerate(points)]
+
     m_u, c_u, I_u = _lump([(p, origin[p.body]) for p in parts if p.body in groups["upper"]], j2)
     m_l, c_l, I_l = _lump([(p, origin[p.body]) for p in parts if p.body in groups["lower"]], j3)
     m_h, c_h, I_h = _lump([(p, origin[p.body]) for p in parts if p.body in groups["hat"]], np.zeros(3))
     harness = hat.add_body(name="srl/harness", pos=[0, 0, 0])
     set_inertial(harness, m_h, xz(c_h), I_h)
-    add_visual_geom(harness, "srl/harness_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=[*xz(pivot), *xz(j2)],
-                    size=[0.025, 0, 0], rgba=SRL_RGBA)
+    add_visual_geom(harness, "srl/harness_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE,
+                    fromto=drawn([*xz(pivot), *xz(j2)]), size=[0.03, 0, 0], rgba=SRL_RGBA)
     upper = hat.add_body(name="srl/upper", pos=xz(j2))
 
     def rel(v):  # offsets between the joints lie in the sagittal plane
@@ -145,17 +152,24 @@ def _add_srl(spec, hat, human: Human, design: SRLDesign, structure: SRLStructure
 
     upper.add_joint(name="srl/q2", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, -1, 0], damping=0.1, armature=0.01)
     set_inertial(upper, m_u, rel(c_u), I_u)
-    add_visual_geom(upper, "srl/upper_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=[0, 0, 0, *rel(j3 - j2)],
-                    size=[0.02, 0, 0], rgba=SRL_RGBA)
+    add_visual_geom(upper, "srl/upper_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=drawn([0, 0, 0, *rel(j3 - j2)]),
+                    size=[0.025, 0, 0], rgba=SRL_RGBA)
+    add_visual_geom(upper, "srl/q2_drawn", 0, 0, type=GEOM.mjGEOM_SPHERE, pos=drawn([0, 0, 0]), size=[0.04, 0, 0],
+                    rgba=SRL_JOINT_RGBA)
     lower = upper.add_body(name="srl/lower", pos=rel(j3 - j2))
     lower.add_joint(name="srl/q3", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, -1, 0], damping=0.1, armature=0.005)
     set_inertial(lower, m_l, rel(c_l), I_l)
-    add_visual_geom(lower, "srl/lower_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=[0, 0, 0, *rel(tool - j3)],
-                    size=[0.02, 0, 0], rgba=SRL_RGBA)
+    add_visual_geom(lower, "srl/lower_geom", 0, 0, type=GEOM.mjGEOM_CAPSULE, fromto=drawn([0, 0, 0, *rel(tool - j3)]),
+                    size=[0.025, 0, 0], rgba=SRL_RGBA)
+    add_visual_geom(lower, "srl/q3_drawn", 0, 0, type=GEOM.mjGEOM_SPHERE, pos=drawn([0, 0, 0]), size=[0.035, 0, 0],
+                    rgba=SRL_JOINT_RGBA)
     ee = structure.end_effectors[structure.mode("lower").end_effector]
     ct, ca = (SRL_CONTYPE, SRL_CONAFFINITY) if foot_contact else (0, 0)
     add_visual_geom(lower, "srl/foot_geom", ct, ca, type=GEOM.mjGEOM_SPHERE, pos=rel(tool - j3),
                     size=[ee.contact_offset, 0, 0], rgba=[0.8, 0.1, 0.1, 1], friction=[ee.friction, 0.005, 0.0001])
+    if dy:
+        add_visual_geom(lower, "srl/foot_drawn", 0, 0, type=GEOM.mjGEOM_SPHERE, pos=drawn(rel(tool - j3)),
+                        size=[ee.contact_offset, 0, 0], rgba=[0.8, 0.1, 0.1, 1])
     lower.add_site(name="srl/foot", pos=rel(tool - j3), size=[0.015, 0, 0])
     # the rubber foot on its base plate: a pin (no slip, free to roll). A weld would also fix the lower
     # link's angle and leave the braced human-SRL chain 2 DoF, too few for the 3-DoF STS motion.

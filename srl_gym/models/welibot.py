@@ -19,7 +19,7 @@ import numpy as np
 
 from srl_gym.devices.welibot import WELiBot
 from srl_gym.human import SIDE_SUFFIX, Human
-from srl_gym.models._spec import GEOM, add_visual_geom, new_spec, quat_axis_angle, set_inertial
+from srl_gym.models._spec import GEOM, add_room, add_visual_geom, new_spec, quat_axis_angle, set_inertial
 
 RAIL_CENTRE = np.array([0.0, 0.0, 0.80])  # the rail plane at table height for a seated user [m]
 HINGE = [0.0, -1.0, 0.0]  # local axis of the in-plane limb hinges: + turns the link's +x towards +z
@@ -220,9 +220,7 @@ def build_arm_model(human: Human, place: ArmPlacement = ArmPlacement(), timestep
 def _new_spec(name: str, timestep: float) -> mujoco.MjSpec:
     spec = new_spec(name, timestep)
     spec.option.jacobian = mujoco.mjtJacobian.mjJAC_DENSE  # small model; close_loop reads efc_J densely
-    spec.worldbody.add_light(name="key", pos=[1.5, -1.5, 2.5], dir=[-0.5, 0.5, -1], diffuse=[0.8, 0.8, 0.8])
-    add_visual_geom(spec.worldbody, "floor", 0, 0, type=GEOM.mjGEOM_PLANE, size=[2, 2, 0.1],
-                    rgba=[0.85, 0.85, 0.85, 1])
+    add_room(spec, (2.0, 2.0))
     return spec
 
 
