@@ -42,8 +42,9 @@ def config_dir() -> Path:
     return _PACKAGE_ROOT / "configs"
 
 
-def resolve_config_path(name_or_path: str | os.PathLike, kind: str) -> Path:
-    """Path of a config given a file path or a bare name looked up in ``configs/<kind>/``."""
+def resolve_config_path(name_or_path: str | os.PathLike, kind: str, listed=None) -> Path:
+    """Path of a config given a file path or a bare name looked up in ``configs/<kind>/``; ``listed(path) -> bool``
+    picks the files the error message offers (e.g. only the human configs among ``configs/human``'s tables)."""
     p = Path(name_or_path)
     if p.is_file():
         return p
@@ -52,7 +53,7 @@ def resolve_config_path(name_or_path: str | os.PathLike, kind: str) -> Path:
     candidate = config_dir() / kind / (p.name if p.suffix in (".yaml", ".yml") else p.name + ".yaml")
     if candidate.exists():
         return candidate
-    available = sorted(f.stem for f in (config_dir() / kind).glob("*.yaml"))
+    available = sorted(f.stem for f in (config_dir() / kind).glob("*.yaml") if listed is None or listed(f))
     hint = difflib.get_close_matches(str(name_or_path), available, n=1)
     msg = f"no {kind} config named {str(name_or_path)!r}; available: {', '.join(available) or 'none'}"
     if hint:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
+from pathlib import Path
 from types import MappingProxyType
 from typing import Literal
 
@@ -141,6 +142,15 @@ LEG_JOINTS = ("hip_flex", "hip_abd", "knee_flex", "ankle_flex")
 _BOUNDS = {"height": (1.40, 2.10), "mass": (40.0, 150.0), "strength": (0.0, 1.5)}
 
 
+def _is_human_config(path: Path) -> bool:
+    """A file of ``configs/human`` that describes a human (height, mass, ...), not one of the tables it uses."""
+    try:
+        data = load_yaml(path)
+    except ConfigError:
+        return False
+    return isinstance(data, dict) and "height" in data and "mass" in data
+
+
 @dataclass(frozen=True)
 class HumanConfig:
     """Who wears the SRL. Defaults: 1.75 m, 70 kg, male, SRL on the right side, healthy strength.
@@ -178,7 +188,7 @@ class HumanConfig:
     @classmethod
     def load(cls, name_or_path: str | os.PathLike = "healthy_male", **overrides) -> HumanConfig:
         """Load ``configs/human/<name>.yaml`` (or a path); keyword overrides replace its keys."""
-        path = resolve_config_path(name_or_path, "human")
+        path = resolve_config_path(name_or_path, "human", listed=_is_human_config)
         data = {**load_yaml(path), **overrides}
         return from_mapping(cls, data, where=str(path))
 

@@ -32,3 +32,20 @@ def test_every_listed_argument_is_accepted_with_its_default(env_id):
     env.close()
     with pytest.raises(TypeError):
         gym.make(env_id, not_an_option_of_any_env=1)
+
+
+@pytest.mark.parametrize("env_id, typo, hint", [("srl_gym/Bracing-v0", "profle", "profile"),
+                                                ("srl_gym/SitToStand-v0", "chair_heigt", "chair_height"),
+                                                ("srl_gym/HumanSRL-Handover-v0", "plcement", "placement")])
+def test_a_misspelt_argument_names_the_nearest_one(env_id, typo, hint):
+    with pytest.raises(TypeError, match=f"{typo}.*did you mean '{hint}'"):
+        gym.make(env_id, **{typo: 1})
+
+
+def test_human_config_suggestions_are_human_configs():
+    from srl_gym.errors import ConfigError
+
+    with pytest.raises(ConfigError) as err:
+        gym.make("srl_gym/SitToStand-v0", human="healthy_mal")
+    msg = str(err.value)
+    assert "did you mean 'healthy_male'" in msg and "joints" not in msg and "anthropometry" not in msg

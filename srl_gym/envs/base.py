@@ -204,6 +204,24 @@ def emg_episode_summary(pair: EMGPair, infos: list[dict], env: SRLEnv | None = N
             "emg_series": A, "emg_unassisted_series": U}
 
 
+def accepted_kwargs(cls) -> list[str]:
+    """Keyword arguments ``cls(...)`` accepts: its ``__init__``'s, and its bases' while an ``__init__`` passes
+    ``**kwargs`` on."""
+    import inspect
+
+    out: list[str] = []
+    for c in cls.__mro__:
+        init = c.__dict__.get("__init__")
+        if init is None or c is object:
+            continue
+        params = inspect.signature(init).parameters
+        out += [n for n, p in params.items() if n != "self" and p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL)
+                and n not in out]
+        if not any(p.kind == p.VAR_KEYWORD for p in params.values()):
+            break
+    return out
+
+
 class SRLEnv(gym.Env):
     """Common machinery of every srl-gym env; see the subclasses for their spec sheets.
 
@@ -224,6 +242,20 @@ class SRLEnv(gym.Env):
 
     physics: Any
     emg: EMGPair | None = None
+
+    def __new__(cls, *args, **kwargs):
+        """An unknown keyword argument is a TypeError naming the nearest accepted one (``profle=`` -> ``profile``)
+        before anything is built (Python's own message gives no hint)."""
+        accepted = accepted_kwargs(cls)
+        unknown = [k for k in kwargs if k not in accepted]
+        if unknown:
+            import difflib
+
+            hints = [f"{k!r} (did you mean {m[0]!r}?)" if (m := difflib.get_close_matches(k, accepted, n=1))
+                     else repr(k) for k in unknown]
+            raise TypeError(f"{cls.env_id}: unknown keyword argument(s) {', '.join(hints)}; this env takes "
+                            f"{', '.join(sorted(accepted))}")
+        return super().__new__(cls)
 
     # ------------------------------------------------------------------------------ construction
     def _check_common(self, *, render_mode: str | None, frame_skip: int, width: int = 480, height: int = 480,
