@@ -12,7 +12,7 @@ import argparse
 import sys
 from collections.abc import Callable
 
-from srl_gym.errors import ConfigError, SRLGymError
+from srl_gym.errors import ConfigError, exit_code, one_line, run_cli  # noqa: F401 (re-exported)
 
 
 class ArgumentParser(argparse.ArgumentParser):
@@ -27,16 +27,6 @@ class ArgumentParser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def one_line(text: str, limit: int = 2000) -> str:
-    """``text`` on one line (YAML and SQLite messages span several)."""
-    s = " ".join(str(text).split())
-    return s if len(s) <= limit else s[: limit - 3] + "..."
-
-
-def exit_code(exc: BaseException) -> int:
-    return 2 if isinstance(exc, ConfigError) or getattr(exc, "usage", False) else 1
-
-
 def check_int(name: str, value: int | None, low: int, high: int | None = None) -> None:
     """A command-line integer in [low, high] (None: not given), else a ConfigError naming it and the range."""
     if value is None:
@@ -47,22 +37,5 @@ def check_int(name: str, value: int | None, low: int, high: int | None = None) -
 
 
 def run_main(body: Callable[[], int], debug: bool, interrupted: str | Callable[[], str] = "interrupted") -> int:
-    """Run a command's ``body`` with the error style above; ``interrupted`` is (or makes) the Ctrl-C line."""
-    try:
-        return body()
-    except KeyboardInterrupt:
-        if debug:
-            raise
-        print(f"{interrupted() if callable(interrupted) else interrupted} (Ctrl-C)", file=sys.stderr)
-        return 130
-    except SRLGymError as exc:
-        if debug:
-            raise
-        print(f"error: {one_line(exc)}", file=sys.stderr)
-        return exit_code(exc)
-    except Exception as exc:  # noqa: BLE001 - one line unless --debug
-        if debug:
-            raise
-        print(f"error: {type(exc).__name__}: {one_line(exc)} (rerun with --debug for the traceback)",
-              file=sys.stderr)
-        return 1
+    """Run a command's ``body`` with the error style above (`srl_gym.errors.run_cli`)."""
+    return run_cli(body, debug, interrupted)

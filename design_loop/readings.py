@@ -26,7 +26,7 @@ import numpy as np
 from design_loop.problems.srl_huo2025 import OBJECTIVE_NAMES, SRLDesignProblem
 from srl_gym.config import config_dir, load_yaml
 from srl_gym.design import PRESETS
-from srl_gym.errors import ConfigError, SRLGymError
+from srl_gym.errors import ConfigError, SRLGymError, run_cli
 
 #: What Huo et al. (2025) report, printed beside our numbers (never used as a result).
 PAPER = {
@@ -198,7 +198,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--table1", action="append", default=[], metavar="READING=DIR",
                     help="add the best-cost order of a compare run (DIR/results.json) on READING")
     ap.add_argument("--out", default="runs/readings", help="output folder")
+    ap.add_argument("--debug", action="store_true", help="show the traceback of an error")
     args = ap.parse_args(argv)
+    return run_cli(lambda: _run(args), args.debug)
+
+
+def _run(args) -> int:
     try:
         if args.iterations < 0:
             raise ConfigError(f"--iterations must be >= 0, got {args.iterations}")

@@ -24,7 +24,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from srl_gym.design import PRESETS, SRLDesign  # noqa: E402
-from srl_gym.errors import SRLGymError  # noqa: E402
+from srl_gym.errors import SRLGymError, run_cli  # noqa: E402
 from srl_gym.models import TASKS, make_scene  # noqa: E402
 from srl_gym.rendering import render_cameras  # noqa: E402
 
@@ -64,7 +64,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--train-steps", type=int, default=0,
                         help="also train a fresh PPO policy for this many steps (default 0: none)")
     parser.add_argument("--episodes", type=int, default=10, help="evaluation episodes per controller")
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
     args = parser.parse_args(argv)
+    return run_cli(lambda: _run(args), args.debug)
+
+
+def _run(args) -> int:
 
     try:
         design = _parse_design(args.design)

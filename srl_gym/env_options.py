@@ -12,6 +12,7 @@ import inspect
 import sys
 from pathlib import Path
 
+from srl_gym.errors import run_cli
 from srl_gym.registration import ENVS
 
 BEGIN, END = "<!-- env-options:begin (python -m srl_gym.env_options) -->", "<!-- env-options:end -->"
@@ -97,7 +98,12 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m srl_gym.env_options", description=__doc__.splitlines()[0])
     ap.add_argument("--check", metavar="README", help="exit 1 if README's table differs from the code's")
     ap.add_argument("--write", metavar="README", help="replace README's table with the code's")
+    ap.add_argument("--debug", action="store_true", help="show the traceback of an error")
     args = ap.parse_args(argv)
+    return run_cli(lambda: _run(args), args.debug)
+
+
+def _run(args) -> int:
     t = table()
     path = args.check or args.write
     if path is None:

@@ -17,6 +17,7 @@ import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 
 import srl_gym  # noqa: E402,F401
+from srl_gym.errors import run_cli  # noqa: E402
 from srl_gym.registration import ENVS  # noqa: E402
 
 
@@ -61,7 +62,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default="docs/gallery.png", help="PNG to write")
     ap.add_argument("--width", type=int, default=320, help="width of one frame [px]")
     ap.add_argument("--height", type=int, default=240, help="height of one frame [px]")
+    ap.add_argument("--debug", action="store_true", help="show the traceback of an error")
     args = ap.parse_args(argv)
+    return run_cli(lambda: _run(args), args.debug)
+
+
+def _run(args) -> int:
     gallery(width=args.width, height=args.height).save(args.out)
     print(f"wrote {args.out}")
     return 0

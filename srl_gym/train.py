@@ -49,7 +49,7 @@ import gymnasium as gym  # noqa: E402
 
 import srl_gym  # noqa: E402,F401  (registers the ids)
 from srl_gym.config import config_dir  # noqa: E402
-from srl_gym.errors import ConfigError, SRLGymError  # noqa: E402
+from srl_gym.errors import ConfigError, SRLGymError, run_cli  # noqa: E402
 from srl_gym.runs import ALGOS, algo_class, check_env_id  # noqa: E402
 from srl_gym.runs import package_versions as _versions  # noqa: E402
 
@@ -931,6 +931,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="continue the run in --out (as -i with the output back into it); refused if the config "
                          "differs in anything but the number of steps")
     ap.add_argument("--overwrite", action="store_true", help="replace the run already in --out (refused without)")
+    ap.add_argument("--debug", action="store_true", help="show the traceback of an error")
     ap.add_argument("--trust", action="store_true",
                     help="with -i: load pickled files (SB3's own loading, vecnormalize.pkl): only for files you made")
     ap.add_argument("--gym-packages", nargs="+", default=[], metavar="MODULE",
@@ -1022,14 +1023,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"error: --multiagent does not take --{given[0].replace('_', '-')}", file=sys.stderr)
             return 2
         return main_multiagent(args)
-    try:
-        return _main(args)
-    except SRLGymError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("error: interrupted", file=sys.stderr)
-        return 130
+    return run_cli(lambda: _main(args), args.debug, "error: interrupted")
 
 
 def _main(args: argparse.Namespace) -> int:

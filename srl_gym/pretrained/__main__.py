@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from srl_gym.errors import ConfigError, SRLGymError
+from srl_gym.errors import ConfigError, SRLGymError, run_cli
 from srl_gym.pretrained import ROOT, available, export_policy
 from srl_gym.runs import NORMALIZATION
 
@@ -256,7 +256,12 @@ def main(argv: list[str] | None = None) -> int:
     sc = sub.add_parser("score", help="re-measure shipped agents beside the scripted controller (manifest scores)")
     sc.add_argument("names", nargs="+")
     sc.add_argument("--episodes", type=int, default=20)
+    ap.add_argument("--debug", action="store_true", help="show the traceback of an error")
     args = ap.parse_args(argv)
+    return run_cli(lambda: _run(args), args.debug)
+
+
+def _run(args) -> int:
     try:
         if args.cmd == "list" and args.markdown:
             print(markdown_table(available()))

@@ -212,3 +212,19 @@ def test_help_explains_episodes_and_the_action_mode(capsys):
     text = " ".join(capsys.readouterr().out.split())
     assert "--episodes N number of evaluation episodes" in text
     assert "--stochastic" in text and "--deterministic" in text and "--debug" in text
+
+
+@pytest.mark.parametrize("module, argv", [("srl_gym.train", ["--env", "srl_gym/Bracing-v0", "--design", "0.1,abc"]),
+                                          ("srl_gym.pretrained", ["score", "no_such_agent"]),
+                                          ("srl_gym.demo", ["--design", "1,2"]),
+                                          ("srl_gym.env_options", ["--check", "/no/such/README.md"])])
+def test_every_cli_errs_in_one_line_and_shows_the_traceback_with_debug(module, argv, tmp_path):
+    """One error style for every CLI (issue 19 item 10): one stderr line, no traceback; --debug shows it."""
+    env = {**os.environ, "MUJOCO_GL": "egl"}
+    r = subprocess.run([sys.executable, "-m", module, *argv], capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert r.returncode in (1, 2), r.stderr
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip() and "WARN" not in ln and "logger.warn" not in ln]
+    assert len(lines) == 1 and lines[0].startswith("error:") and "Traceback" not in r.stderr, r.stderr
+    r = subprocess.run([sys.executable, "-m", module, "--debug", *argv], capture_output=True, text=True, env=env,
+                       cwd=tmp_path)
+    assert "Traceback" in r.stderr
