@@ -26,7 +26,7 @@ import numpy as np
 from design_loop.problems.srl_huo2025 import OBJECTIVE_NAMES, SRLDesignProblem
 from srl_gym.config import config_dir, load_yaml
 from srl_gym.design import PRESETS
-from srl_gym.errors import ConfigError, SRLGymError, run_cli
+from srl_gym.errors import ConfigError, run_cli
 
 #: What Huo et al. (2025) report, printed beside our numbers (never used as a result).
 PAPER = {
@@ -204,32 +204,28 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(args) -> int:
-    try:
-        if args.iterations < 0:
-            raise ConfigError(f"--iterations must be >= 0, got {args.iterations}")
-        if args.pop < 2:
-            raise ConfigError(f"--pop must be >= 2, got {args.pop}")
-        tables = {}
-        for item in args.table1:
-            if "=" not in item:
-                raise ConfigError(f"--table1 wants READING=DIR, got {item!r}")
-            k, v = item.split("=", 1)
-            tables[k] = Path(v) / "results.json"
-            if not tables[k].is_file():
-                raise ConfigError(f"--table1 {item}: no {tables[k]}")
-        names = args.readings or available_readings()
-        records = []
-        for name in names:
-            rec = score_reading(name, args.random, args.seed, args.iterations, args.pop)
-            if name in tables:
-                rec["table1_order"] = table1_ordering(tables[name])
-            records.append(rec)
-            print(f"{name}: ratio {rec['ratio']:.3f}, {100 * rec['random']['fraction_better_than_optimum']:.1f} % "
-                  f"random better" + (f", MSCFA max |dl| {rec['mscfa']['max_link_distance']:.3f} m"
-                                      if "mscfa" in rec else ""), file=sys.stderr)
-    except SRLGymError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    if args.iterations < 0:
+        raise ConfigError(f"--iterations must be >= 0, got {args.iterations}")
+    if args.pop < 2:
+        raise ConfigError(f"--pop must be >= 2, got {args.pop}")
+    tables = {}
+    for item in args.table1:
+        if "=" not in item:
+            raise ConfigError(f"--table1 wants READING=DIR, got {item!r}")
+        k, v = item.split("=", 1)
+        tables[k] = Path(v) / "results.json"
+        if not tables[k].is_file():
+            raise ConfigError(f"--table1 {item}: no {tables[k]}")
+    names = args.readings or available_readings()
+    records = []
+    for name in names:
+        rec = score_reading(name, args.random, args.seed, args.iterations, args.pop)
+        if name in tables:
+            rec["table1_order"] = table1_ordering(tables[name])
+        records.append(rec)
+        print(f"{name}: ratio {rec['ratio']:.3f}, {100 * rec['random']['fraction_better_than_optimum']:.1f} % "
+              f"random better" + (f", MSCFA max |dl| {rec['mscfa']['max_link_distance']:.3f} m"
+                                  if "mscfa" in rec else ""), file=sys.stderr)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "readings.json").write_text(json.dumps({"paper": PAPER, "readings": records}, indent=1))

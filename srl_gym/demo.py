@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 
 from srl_gym.rendering import ensure_headless_gl
@@ -24,7 +23,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from srl_gym.design import PRESETS, SRLDesign  # noqa: E402
-from srl_gym.errors import SRLGymError, run_cli  # noqa: E402
+from srl_gym.errors import run_cli  # noqa: E402
 from srl_gym.models import TASKS, make_scene  # noqa: E402
 from srl_gym.rendering import render_cameras  # noqa: E402
 
@@ -70,13 +69,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(args) -> int:
-
-    try:
-        design = _parse_design(args.design)
-        scene = make_scene(design, args.human, args.task)
-    except SRLGymError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    design = _parse_design(args.design)
+    scene = make_scene(design, args.human, args.task)
     summary = scene.summary()
     _print_summary(summary)
 

@@ -13,13 +13,12 @@ import argparse
 import datetime
 import json
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import yaml
 
-from srl_gym.errors import ConfigError, SRLGymError, run_cli
+from srl_gym.errors import ConfigError, run_cli
 from srl_gym.pretrained import ROOT, available, export_policy
 from srl_gym.runs import NORMALIZATION
 
@@ -262,54 +261,50 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(args) -> int:
-    try:
-        if args.cmd == "list" and args.markdown:
-            print(markdown_table(available()))
-            return 0
-        if args.cmd == "list":
-            for name, m in available().items():
-                method = f"residual x{m['residual']:g}" if m.get("residual") is not None else (
-                    "BC + RL" if m.get("pretrain") else "RL")
-                print(f"{name:28s} {m['env_id']:30s} {method:14s} {m['n_timesteps']:>8,} steps  "
-                      f"score {json.dumps(m.get('score', {}).get('success_rate'))} / return "
-                      f"{m.get('score', {}).get('return_mean', float('nan')):.2f} (scripted "
-                      f"{m.get('scripted_score', {}).get('return_mean', float('nan')):.2f})")
-            return 0
-        if args.cmd == "score":
-            known = available()
-            for name in args.names:
-                if name not in known:
-                    raise ConfigError(f"no shipped agent {name!r} (shipped: {', '.join(known)})")
-            for name in args.names:
-                m = score_agent(name, args.episodes)
-                print(f"[{name}] {json.dumps(m['score'])} (scripted {json.dumps(m['scripted_score'])})", flush=True)
-            return 0
-        if args.cmd == "export":
-            m = export_run(Path(args.run), args.name, f"python -m srl_gym.pretrained export {args.run} --name "
-                           f"{args.name}", {}, args.episodes)
-            print(json.dumps(m["score"]))
-            return 0
-        from srl_gym.train import build_config, build_parser, train
+    if args.cmd == "list" and args.markdown:
+        print(markdown_table(available()))
+        return 0
+    if args.cmd == "list":
+        for name, m in available().items():
+            method = f"residual x{m['residual']:g}" if m.get("residual") is not None else (
+                "BC + RL" if m.get("pretrain") else "RL")
+            print(f"{name:28s} {m['env_id']:30s} {method:14s} {m['n_timesteps']:>8,} steps  "
+                  f"score {json.dumps(m.get('score', {}).get('success_rate'))} / return "
+                  f"{m.get('score', {}).get('return_mean', float('nan')):.2f} (scripted "
+                  f"{m.get('scripted_score', {}).get('return_mean', float('nan')):.2f})")
+        return 0
+    if args.cmd == "score":
+        known = available()
+        for name in args.names:
+            if name not in known:
+                raise ConfigError(f"no shipped agent {name!r} (shipped: {', '.join(known)})")
+        for name in args.names:
+            m = score_agent(name, args.episodes)
+            print(f"[{name}] {json.dumps(m['score'])} (scripted {json.dumps(m['scripted_score'])})", flush=True)
+        return 0
+    if args.cmd == "export":
+        m = export_run(Path(args.run), args.name, f"python -m srl_gym.pretrained export {args.run} --name "
+                       f"{args.name}", {}, args.episodes)
+        print(json.dumps(m["score"]))
+        return 0
+    from srl_gym.train import build_config, build_parser, train
 
-        recipes = load_recipes()
-        names = args.name or list(recipes)
-        for name in names:
-            if name not in recipes:
-                raise ConfigError(f"no recipe {name!r} (recipes: {', '.join(recipes)})")
-        for name in names:
-            r = recipes[name]
-            out = Path(args.runs) / name
-            targs = train_args(r, out)
-            print(f"[{name}] python -m srl_gym.train {' '.join(targs)}", flush=True)
-            cfg = build_config(build_parser().parse_args(targs))
-            train(cfg, out, progress=False)
-            m = export_run(out, name, "python -m srl_gym.pretrained build --name " + name, r,
-                           r.get("episodes", args.episodes))
-            print(f"[{name}] exported: {json.dumps(m['score'])} (scripted {json.dumps(m['scripted_score'])})",
-                  flush=True)
-    except SRLGymError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    recipes = load_recipes()
+    names = args.name or list(recipes)
+    for name in names:
+        if name not in recipes:
+            raise ConfigError(f"no recipe {name!r} (recipes: {', '.join(recipes)})")
+    for name in names:
+        r = recipes[name]
+        out = Path(args.runs) / name
+        targs = train_args(r, out)
+        print(f"[{name}] python -m srl_gym.train {' '.join(targs)}", flush=True)
+        cfg = build_config(build_parser().parse_args(targs))
+        train(cfg, out, progress=False)
+        m = export_run(out, name, "python -m srl_gym.pretrained build --name " + name, r,
+                       r.get("episodes", args.episodes))
+        print(f"[{name}] exported: {json.dumps(m['score'])} (scripted {json.dumps(m['scripted_score'])})",
+              flush=True)
     return 0
 
 
