@@ -6,7 +6,8 @@ Run: ``.venv/bin/python bench/env_throughput.py`` (or ``make bench``). Prints
     every id, <= 2 for GraspReach-v0), plus Gymnasium's Reacher-v5 in the same run for scale;
   - per task id, the vector path (`srl_gym.vector.SRLVectorEnv`, ``--copies`` copies, through the SB3 adapter):
     env-step time / physics time (target <= 2) and its steps/s against SB3's ``SubprocVecEnv`` with 2 workers and
-    ``DummyVecEnv`` with the same copies (target: >= 2x SubprocVecEnv).
+    ``DummyVecEnv`` with the same copies (target: >= 2x SubprocVecEnv); the vector path steps the copies' physics
+    in 2 threads (``physics_threads``; MuJoCo releases the GIL), its one-thread rate is printed beside it.
 """
 
 from __future__ import annotations
@@ -91,11 +92,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--copies", type=int, default=8)
     ap.add_argument("--vector-steps", type=int, default=300)
     ap.add_argument("--no-vector", action="store_true", help="only the single-env rows")
+    ap.add_argument("--only-vector", action="store_true", help="only the vector-path rows")
     args = ap.parse_args(argv)
     reacher, reacher_phys = env_rate("Reacher-v5", args.steps)
     print(f"Gymnasium Reacher-v5: {reacher:9.0f} steps/s (inside mj_step: {reacher_phys:9.0f} steps/s, "
           f"ratio {reacher_phys / reacher:4.2f})")
-    for env_id in ENVS:
+    for env_id in [] if args.only_vector else ENVS:
         rate, phys = env_rate(env_id, args.steps)
         target = 2 if env_id == "srl_gym/GraspReach-v0" else 3
         ratio = phys / rate
@@ -111,13 +113,15 @@ def main(argv: list[str] | None = None) -> int:
     n = args.copies
     for env_id in VECTOR_IDS:
         rate, phys = vec_rate(make_sb3_vec_env(env_id, n, seed=0), args.vector_steps, timed=True)
+        serial, _ = vec_rate(make_sb3_vec_env(env_id, n, seed=0, physics_threads=1), args.vector_steps)
         sub, _ = vec_rate(make_vec_env("srl_gym:" + env_id, n_envs=2, seed=0, vec_env_cls=SubprocVecEnv,
                                        vec_env_kwargs={"start_method": "spawn"}), args.vector_steps)
         dummy, _ = vec_rate(make_vec_env(env_id, n_envs=n, seed=0, vec_env_cls=DummyVecEnv), args.vector_steps)
         ratio = phys / rate
         print(f"{env_id:31s} vector x{n}: {rate:7.0f} steps/s | env/physics {ratio:5.2f} (target <= 2: "
               f"{'met' if ratio <= 2 else 'MISSED'}) | SubprocVecEnv(2) {sub:7.0f} steps/s -> x{rate / sub:4.2f} "
-              f"(target >= 2: {'met' if rate >= 2 * sub else 'MISSED'}) | DummyVecEnv(x{n}) {dummy:7.0f} steps/s")
+              f"(target >= 2: {'met' if rate >= 2 * sub else 'MISSED'}) | DummyVecEnv(x{n}) {dummy:7.0f} steps/s | "
+              f"physics in one thread {serial:7.0f} steps/s")
     return 0
 
 

@@ -17,9 +17,11 @@ agrees with the per-copy solve to its tolerance, 1e-8 of the torque); copy i is 
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
@@ -33,10 +35,15 @@ class SRLVectorEnv(VectorEnv):
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
 
-    def __init__(self, env_id: str, num_envs: int, **env_kwargs):
+    def __init__(self, env_id: str, num_envs: int, physics_threads: int | None = None, **env_kwargs):
         from srl_gym.envs.base import SRLEnv, check_number
 
         check_number("SRLVectorEnv", "num_envs", num_envs, 1, 4096, integer=True)
+        if physics_threads is None:
+            physics_threads = min(2, os.cpu_count() or 1, int(num_envs))
+        self.physics_threads = int(check_number("SRLVectorEnv", "physics_threads", physics_threads, 1, 64,
+                                                integer=True))
+        self._pool = None
         self.env_id = env_id
         self.spec_max_steps = gym.spec(env_id).max_episode_steps
         self.envs = [gym.make(env_id, **env_kwargs).unwrapped for _ in range(int(num_envs))]
@@ -96,10 +103,14 @@ class SRLVectorEnv(VectorEnv):
         n = self.num_envs
         alive = []
         infos: list[dict] = [{} for _ in range(n)]
+        acts = []
         for i, env in enumerate(self.envs):
             a = checked_action(env.env_id, env.action_space, actions[i])
             env._control(a)
-            env.physics.step(env.frame_skip)
+            acts.append(a)
+        self._step_physics()
+        for i, env in enumerate(self.envs):
+            a = acts[i]
             if physics_diverged(env.data):
                 self._obs[i] = np.nan_to_num(env._get_obs(), nan=0.0, posinf=0.0, neginf=0.0)
                 self._rew[i], self._term[i] = DIVERGENCE_REWARD, True
@@ -136,11 +147,35 @@ class SRLVectorEnv(VectorEnv):
             self._steps[i] = 0
         return obs, self._rew.copy(), self._term.copy(), self._trunc.copy(), infos, final
 
+    def _step_physics(self) -> None:
+        """Every copy's ``frame_skip`` physics steps: in ``physics_threads`` threads (MuJoCo releases the GIL in
+        ``mj_step``, and each copy has its own model and data, so the result is the serial one bit for bit)."""
+        if self.physics_threads == 1:
+            for env in self.envs:
+                env.physics.step(env.frame_skip)
+            return
+        if self._pool is None:
+            from concurrent.futures import ThreadPoolExecutor
+
+            self._pool = ThreadPoolExecutor(self.physics_threads, thread_name_prefix="srl-physics")
+            k = self.physics_threads
+            self._chunks = [self.envs[j::k] for j in range(k)]
+
+        def run(chunk):
+            for env in chunk:
+                mujoco.mj_step(env.physics.model, env.physics.data, nstep=env.frame_skip)
+
+        for f in [self._pool.submit(run, c) for c in self._chunks]:
+            f.result()
+
     def episode_metrics(self, infos: list[dict]) -> dict:
         """The task's end-of-episode metrics (`srl_gym.envs.base.SRLEnv.episode_metrics`)."""
         return self.envs[0].episode_metrics(infos)
 
     def close_extras(self, **kwargs):
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
         for env in self.envs:
             env.close()
 

@@ -55,3 +55,21 @@ def test_sb3_ppo_trains_on_the_vector_path():
         SRLVectorEnv("srl_gym/SitToStand-v0", 0)
     with pytest.raises(ValueError, match="not a single-agent"):
         SRLVectorEnv("srl_gym/HumanSRL-SitToStand-v0", 2)
+
+
+def test_threaded_physics_gives_the_serial_trajectories():
+    """physics_threads=2 steps the copies' physics in parallel; each copy's result is the one-thread result."""
+    from srl_gym.vector import SRLVectorEnv
+
+    runs = []
+    for threads in (1, 2):
+        venv = SRLVectorEnv("srl_gym/SitToStand-v0", 4, physics_threads=threads)
+        obs, _ = venv.reset(seed=7)
+        rng = np.random.default_rng(0)
+        trace = [obs]
+        for _ in range(40):
+            obs, *_ = venv.step(rng.uniform(-1, 1, (4, 3)).astype(np.float32))
+            trace.append(obs)
+        venv.close()
+        runs.append(np.array(trace))
+    np.testing.assert_array_equal(runs[0], runs[1])
