@@ -7,7 +7,8 @@ Run: ``.venv/bin/python bench/env_throughput.py`` (or ``make bench``). Prints
   - per task id, the vector path (`srl_gym.vector.SRLVectorEnv`, ``--copies`` copies, through the SB3 adapter):
     env-step time / physics time (target <= 2) and its steps/s against SB3's ``SubprocVecEnv`` with 2 workers and
     ``DummyVecEnv`` with the same copies (target: >= 2x SubprocVecEnv); the vector path steps the copies' physics
-    in 2 threads (``physics_threads``; MuJoCo releases the GIL), its one-thread rate is printed beside it.
+    in 2 threads where its physics is heavy (``physics_threads``, auto; MuJoCo releases the GIL), the one-thread
+    rate is printed beside it.
 """
 
 from __future__ import annotations

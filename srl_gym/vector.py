@@ -39,11 +39,10 @@ class SRLVectorEnv(VectorEnv):
         from srl_gym.envs.base import SRLEnv, check_number
 
         check_number("SRLVectorEnv", "num_envs", num_envs, 1, 4096, integer=True)
-        if physics_threads is None:
-            physics_threads = min(2, os.cpu_count() or 1, int(num_envs))
-        self.physics_threads = int(check_number("SRLVectorEnv", "physics_threads", physics_threads, 1, 64,
-                                                integer=True))
         self._pool = None
+        self._physics_threads_arg = physics_threads
+        if physics_threads is not None:
+            check_number("SRLVectorEnv", "physics_threads", physics_threads, 1, 64, integer=True)
         self.env_id = env_id
         self.spec_max_steps = gym.spec(env_id).max_episode_steps
         self.envs = [gym.make(env_id, **env_kwargs).unwrapped for _ in range(int(num_envs))]
@@ -61,6 +60,8 @@ class SRLVectorEnv(VectorEnv):
         self._term = np.zeros(self.num_envs, dtype=bool)
         self._trunc = np.zeros(self.num_envs, dtype=bool)
         self._steps = np.zeros(self.num_envs, dtype=int)
+        self.physics_threads = (int(self._physics_threads_arg) if self._physics_threads_arg is not None
+                                else self._auto_threads(e0))
         self._emg = e0.emg.assisted if e0.emg is not None else None
         if self._emg is not None:
             self._cols = e0.emg._cols
@@ -146,6 +147,23 @@ class SRLVectorEnv(VectorEnv):
             self._obs[i] = obs[i]
             self._steps[i] = 0
         return obs, self._rew.copy(), self._term.copy(), self._trunc.copy(), infos, final
+
+    #: an env step's physics must cost at least this [s] for threads to pay (their hand-offs cost ~50 us per step)
+    THREADED_PHYSICS_S = 150e-6
+
+    def _auto_threads(self, env) -> int:
+        """2 physics threads where a copy's physics step is heavy enough (GraspReach: ~450 us) and there are 2
+        cores, else 1 (the light sagittal models: the hand-offs cost more than the parallel physics saves;
+        bench/env_throughput.py prints both). Timed on a scratch copy of copy 0's data."""
+        import time
+
+        if (os.cpu_count() or 1) < 2 or self.num_envs < 2:
+            return 1
+        data = mujoco.MjData(env.physics.model)
+        mujoco.mj_copyData(data, env.physics.model, env.physics.data)
+        t0 = time.perf_counter()
+        mujoco.mj_step(env.physics.model, data, nstep=5 * env.frame_skip)
+        return 2 if (time.perf_counter() - t0) / 5 >= self.THREADED_PHYSICS_S else 1
 
     def _step_physics(self) -> None:
         """Every copy's ``frame_skip`` physics steps: in ``physics_threads`` threads (MuJoCo releases the GIL in
