@@ -201,6 +201,10 @@ class BilevelConfig:
     def load(cls, name_or_path: str | os.PathLike, overrides: dict | None = None) -> BilevelConfig:
         path = resolve_config_path(name_or_path, "design")
         data = load_yaml(path)
+        if "problem" in data and "tasks" not in data:
+            raise ConfigError(f"{path} is a static-metrics comparison config (it has 'problem', no 'tasks'): run it "
+                              f"with python -m design_loop.compare --config {name_or_path}; design_loop.run takes a "
+                              f"bi-level study config (configs/design/bilevel_*.yaml)")
         for k, v in (overrides or {}).items():  # "inner.mode": "scripted" style overrides
             node = data
             parts = k.split(".")

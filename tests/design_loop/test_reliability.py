@@ -371,6 +371,16 @@ def test_run_with_an_unknown_static_config_creates_nothing(tmp_path, capsys):
     assert rc == 2 and "static = 'nope'" in line and "huo2025" in line and not (tmp_path / "o").exists()
 
 
+def test_run_given_a_compare_config_names_the_command_that_takes_it(tmp_path, capsys):
+    """Issue 20 item 9: a static-metrics config given to run says to use compare (not "unknown key 'problem'")."""
+    from design_loop.run import main
+
+    rc = main(["--config", "huo2025_table1", "--out", str(tmp_path / "o")])
+    line = one_line_error(capsys.readouterr().err)
+    assert rc == 2 and "design_loop.compare --config huo2025_table1" in line and "unknown key" not in line
+    assert not (tmp_path / "o").exists()
+
+
 @pytest.mark.parametrize("argv, words", [
     (["--set", "inner.mode=["], ["--set 'inner.mode=['", "not valid YAML"]),
     (["--set", "optimizer.params={v_max: .nan}"], ["optimizer.params.v_max", "finite"]),
