@@ -99,6 +99,45 @@ def evaluate_run(run_dir: str | Path, episodes: int = 10, design: str | None = N
     return out
 
 
+def is_multiagent_run(run_dir: str | Path) -> bool:
+    """A folder of ``srl_gym.train --multiagent`` (config.yaml with the task, srl.zip and human.zip)."""
+    run = Path(run_dir)
+    return (run / "srl.zip").is_file() and (run / "human.zip").is_file() and (run / "config.yaml").is_file()
+
+
+def evaluate_multiagent_run(run_dir: str | Path, episodes: int = 10, seed: int = 1_000_000) -> dict:
+    """Both policies of a ``--multiagent`` run together in `srl_gym.multiagent.human_srl_v0`
+    (`srl_gym.multiagent.joint_train.evaluate_pair`: returns per agent, success rate, EMG proxy with and without the
+    SRL), loaded without unpickling anything (`srl_gym.runs.load_model`)."""
+    import types
+
+    import yaml
+
+    from srl_gym.multiagent.human_srl_v0 import parallel_env
+    from srl_gym.multiagent.joint_train import evaluate_pair
+    from srl_gym.runs import RunFileError, load_model
+
+    run = Path(run_dir)
+    try:
+        cfg = yaml.safe_load((run / "config.yaml").read_text())
+    except yaml.YAMLError as exc:
+        raise RunFileError(f"{run / 'config.yaml'}: not valid YAML ({' '.join(str(exc).split())[:160]})") from exc
+    if not isinstance(cfg, dict) or not isinstance(cfg.get("task"), str):
+        raise RunFileError(f"{run / 'config.yaml'}: a multi-agent run's config needs its task "
+                           f"(e.g. task: sit_to_stand)")
+    env_kwargs = dict(cfg.get("env_kwargs") or {})
+    env = parallel_env(task=cfg["task"], **env_kwargs)
+    model_cfg = {"algo": "ppo", "policy": "MlpPolicy", "hyperparameters": dict(cfg.get("ppo") or {})}
+    models = {}
+    for agent in ("srl", "human"):
+        spaces = types.SimpleNamespace(observation_space=env.observation_space(agent),
+                                       action_space=env.action_space(agent))
+        models[agent] = load_model(model_cfg, run / f"{agent}.zip", spaces, device="cpu")
+    env.close()
+    rep = evaluate_pair(cfg["task"], models["srl"], models["human"], episodes, seed, env_kwargs)
+    return {"run": str(run), "multiagent": True, "task": cfg["task"], "seed": seed, **rep, "files": {}}
+
+
 def make_controller(env, controller: str = "scripted", agent: str | None = None):
     """``"scripted"``: the id's scripted controller; ``"pretrained"``: the shipped pretrained agent (``agent`` names
     one, default the id's)."""
@@ -311,6 +350,22 @@ def _evaluate(args) -> int:
         if args.env:
             raise ConfigError(f"--env {args.env} with a run folder: the run is evaluated on its own env (its "
                               f"config.yaml); --env is for --controller")
+        if is_multiagent_run(run):
+            for flag in ("design", "video", "plot"):
+                if getattr(args, flag):
+                    raise ConfigError(f"--{flag} does not apply to a multi-agent run ({run}: human and SRL policies)")
+            rep = evaluate_multiagent_run(run, args.episodes, args.seed)
+            _write_json(rep, args)
+            if args.json:
+                print(json.dumps(rep))
+            else:
+                print(f"{run}: human_srl_v0[{rep['task']}], {rep['episodes']} episodes (seeds {args.seed}+e): success "
+                      f"{rep['success_rate']:.0%}, return human {rep['return_human']:.2f}, SRL {rep['return_srl']:.2f}"
+                      + (f"; EMG proxy {rep['emg_mean']:.4f} with the SRL, {rep['emg_unassisted_mean']:.4f} "
+                         f"unassisted" if rep.get("emg_mean") is not None else ""))
+            if args.json_file:
+                print(f"wrote json: {args.json_file}", file=sys.stderr if args.json else sys.stdout)
+            return 0
         rep = evaluate_run(run, args.episodes, args.design, args.seed, args.video, args.plot, trust=args.trust,
                            deterministic=args.deterministic)
     for kind, flag in (("video", args.video), ("plot", args.plot)):
