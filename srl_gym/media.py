@@ -15,9 +15,40 @@ def write_video(path: str | Path, frames: list, fps: int) -> str:
     return str(path)
 
 
+def plot_muscles(env, metrics: dict, n_muscles: int = 6) -> list[tuple[str, int]]:
+    """The EMG-proxy traces a plot shows, as (label, column of ``metrics["emg_series"]``): the env's
+    ``PLOT_MUSCLES`` (the muscles its task's paper measures or discusses) that are active (above 1e-4 of MVC at
+    some step; at least two), else the ``n_muscles`` groups that differ most between with the device and unassisted
+    (then the most active). A right / left pair with the same series (the symmetric sagittal models) is one trace,
+    labelled so."""
+    names = list(metrics["emg_mean"])
+    A, U = metrics["emg_series"], metrics["emg_unassisted_series"]
+    active = np.maximum(A.max(axis=0), U.max(axis=0)) >= 1e-4  # a trace that is not flat at 0
+    wanted = [m for m in getattr(env.unwrapped, "PLOT_MUSCLES", ()) if m in names and active[names.index(m)]]
+    if len(wanted) >= 2:
+        order = [names.index(m) for m in wanted]
+    else:
+        diff = np.abs(A - U).mean(axis=0)
+        order = list(np.lexsort((-A.mean(axis=0), -np.round(diff, 4)))[:n_muscles])
+    out, used = [], set()
+    for j in order:
+        if j in used:
+            continue
+        name = names[j]
+        label = name
+        if name.endswith("_r") and name[:-2] + "_l" in names:
+            k = names.index(name[:-2] + "_l")
+            if np.allclose(A[:, j], A[:, k]) and np.allclose(U[:, j], U[:, k]):
+                label, used = f"{name[:-2]} (right and left identical)", used | {k}
+        used.add(j)
+        out.append((label, int(j)))
+    return out
+
+
 def plot_episode(path: str | Path, env, record, n_muscles: int = 6) -> str:
-    """EMG proxy with the device (solid) and unassisted (dashed, same colour) of the ``n_muscles`` groups that
-    differ most between the two (then the most active), and the human's joint torques, over one episode."""
+    """EMG proxy with the device (solid) and unassisted (dashed, same colour) of `plot_muscles`, a dotted line at
+    1 = MVC where the proxy saturates (with the share of saturated steps in the legend), and the human's joint
+    torques, over one episode."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -32,18 +63,23 @@ def plot_episode(path: str | Path, env, record, n_muscles: int = 6) -> str:
     if "emg_series" in m:
         A, U = m["emg_series"], m["emg_unassisted_series"]
         names = list(m["emg_mean"])
-        diff = np.abs(A - U).mean(axis=0)
-        order = np.lexsort((-A.mean(axis=0), -np.round(diff, 4)))[:n_muscles]
         tt = t[: len(A)]
-        for c, j in enumerate(order):
+        saturated = False
+        for c, (label, j) in enumerate(plot_muscles(env, m, n_muscles)):
             pct = m["emg_change_pct"][names[j]]
-            ax.plot(tt, A[:, j], c=f"C{c}", lw=1.6, label=f"{names[j]} ({'n/a' if pct is None else f'{pct:+.0f} %'})")
+            sat = float(np.mean(A[:, j] >= 1.0 - 1e-9))
+            saturated |= sat > 0 or bool(np.any(U[:, j] >= 1.0 - 1e-9))
+            extra = f", at MVC {100 * sat:.0f} % of steps" if sat > 0 else ""
+            ax.plot(tt, A[:, j], c=f"C{c}", lw=1.6, label=f"{label} ({'n/a' if pct is None else f'{pct:+.0f} %'}"
+                                                             f"{extra})")
             ax.plot(tt, U[:, j], c=f"C{c}", lw=1.2, ls="--")
+        if saturated:
+            ax.axhline(1.0, c="0.4", lw=1.0, ls=":", label="1 = MVC: the proxy saturates (clipped)")
         ax.set_ylabel("activation (fraction of MVC)")
-        ax.set_ylim(bottom=0.0)
+        ax.set_ylim(0.0, 1.08 if saturated else None)
         ax.set_title("EMG proxy: solid = with the device, dashed = unassisted (same motion, no device)\n"
                      "% = change vs unassisted (n/a: unassisted activity below 0.5 % MVC)", fontsize=9, loc="left")
-        ax.legend(fontsize=8, ncol=2, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+        ax.legend(fontsize=8, ncol=1, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     if tau:
         T = np.array(tau)
         labels = getattr(env.unwrapped, "TAU_H_LABELS", None) or [f"tau_{j + 1}H" for j in range(T.shape[1])]

@@ -277,6 +277,11 @@ class GraspReachEnv(SRLEnv):
 
     task = "grasp_reach"
     env_id = "srl_gym/GraspReach-v0"
+    #: the plot's muscles (`srl_gym.media`): trunk and hip abductors, which carry the asymmetric SRL's weight and
+    #: reactions (Huo §VI names compensations of the torso as the open cost of wearing the SRL; it measured no EMG
+    #: while grasping), and the anterior deltoids
+    PLOT_MUSCLES = ("erector_spinae_r", "erector_spinae_l", "obliques_r", "obliques_l", "gluteus_medius_r",
+                    "gluteus_medius_l", "anterior_deltoid_r", "anterior_deltoid_l")
     RESET_OPTIONS = ()
 
     def __init__(
