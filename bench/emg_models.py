@@ -11,6 +11,10 @@ step does), and prints per call:
   - the env pair: assisted + unassisted solve at the same posture (the second from ``twin()``, which reuses the
     geometry), both models.
 Each figure is the best of ``--repeats`` passes over the trajectory in CPU time of the benchmark process.
+
+Then, per env that offers ``emg_model="musculoskeletal"`` (SitToStand, GaitFollow, WELiBotAssist), in the same run:
+the env step time with random actions under each model and their ratio (issue 18's target: <= 1.3), and the scripted
+controller's % change vs unassisted of the papers' muscles under each model (``--episodes`` seeded episodes).
 """
 
 from __future__ import annotations
@@ -93,16 +97,84 @@ def bench_limb(human, label: str, joints: tuple[str, ...], n: int, repeats: int,
     print(f"{label:10s} {'env pair ts':16s} {t_tsp * 1e6:14.1f}   ratio {t_msp / t_tsp:.2f}")
 
 
+ENV_MUSCLES = {"srl_gym/SitToStand-v0": ("vastus_lateralis_r",),
+               "srl_gym/GaitFollow-v0": ("soleus_r", "soleus_l", "medial_gastrocnemius_r", "medial_gastrocnemius_l"),
+               "srl_gym/WELiBotAssist-v0": ("biceps_brachii_r", "anterior_deltoid_r", "infraspinatus_r")}
+
+
+def env_step_us(env_id: str, model: str, steps: int) -> float:
+    """Wall time per env step [us] with random actions (after a 50-step warm-up)."""
+    import gymnasium as gym
+
+    env = gym.make(env_id, emg_model=model)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    acts = [env.action_space.sample() for _ in range(steps + 50)]
+    for a in acts[:50]:
+        *_, term, trunc, _ = env.step(a)
+        if term or trunc:
+            env.reset()
+    t0 = time.perf_counter()
+    for a in acts[50:]:
+        *_, term, trunc, _ = env.step(a)
+        if term or trunc:
+            env.reset()
+    return (time.perf_counter() - t0) / steps * 1e6
+
+
+def scripted_change(env_id: str, model: str, episodes: int) -> dict:
+    """Step-weighted % change vs unassisted of the scripted controller over seeded episodes (`srl_gym.rollout`)."""
+    import gymnasium as gym
+
+    from srl_gym.policy import scripted_controller
+    from srl_gym.rollout import run_episodes
+
+    env = gym.make(env_id, emg_model=model)
+    ctrl = scripted_controller(env)
+
+    def policy(obs):
+        return ctrl.predict(obs, deterministic=True)[0]
+
+    policy.reset = getattr(ctrl, "reset", lambda: None)
+    rep = run_episodes(env, policy, episodes, seed=1_000_000)
+    return rep.get("emg_change_pct", {})
+
+
+def bench_envs(steps: int, episodes: int) -> None:
+    import os
+
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    import srl_gym  # noqa: F401
+
+    print(f"\n{'env':26s} {'torque_share':>13s} {'musculoskel.':>13s} {'ratio':>6s}   scripted controller, "
+          f"% vs unassisted ({episodes} episodes): torque_share / musculoskeletal")
+    for env_id, muscles in ENV_MUSCLES.items():
+        ts, ms = env_step_us(env_id, "torque_share", steps), env_step_us(env_id, "musculoskeletal", steps)
+        ch = {m: scripted_change(env_id, m, episodes) for m in ("torque_share", "musculoskeletal")}
+
+        def fmt(v):
+            return "n/a" if v is None else f"{v:+.1f}"
+
+        cells = ", ".join(f"{k} {fmt(ch['torque_share'].get(k))} / {fmt(ch['musculoskeletal'].get(k))}"
+                          for k in muscles)
+        print(f"{env_id:26s} {ts:10.0f} us {ms:10.0f} us {ms / ts:6.2f}   {cells}")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=500)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--load", type=float, default=0.25, help="peak torque as a fraction of the human's strength")
+    ap.add_argument("--env-steps", type=int, default=600, help="random-action steps per env and model")
+    ap.add_argument("--episodes", type=int, default=3, help="scripted-controller episodes per env and model")
+    ap.add_argument("--no-envs", action="store_true", help="only the per-solve rows")
     args = ap.parse_args(argv)
     human = make_human()
     print(f"{'limb':10s} {'model':16s} {'per call [us]':>14s}   notes (CPU time per call, best of {args.repeats})")
     for label, joints in LIMBS.items():
         bench_limb(human, label, joints, args.steps, args.repeats, args.load)
+    if not args.no_envs:
+        bench_envs(args.env_steps, args.episodes)
     return 0
 
 

@@ -62,7 +62,9 @@ class SRLVectorEnv(VectorEnv):
         self._steps = np.zeros(self.num_envs, dtype=int)
         self.physics_threads = (int(self._physics_threads_arg) if self._physics_threads_arg is not None
                                 else self._auto_threads(e0))
-        self._emg = e0.emg.assisted if e0.emg is not None else None
+        # the batched EMG solve is the torque-share proxy's; the musculoskeletal proxy is solved per copy
+        self._emg = e0.emg.assisted if e0.emg is not None and e0.emg.model == "torque_share" else None
+        self._per_copy_emg = e0.emg is not None and self._emg is None
         if self._emg is not None:
             self._cols = e0.emg._cols
             self._mus = e0.emg._mus
@@ -127,6 +129,11 @@ class SRLVectorEnv(VectorEnv):
             A = EMGProxy.activations_many([self.envs[i].emg.assisted for i in idx], T)[:, self._mus]
             for k, i in enumerate(idx):
                 self.envs[i]._act = A[k]
+        elif self._per_copy_emg:
+            for i, _ in alive:
+                env = self.envs[i]
+                env._emg_q, env._emg_qd = env._effort_posture()
+                env._act = env.emg.activations(env._effort_torque(), env._emg_q, env._emg_qd)
         for i, a in alive:
             env = self.envs[i]
             reward, terms = env._get_rew(a)

@@ -30,7 +30,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from srl_gym.emg import EMGProxy
+from srl_gym.emg import EMG_MODELS, EMGProxy
 from srl_gym.human import Human
 
 #: MuJoCo warnings that mean the simulation can no longer be trusted (a NaN/inf control, too).
@@ -121,21 +121,44 @@ class EMGPair:
     """The EMG proxy of one human on one set of joints, with the device and unassisted (DESIGN.md decision 12).
 
     ``joints`` are names of ``human.joints`` (the joints whose torques the env knows); ``muscles`` the muscle groups
-    the env reports (default: every group acting on those joints). Both proxies solve the same restricted static
-    optimisation (`srl_gym.emg.EMGProxy` with ``joints``); each keeps its own warm start, and :meth:`reset` clears
-    both (an env calls it at every reset, so a reseeded episode repeats bit for bit).
+    the env reports (default: every group acting on those joints). ``model`` picks the proxy
+    (`srl_gym.emg.make_emg_proxy`): ``"torque_share"`` (fixed shares of each joint's MVC, `srl_gym.emg.EMGProxy`) or
+    ``"musculoskeletal"`` (static optimisation over MyoSuite's MyoLeg / MyoArm geometry,
+    `srl_gym.musculoskeletal`; needs the joint angles, ``q=``, and uses the velocities; the env's muscles it does
+    not model are left out, its reserve torque is ``last_reserve``). Both proxies solve the same restricted static
+    optimisation; each keeps its own warm start, and :meth:`reset` clears both (an env calls it at every reset, so a
+    reseeded episode repeats bit for bit).
     """
 
-    def __init__(self, human: Human, joints: tuple[str, ...], muscles: tuple[str, ...] | None = None):
+    def __init__(self, human: Human, joints: tuple[str, ...], muscles: tuple[str, ...] | None = None,
+                 model: str = "torque_share"):
+        self.model = model
+        self.joints = tuple(joints)
+        self.last_reserve = None
+        if model == "musculoskeletal":
+            from srl_gym.musculoskeletal import MusculoskeletalProxy
+
+            self.assisted = MusculoskeletalProxy(human, self.joints)
+            self.unassisted = self.assisted.twin()
+            names = self.assisted.muscle_names
+            self.muscles = tuple(m for m in (muscles if muscles is not None else names) if m in names)
+            if not self.muscles:
+                raise ValueError(f"emg_model='musculoskeletal' models none of the muscles {list(muscles)}")
+            self._mus = np.array([names.index(m) for m in self.muscles])
+            return
         self.assisted = EMGProxy(human, joints=joints)
         self.unassisted = EMGProxy(human, joints=joints)
         p = self.assisted
         self._cols = np.array([p.joint_names.index(j) for j in joints])
-        self.joints = tuple(joints)
         self.muscles = tuple(muscles) if muscles is not None else tuple(
             m for m, col in zip(p.muscle_names, p.M.T) if (col[self._cols] != 0).any())
         self._mus = np.array([p.index(m) for m in self.muscles])
         self._full = np.zeros(len(p.joint_names))
+
+    @property
+    def needs_posture(self) -> bool:
+        """The proxy needs the joint angles (and uses the velocities) with the torques."""
+        return self.model == "musculoskeletal"
 
     def reset(self) -> None:
         self.assisted.reset()
@@ -145,17 +168,31 @@ class EMGPair:
         self._full[self._cols] = tau
         return self._full
 
-    def activations(self, tau: np.ndarray) -> np.ndarray:
-        """Activations of ``muscles`` for the human's torques ``tau`` on ``joints`` [N m] (warm-started)."""
+    def activations(self, tau: np.ndarray, q: np.ndarray | None = None, qd: np.ndarray | None = None) -> np.ndarray:
+        """Activations of ``muscles`` for the human's torques ``tau`` on ``joints`` [N m] (warm-started); ``q``,
+        ``qd`` [rad, rad/s] of the same joints for the musculoskeletal model."""
+        if self.model == "musculoskeletal":
+            a, self.last_reserve = self.assisted.activations(tau, q, qd)
+            return a[self._mus]
         return self.assisted.step_activations(self._vector(tau))[self._mus]
 
-    def unassisted_activations(self, tau: np.ndarray) -> np.ndarray:
+    def unassisted_activations(self, tau: np.ndarray, q: np.ndarray | None = None,
+                               qd: np.ndarray | None = None) -> np.ndarray:
         """The same for the unassisted torques (its own warm start)."""
+        if self.model == "musculoskeletal":
+            return self.unassisted.activations(tau, q, qd)[0][self._mus]
         return self.unassisted.step_activations(self._vector(tau))[self._mus]
 
-    def batch(self, T: np.ndarray) -> np.ndarray:
-        """Activations (n, muscles) of a torque series (n, joints) in one batched solve (no warm start)."""
+    def batch(self, T: np.ndarray, Q: np.ndarray | None = None, QD: np.ndarray | None = None) -> np.ndarray:
+        """Activations (n, muscles) of a torque series (n, joints) in one batched solve (no warm start); the
+        musculoskeletal model needs the angle series ``Q`` (and uses ``QD``)."""
         T = np.asarray(T, float).reshape(-1, len(self.joints))
+        if self.model == "musculoskeletal":
+            if Q is None:
+                raise ValueError("the musculoskeletal EMG model needs the joint angles of the series")
+            Q = np.asarray(Q, float).reshape(T.shape)
+            QD = None if QD is None else np.asarray(QD, float).reshape(T.shape)
+            return self.unassisted.twin().activations(T, Q, QD)[0][:, self._mus]
         full = np.zeros((len(T), len(self._full)))
         full[:, self._cols] = T
         return self.assisted.activations(full)[:, self._mus]
@@ -196,7 +233,11 @@ def emg_episode_summary(pair: EMGPair, infos: list[dict], env: SRLEnv | None = N
         else:
             raise ValueError("emg_episode_summary: the infos carry neither tau_unassisted nor unassisted_state "
                              "(pass the env that recorded them)")
-        U = pair.batch(T)
+        Q = QD = None
+        if pair.needs_posture:
+            Q = np.array([i["emg_q"] for i in rows])
+            QD = np.array([i["emg_qd"] for i in rows])
+        U = pair.batch(T, Q, QD)
         U = U[:, [pair.muscles.index(k) for k in names]]
     a, u = A.mean(axis=0), U.mean(axis=0)
     return {"emg_mean": dict(zip(names, a.tolist())), "emg_unassisted_mean": dict(zip(names, u.tolist())),
@@ -237,6 +278,8 @@ class SRLEnv(gym.Env):
     NO_DEVICE_KWARGS: dict = {}
     #: keys ``reset(options=...)`` accepts
     RESET_OPTIONS: tuple[str, ...] = ()
+    #: the env's joints have counterparts in MyoLeg / MyoArm (``emg_model="musculoskeletal"`` is available)
+    MUSCULOSKELETAL: bool = False
     #: labels of ``info["tau_h"]`` for plots
     TAU_H_LABELS: tuple[str, ...] | None = None
 
@@ -260,7 +303,8 @@ class SRLEnv(gym.Env):
     # ------------------------------------------------------------------------------ construction
     def _check_common(self, *, render_mode: str | None, frame_skip: int, width: int = 480, height: int = 480,
                       camera_name: str | None = None, action_mode: str = "torque",
-                      unassisted_emg: str = "episode", strength: float | None = None) -> None:
+                      unassisted_emg: str = "episode", strength: float | None = None,
+                      emg_model: str = "torque_share") -> None:
         """Validate and store the options every env shares (before anything is built)."""
         check_env_options(self, render_mode, frame_skip, strength)
         check_number(self.env_id, "width", width, 16, 8192, integer=True)
@@ -278,6 +322,13 @@ class SRLEnv(gym.Env):
             self.camera_name = camera_name
         self.action_mode = action_mode
         self.unassisted_emg = unassisted_emg
+        if emg_model not in EMG_MODELS:
+            raise ValueError(f"{self.env_id}: emg_model must be one of {list(EMG_MODELS)}, got {emg_model!r}")
+        if emg_model != "torque_share" and not self.MUSCULOSKELETAL:
+            raise ValueError(f"{self.env_id}: emg_model='musculoskeletal' is not available for this env; use "
+                             f"emg_model='torque_share' (the musculoskeletal model serves SitToStand, GaitFollow and "
+                             f"WELiBotAssist, whose joints MyoLeg / MyoArm cover)")
+        self.emg_model = emg_model
         self._renderer = None
         self._viewer = None
 
@@ -330,13 +381,18 @@ class SRLEnv(gym.Env):
         """The EMG entries of a step's ``info``: ``emg`` (with the device) and, by ``unassisted_emg``, the record
         ``unassisted_state`` ("episode") or ``tau_unassisted`` ("torque", "step") and ``emg_unassisted`` ("step")."""
         out = {"emg": self.emg.as_dict(self._act)}
+        posture = ()
+        if self.emg.needs_posture:  # the musculoskeletal proxy: the angles it was evaluated at, and its reserve
+            out["emg_q"], out["emg_qd"] = self._emg_q, self._emg_qd
+            out["emg_reserve"] = dict(zip(self.emg.joints, self.emg.last_reserve.tolist()))
+            posture = (self._emg_q, self._emg_qd)
         if self.unassisted_emg == "episode":
             out["unassisted_state"] = self.unassisted_state()
             return out
         tau_u = self.unassisted_torque()
         out["tau_unassisted"] = tau_u
         if self.unassisted_emg == "step":
-            out["emg_unassisted"] = self.emg.as_dict(self.emg.unassisted_activations(tau_u))
+            out["emg_unassisted"] = self.emg.as_dict(self.emg.unassisted_activations(tau_u, *posture))
         return out
 
     def unassisted_state(self) -> np.ndarray:
@@ -358,6 +414,12 @@ class SRLEnv(gym.Env):
         """The human's torques on the EMG pair's joints this step [N m]; their activations (``self._act``) are
         computed before ``_get_rew`` (by the vector env in one batch for all copies)."""
         raise NotImplementedError
+
+    def _effort_posture(self) -> tuple[np.ndarray, np.ndarray]:
+        """The angles [rad] and velocities [rad/s] of the EMG pair's joints (anatomical signs), for
+        ``emg_model="musculoskeletal"``; envs whose joints the model covers implement it."""
+        raise ValueError(f"{self.env_id}: emg_model='musculoskeletal' is not available for this env; use "
+                         f"emg_model='torque_share'")
 
     def episode_metrics(self, infos: list[dict]) -> dict:
         """End-of-episode metrics from the episode's per-step ``info`` dicts (what `srl_gym.evaluate` reports)."""
@@ -393,7 +455,11 @@ class SRLEnv(gym.Env):
                                                          "reward_diverged": DIVERGENCE_REWARD}
         self._after_step()
         if self.emg is not None:
-            self._act = self.emg.activations(self._effort_torque())
+            if self.emg.needs_posture:
+                self._emg_q, self._emg_qd = self._effort_posture()
+                self._act = self.emg.activations(self._effort_torque(), self._emg_q, self._emg_qd)
+            else:
+                self._act = self.emg.activations(self._effort_torque())
         reward, terms = self._get_rew(a)
         info = terms
         info["physics_diverged"] = False

@@ -108,6 +108,7 @@ class BracingEnv(SRLEnv):
     | ``action_mode`` | ``"torque"`` | only ``"torque"`` (see Action) |
     | ``robot`` | ``"srl_parietti2014"`` | Parietti's model config |
     | ``unassisted_emg`` | ``"episode"`` | ``"episode"``, ``"torque"`` or ``"step"`` (see Info) |
+    | ``emg_model`` | ``"torque_share"`` | ``"torque_share"`` only (the crouch's angles are not mapped onto MyoLeg) |
     | ``render_mode``, ``width``, ``height``, ``camera_name`` | None, 480, 360, ``"side"`` | rendering |
 
     ## Version history
@@ -129,10 +130,12 @@ class BracingEnv(SRLEnv):
                  human_weight: float = 1.0, robot_weight: float = 0.1, emg_weight: float = 0.5,
                  torque_scale: float = 1e4, hold_stiffness: float = 2000.0, hold_damping: float = 100.0,
                  render_mode: str | None = None, width: int = 480, height: int = 360, camera_name: str = "side",
-                 robot: str = "srl_parietti2014", action_mode: str = "torque", unassisted_emg: str = "episode"):
+                 robot: str = "srl_parietti2014", action_mode: str = "torque", unassisted_emg: str = "episode",
+                 emg_model: str = "torque_share"):
         eid = self.env_id
         self._check_common(render_mode=render_mode, frame_skip=frame_skip, width=width, height=height,
-                           camera_name=camera_name, action_mode=action_mode, unassisted_emg=unassisted_emg)
+                           camera_name=camera_name, action_mode=action_mode, unassisted_emg=unassisted_emg,
+                           emg_model=emg_model)
         self.K = check_number(eid, "n_candidates", n_candidates, 2, 256, integer=True)
         if profile not in ("floor", "aircraft"):
             raise ValueError(f"{eid}: profile must be 'floor' or 'aircraft', got {profile!r}")

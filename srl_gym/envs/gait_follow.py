@@ -292,6 +292,10 @@ class GaitFollowEnv(SRLEnv):
     support the model's root then lacks carried by the stance feet in proportion to their ground reactions;
     with ``unassisted_emg="torque"`` or ``"step"``; by default the record ``unassisted_state`` they are computed from
     in ``episode_metrics``, together with their activations; ``"step"`` adds ``emg_unassisted`` every step).
+    With ``emg_model="musculoskeletal"`` (`srl_gym.musculoskeletal`: static optimisation over MyoSuite's muscle
+    geometry at the human's current angles, velocities for the force-velocity curve) ``emg`` holds that model's
+    muscles of the papers' names; ``emg_q`` / ``emg_qd`` (the angles it was evaluated at) and ``emg_reserve`` (per
+    joint, the torque the muscles could not produce [N m]) are added.
 
     ## Arguments
     | argument | default | meaning |
@@ -311,6 +315,7 @@ class GaitFollowEnv(SRLEnv):
     | ``robot`` | ``"srl_huo2025"`` | SRL structure config |
     | ``with_srl`` | True | False: the same human without the SRL |
     | ``unassisted_emg`` | ``"episode"`` | ``"episode"``, ``"torque"`` or ``"step"`` (see Info) |
+    | ``emg_model`` | ``"torque_share"`` | EMG proxy: ``"torque_share"`` or ``"musculoskeletal"`` (see Info) |
     | ``render_mode``, ``width``, ``height``, ``camera_name`` | None, 480, 360, ``"side"`` | rendering |
 
     ## Version history
@@ -328,6 +333,7 @@ class GaitFollowEnv(SRLEnv):
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 100}
     env_id = "srl_gym/GaitFollow-v0"
+    MUSCULOSKELETAL = True
     TAU_H_LABELS = tuple(f"{j.split('_')[0]} {s}" for s in ("right", "left") for j in LEG_DOFS)
     NO_DEVICE_KWARGS = {"with_srl": False}
     RESET_OPTIONS = ("phase",)
@@ -341,11 +347,12 @@ class GaitFollowEnv(SRLEnv):
                  human_bandwidth_hz: float = 3.0, frame_skip: int = 5, render_mode: str | None = None,
                  width: int = 480, height: int = 360, camera_name: str = "side", robot: str = "srl_huo2025",
                  with_srl: bool = True, action_mode: str = "torque", pd_bandwidth_hz: float = 4.0,
-                 pd_damping_ratio: float = 1.0, ee_step: float = 0.02, unassisted_emg: str = "episode"):
+                 pd_damping_ratio: float = 1.0, ee_step: float = 0.02, unassisted_emg: str = "episode",
+                 emg_model: str = "torque_share"):
         eid = self.env_id
         self._check_common(render_mode=render_mode, frame_skip=frame_skip, width=width, height=height,
                            camera_name=camera_name, action_mode=action_mode, unassisted_emg=unassisted_emg,
-                           strength=strength)
+                           strength=strength, emg_model=emg_model)
         if gait not in GAITS:
             raise ValueError(f"{eid}: gait must be one of {list(GAITS)}, got {gait!r}")
         if follow is not None and follow not in SIDES:
@@ -376,7 +383,7 @@ class GaitFollowEnv(SRLEnv):
         self._limits = np.array([[-self.human.joints[n.split("/")[1]].torque_limits[0],
                                   self.human.joints[n.split("/")[1]].torque_limits[1]] for n in HUMAN_JOINTS])
         self.emg = EMGPair(self.human, tuple(n.split("/")[1] for n in HUMAN_JOINTS),
-                           tuple(mu + SIDE_SUFFIX[s] for mu in MUSCLES for s in SIDES))
+                           tuple(mu + SIDE_SUFFIX[s] for mu in MUSCLES for s in SIDES), model=emg_model)
         self.w_z = 2 * np.pi * 2.0
         self._mass, self._ref_mass = p.mass, float(ref_model.body_mass.sum())
         self.body_weight = p.weight
@@ -699,6 +706,10 @@ class GaitFollowEnv(SRLEnv):
 
     def _effort_torque(self) -> np.ndarray:
         return self._tau
+
+    def _effort_posture(self) -> tuple[np.ndarray, np.ndarray]:
+        h = self.physics.human
+        return h.q, h.qd
 
     def _get_info(self) -> dict:
         c, s = self._contact_state, self._step_state

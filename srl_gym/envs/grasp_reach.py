@@ -265,6 +265,7 @@ class GraspReachEnv(SRLEnv):
     | ``ee_step`` | 0.02 | largest goal move per step and axis in ``ee_delta`` [m] |
     | ``human_bandwidth_hz``, ``human_damping_ratio`` | 2, 1 | the human's posture controller |
     | ``unassisted_emg`` | ``"episode"`` | ``"episode"``, ``"torque"`` or ``"step"`` (see Info) |
+    | ``emg_model`` | ``"torque_share"`` | ``"torque_share"`` only (MyoLeg / MyoArm have no trunk or neck) |
     | ``render_mode``, ``width``, ``height``, ``camera_name`` | None, 480, 480, ``"track"`` | rendering |
 
     ## Version history
@@ -311,7 +312,7 @@ class GraspReachEnv(SRLEnv):
         pd_bandwidth_hz: float = 4.0,
         pd_damping_ratio: float = 1.0,
         ee_step: float = 0.02,
-        unassisted_emg: str = "episode",
+        unassisted_emg: str = "episode", emg_model: str = "torque_share",
     ):
         eid = self.env_id
         objects = tuple(objects) if not isinstance(objects, str) else (objects,)
@@ -334,7 +335,8 @@ class GraspReachEnv(SRLEnv):
                     check_number(eid, "pd_damping_ratio", pd_damping_ratio, 0.0, 10.0, low_open=True),
                     check_number(eid, "ee_step", ee_step, 0.0, 0.5, low_open=True))
         self._check_common(render_mode=render_mode, frame_skip=frame_skip, width=width, height=height,
-                           camera_name=camera_name, action_mode=action_mode, unassisted_emg=unassisted_emg)
+                           camera_name=camera_name, action_mode=action_mode, unassisted_emg=unassisted_emg,
+                           emg_model=emg_model)
         self.objects, self.placement = objects, placement
         self.randomize_design = bool(randomize_design)
         self.design_in_obs = bool(design_in_obs)

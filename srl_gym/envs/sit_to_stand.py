@@ -177,6 +177,10 @@ class SitToStandEnv(SRLEnv):
     ground reaction of the feet, per leg [N]; the sagittal model halves the total), ``grf_peak`` per leg so far (of
     the 50 ms low-passed force), ``contact_c``, ``braced``, ``standing``, ``is_success`` (standing at this step),
     ``tau_h`` (lumped human torques), ``tau_r``, ``srl_power``.
+    With ``emg_model="musculoskeletal"`` (`srl_gym.musculoskeletal`: static optimisation over MyoSuite's muscle
+    geometry at the human's current angles, velocities for the force-velocity curve) ``emg`` holds that model's
+    muscles of the papers' names; ``emg_q`` / ``emg_qd`` (the angles it was evaluated at) and ``emg_reserve`` (per
+    joint, the torque the muscles could not produce [N m]) are added.
 
     ## Arguments
     | argument | default | meaning |
@@ -196,6 +200,7 @@ class SitToStandEnv(SRLEnv):
     | ``robot`` | ``"srl_huo2025"`` | SRL structure config |
     | ``with_srl`` | True | False: the same human without the SRL (actions ignored) |
     | ``unassisted_emg`` | ``"episode"`` | ``"episode"``, ``"torque"`` or ``"step"`` (see Info) |
+    | ``emg_model`` | ``"torque_share"`` | EMG proxy: ``"torque_share"`` or ``"musculoskeletal"`` (see Info) |
     | ``render_mode``, ``width``, ``height``, ``camera_name`` | None, 480, 360, ``"side"`` | rendering |
 
     ## Version history
@@ -211,6 +216,7 @@ class SitToStandEnv(SRLEnv):
     env_id = "srl_gym/SitToStand-v0"
     TAU_H_LABELS = ("ankle dorsiflexion", "knee flexion", "hip flexion")  # info["tau_h"], both legs [N m]
     NO_DEVICE_KWARGS = {"with_srl": False}  # the comparison of `srl_gym.evaluate`: the same human without the SRL
+    MUSCULOSKELETAL = True  # emg_model="musculoskeletal" (MyoLeg) is available
 
     def __init__(self, design: SRLDesign | str | np.ndarray | list | None = None, human: str | None = None,
                  strength: float | None = None, chair_height: float = 0.43, duration: float = 2.5,
@@ -219,11 +225,12 @@ class SitToStandEnv(SRLEnv):
                  frame_skip: int = 5, render_mode: str | None = None, width: int = 480, height: int = 360,
                  camera_name: str = "side", robot: str = "srl_huo2025", with_srl: bool = True,
                  action_mode: str = "torque", pd_bandwidth_hz: float = 4.0, pd_damping_ratio: float = 1.0,
-                 ee_step: float = 0.02, unassisted_emg: str = "episode"):
+                 ee_step: float = 0.02, unassisted_emg: str = "episode",
+                 emg_model: str = "torque_share"):
         eid = self.env_id
         self._check_common(render_mode=render_mode, frame_skip=frame_skip, width=width, height=height,
                            camera_name=camera_name, action_mode=action_mode, unassisted_emg=unassisted_emg,
-                           strength=strength)
+                           strength=strength, emg_model=emg_model)
         check_number(eid, "duration", duration, 0.5, 10.0)
         self.chair_height = check_number(eid, "chair_height", chair_height, 0.2, 0.8)
         try:
@@ -271,7 +278,8 @@ class SitToStandEnv(SRLEnv):
                 rows.append([-tl[0], tl[1]])
             self._limits[side] = np.array(rows)
         joints = tuple(j + SIDE_SUFFIX[s] for s in SIDES for j in EMG_JOINTS)
-        self.emg = EMGPair(self.human, joints, tuple(mu + SIDE_SUFFIX[s] for mu in MUSCLES for s in SIDES))
+        self.emg = EMGPair(self.human, joints, tuple(mu + SIDE_SUFFIX[s] for mu in MUSCLES for s in SIDES),
+                           model=emg_model)
         self._vastus = np.array([i for i, n in enumerate(self.emg.muscles) if n.startswith("vastus")])
         self.ref = sts_reference(self.motion, self.dt, duration=duration)
         heel = self.human.dims["foot_heel"]
@@ -420,6 +428,11 @@ class SitToStandEnv(SRLEnv):
 
     def _effort_torque(self) -> np.ndarray:
         return self._leg_vector(self._legs_now)
+
+    def _effort_posture(self) -> tuple[np.ndarray, np.ndarray]:
+        """Both legs at the lumped ankle, knee, hip angles (the sagittal model's legs move together)."""
+        h = self.physics.human
+        return np.tile(h.q, 2), np.tile(h.qd, 2)
 
     def _leg_vector(self, legs: dict) -> np.ndarray:
         return np.concatenate([legs["right"], legs["left"]])

@@ -243,12 +243,17 @@ class WELiBotAssistEnv(SRLEnv):
     ``is_success`` (tracking RMS < 5 mm and current error < 5 mm), ``tau_unassisted`` (inverse dynamics of the arm
     alone along its actual motion). The unassisted ``emg_rms`` / ``emg_mav`` need the unassisted activations every
     step: this env computes them every step whatever ``unassisted_emg`` says.
+    With ``emg_model="musculoskeletal"`` (`srl_gym.musculoskeletal`: static optimisation over MyoSuite's muscle
+    geometry at the human's current angles, velocities for the force-velocity curve) ``emg`` holds that model's
+    muscles of the papers' names; ``emg_q`` / ``emg_qd`` (the angles it was evaluated at) and ``emg_reserve`` (per
+    joint, the torque the muscles could not produce [N m]) are added.
 
     ## Arguments
     | argument | default | meaning |
     |---|---|---|
     | ``motion`` | ``"assist"`` | one of the five motions or ``"random"`` (``reset(options={"motion": m})``) |
     | ``human``, ``side`` | healthy male, ``"right"`` | the person and the arm in the cuff |
+    | ``emg_model`` | ``"torque_share"`` | EMG proxy: ``"torque_share"`` or ``"musculoskeletal"`` (see Info) |
     | ``robot`` | Table I | `WELiBotParams` or config name |
     | ``human_effort`` | 0.5 | share of its own inverse-dynamics feed-forward the person produces, [0, 1] |
     | ``human_bandwidth_hz`` | 2 | the person's PD bandwidth |
@@ -268,6 +273,7 @@ class WELiBotAssistEnv(SRLEnv):
 
     metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 100}
     env_id = "srl_gym/WELiBotAssist-v0"
+    MUSCULOSKELETAL = True
     TAU_H_LABELS = ("shoulder flexion", "shoulder abduction", "shoulder rotation", "elbow flexion")
     EVAL_VARIANTS = {"motion": ("circumferential", "rising", "reaching", "combined", "assist")}
 
@@ -281,12 +287,13 @@ class WELiBotAssistEnv(SRLEnv):
                  start_noise: float = 0.00025, torque_noise: float = 0.02, frame_skip: int = 5,
                  render_mode: str | None = None, width: int = 480, height: int = 480, camera_name: str = "side",
                  action_mode: str = "torque", pd_kp: float = 1500.0, pd_kd: float = 5.0, ee_step: float = 0.02,
-                 unassisted_emg: str = "episode"):
+                 unassisted_emg: str = "episode", emg_model: str = "torque_share"):
         eid = self.env_id
         if motion not in (*MOTIONS, "random"):
             raise ValueError(f"{eid}: motion must be one of {[*MOTIONS, 'random']}, got {motion!r}")
         self._check_common(render_mode=render_mode, frame_skip=frame_skip, width=width, height=height,
-                           camera_name=camera_name, action_mode=action_mode, unassisted_emg=unassisted_emg)
+                           camera_name=camera_name, action_mode=action_mode, unassisted_emg=unassisted_emg,
+                           emg_model=emg_model)
         self.human_effort = check_number(eid, "human_effort", human_effort, 0.0, 1.0)
         self.start_noise = check_number(eid, "start_noise", start_noise, 0.0, 0.02)
         self.torque_noise = check_number(eid, "torque_noise", torque_noise, 0.0, 0.5)
@@ -316,7 +323,8 @@ class WELiBotAssistEnv(SRLEnv):
                                       gains=(pd[0], pd[1]), ee_step=pd[2],
                                       target_range=np.array([arc, (-np.pi, np.pi), arc]))
         self._arm_lim = p.human.torque_limits
-        self.emg = EMGPair(self.human, tuple(j.removeprefix("human/") for j in arm), tuple(mu + s for mu in MUSCLES))
+        self.emg = EMGPair(self.human, tuple(j.removeprefix("human/") for j in arm), tuple(mu + s for mu in MUSCLES),
+                           model=emg_model)
         self._refs: dict[str, _Reference] = {}
         for name, (p0, p1) in MOTIONS.items():  # fail at construction if a motion leaves the workspace
             th = self.bot.inverse(np.array([p0, p1]))
@@ -465,6 +473,10 @@ class WELiBotAssistEnv(SRLEnv):
     def _effort_torque(self) -> np.ndarray:
         return self.physics.human.torque
 
+    def _effort_posture(self) -> tuple[np.ndarray, np.ndarray]:
+        h = self.physics.human
+        return h.q, h.qd
+
     def _get_rew(self, a: np.ndarray) -> tuple[float, dict[str, float]]:
         p = self.physics
         pos = p.cuff_position()
@@ -472,7 +484,8 @@ class WELiBotAssistEnv(SRLEnv):
         err = float(np.linalg.norm(pos - p_ref))
         act = self._act
         tau_u = p.unassisted_torque()
-        act_ref = self.emg.unassisted_activations(tau_u)
+        posture = (self._emg_q, self._emg_qd) if self.emg.needs_posture else ()
+        act_ref = self.emg.unassisted_activations(tau_u, *posture)
         u = self.actuation.torque_fraction()
         terms = {"reward_tracking": -self.w["tracking"] * min(err / self.tracking_scale, 10.0),
                  "reward_emg": -self.w["emg"] * float(act.sum()),
@@ -503,7 +516,11 @@ class WELiBotAssistEnv(SRLEnv):
 
     def _emg_info(self) -> dict:
         _, _, _, act, act_ref, tau_u, _, _ = self._step
-        return {"emg": self.emg.as_dict(act), "emg_unassisted": self.emg.as_dict(act_ref), "tau_unassisted": tau_u}
+        out = {"emg": self.emg.as_dict(act), "emg_unassisted": self.emg.as_dict(act_ref), "tau_unassisted": tau_u}
+        if self.emg.needs_posture:
+            out["emg_q"], out["emg_qd"] = self._emg_q, self._emg_qd
+            out["emg_reserve"] = dict(zip(self.emg.joints, self.emg.last_reserve.tolist()))
+        return out
 
     def episode_metrics(self, infos: list[dict]) -> dict:
         out = super().episode_metrics(infos)
