@@ -783,19 +783,8 @@ def train(cfg: TrainConfig, out: Path, progress: bool = True, start: Start | Non
 
     torch.set_num_threads(1)  # reproducible on CPU
     set_random_seed(cfg.seed)
-    out.mkdir(parents=True, exist_ok=True)
-    previous: dict = {}
-    if start is not None and start.run is not None:
-        try:
-            previous = json.loads((start.run / "metrics.json").read_text())
-        except (OSError, ValueError):
-            previous = {}
-        if start.run.resolve() != out.resolve():  # a new run continuing another: its history comes along
-            for sub in ("eval", "best") + (("tb",) if cfg.tensorboard_log is None else ()):
-                if (start.run / sub).is_dir():
-                    shutil.copytree(start.run / sub, out / sub, dirs_exist_ok=True)
-    (out / "config.yaml").write_text(yaml.safe_dump(asdict(cfg), sort_keys=False))
-    (out / "versions.json").write_text(json.dumps(package_versions(), indent=2))
+    # the envs and the model first: SB3 checks the hyperparameters when it builds the model, so a bad value
+    # fails before anything is written (issue 19 item 10)
     venv = make_vec(cfg, cfg.n_envs, cfg.seed)
     # the evaluation env reports the unassisted EMG every step (the callback's eval/emg_change_pct needs it)
     step_emg = {"unassisted_emg": "step"} if cfg.env.startswith("srl_gym/") and accepts_kwarg(cfg.env,
@@ -812,8 +801,27 @@ def train(cfg: TrainConfig, out: Path, progress: bool = True, start: Start | Non
         model = load_model(asdict(cfg), start.model, venv, env=venv, trust=trust, device=cfg.device, seed=cfg.seed,
                            verbose=0, **cfg.hyperparameters)
     else:
-        model = algo_class(cfg.algo)(cfg.policy, venv, seed=cfg.seed, device=cfg.device, verbose=0,
-                                     policy_kwargs=cfg.policy_kwargs, **cfg.hyperparameters)
+        try:
+            model = algo_class(cfg.algo)(cfg.policy, venv, seed=cfg.seed, device=cfg.device, verbose=0,
+                                         policy_kwargs=cfg.policy_kwargs, **cfg.hyperparameters)
+        except (AssertionError, ValueError, TypeError) as exc:  # SB3's own checks of the hyperparameters
+            venv.close()
+            eval_env.close()
+            raise ConfigError(f"{cfg.algo} hyperparameters {cfg.hyperparameters} (policy_kwargs "
+                              f"{cfg.policy_kwargs}): {' '.join(str(exc).split())}") from exc
+    out.mkdir(parents=True, exist_ok=True)
+    previous: dict = {}
+    if start is not None and start.run is not None:
+        try:
+            previous = json.loads((start.run / "metrics.json").read_text())
+        except (OSError, ValueError):
+            previous = {}
+        if start.run.resolve() != out.resolve():  # a new run continuing another: its history comes along
+            for sub in ("eval", "best") + (("tb",) if cfg.tensorboard_log is None else ()):
+                if (start.run / sub).is_dir():
+                    shutil.copytree(start.run / sub, out / sub, dirs_exist_ok=True)
+    (out / "config.yaml").write_text(yaml.safe_dump(asdict(cfg), sort_keys=False))
+    (out / "versions.json").write_text(json.dumps(package_versions(), indent=2))
     tb_run = _tensorboard_run(cfg, out, start)
     model.set_logger(configure(str(tb_run), ["tensorboard"]))
     bc = None
@@ -1072,11 +1080,17 @@ def _main(args: argparse.Namespace) -> int:
                               f"replace it or --resume to continue it")
     if start is not None:
         check_start(cfg, start, args.trust)
+    created = out is None
     if out is None:
         out = _new_log_folder(args.log_folder, cfg)
     elif args.overwrite:
         _clear_run(out)
-    metrics = train(cfg, out, progress=args.progress, start=start, trust=args.trust)
+    try:
+        metrics = train(cfg, out, progress=args.progress, start=start, trust=args.trust)
+    except ConfigError:
+        if created and out.is_dir() and not any(out.iterdir()):  # nothing left behind by a refused run
+            out.rmdir()
+        raise
     before = metrics["train_steps"] - metrics["train_steps_session"]
     steps = (f"{metrics['train_steps_session']} steps trained in {metrics['train_wall_time_s']:.0f} s "
              f"({metrics['train_steps_per_s']:.0f} steps/s)")

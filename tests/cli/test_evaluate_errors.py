@@ -228,3 +228,14 @@ def test_every_cli_errs_in_one_line_and_shows_the_traceback_with_debug(module, a
     r = subprocess.run([sys.executable, "-m", module, "--debug", *argv], capture_output=True, text=True, env=env,
                        cwd=tmp_path)
     assert "Traceback" in r.stderr
+
+
+def test_train_with_an_invalid_hyperparameter_writes_nothing(tmp_path):
+    """Issue 19 item 10: SB3's own check of a hyperparameter fails before config.yaml / versions.json are written."""
+    conf = tmp_path / "bad.yaml"
+    conf.write_text("srl_gym/Bracing-v0:\n  n_timesteps: 1000\n  policy: MlpPolicy\n  n_steps: -5\n")
+    env = {**os.environ, "MUJOCO_GL": "egl"}
+    r = subprocess.run([sys.executable, "-m", "srl_gym.train", "--env", "srl_gym/Bracing-v0", "--config", str(conf),
+                        "--out", str(tmp_path / "run")], capture_output=True, text=True, env=env)
+    assert r.returncode == 2 and "n_steps" in r.stderr and "Traceback" not in r.stderr
+    assert not (tmp_path / "run").exists()
