@@ -139,6 +139,11 @@ class EMGProxy:
         checks; a non-finite torque still raises)."""
         if not math.isfinite(float(tau.sum())):
             raise ValueError("joint torques contain NaN or inf")
+        return clip(self._single(tau, tol, max_iter), 0.0, 1.0)
+
+    def _single(self, tau: np.ndarray, tol: float, max_iter: int) -> np.ndarray:
+        """M^T lam of one torque vector, warm-started: the active-set step, else the safeguarded Newton iteration;
+        the warm start and the active set are kept for the next call."""
         hit = self._solve_active_set(tau, tol)
         if hit is None:
             lam = self._solve_one(tau, self._lam, tol, max_iter)
@@ -147,7 +152,7 @@ class EMGProxy:
         else:
             lam, z, self._last_active = hit
         self._lam = lam
-        return clip(z, 0.0, 1.0)
+        return z
 
     def _unclipped(self, tau: np.ndarray, tol: float = 1e-8, max_iter: int = 50) -> np.ndarray:
         """The static-optimisation activations before the clip at 1 (a group above 1 is asked for more than its
@@ -160,15 +165,7 @@ class EMGProxy:
         if not np.isfinite(tau).all():
             raise ValueError("joint torques contain NaN or inf")
         if tau.ndim == 1:
-            hit = self._solve_active_set(tau, tol)
-            if hit is None:
-                lam = self._solve_one(tau, self._lam, tol, max_iter)
-                z = lam @ self.M
-                self._last_active = (z >= 0).tobytes()
-            else:
-                lam, z, self._last_active = hit
-            self._lam = lam
-            return np.maximum(z, 0.0)
+            return np.maximum(self._single(tau, tol, max_iter), 0.0)
         T = tau.reshape(-1, tau.shape[-1])
         lam = self._solve(T, np.zeros_like(T), tol, max_iter)
         a = np.maximum(lam @ self.M, 0.0)
