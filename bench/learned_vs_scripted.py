@@ -75,6 +75,9 @@ def run_one(env_id: str, method: str, seed: int, out: str) -> dict:
     from srl_gym.evaluate import evaluate_run
     from srl_gym.train import build_config, build_parser, train
 
+    done = Path(out) / "bench_result.json"
+    if done.is_file():  # a rerun reads the runs that finished (the bench resumes)
+        return json.loads(done.read_text())
     budget = ENVS[env_id]
     args = ["--env", env_id, "--seed", str(seed), "--total-timesteps", str(budget), "--out", out, "--no-progress",
             "--eval-freq", str(max(budget // 10, 2_000)), "--eval-episodes", "5", *METHODS[method]]
@@ -84,9 +87,25 @@ def run_one(env_id: str, method: str, seed: int, out: str) -> dict:
     wall = time.perf_counter() - t0
     rep = evaluate_run(out, episodes=EPISODES)
     ev = np.load(Path(out) / "eval" / "evaluations.npz")
-    return {"env": env_id, "method": method, "seed": seed, "report": {k: v for k, v in rep.items() if k != "files"},
-            "train_steps_per_s": m["train_steps_per_s"], "wall_s": wall,
-            "eval_timesteps": ev["timesteps"].tolist(), "eval_returns": ev["results"].mean(axis=1).tolist()}
+    result = {"env": env_id, "method": method, "seed": seed,
+              "report": {k: v for k, v in rep.items() if k != "files"},
+              "train_steps_per_s": m["train_steps_per_s"], "wall_s": wall,
+              "eval_timesteps": ev["timesteps"].tolist(), "eval_returns": ev["results"].mean(axis=1).tolist()}
+    done.write_text(json.dumps(result, default=float))
+    return result
+
+
+def supports(env_id: str, method: str) -> bool:
+    """The env offers the method's action mode (Bracing has only ``torque``)."""
+    if method != "joint_pd":
+        return True
+    import gymnasium as gym
+
+    import srl_gym  # noqa: F401
+    from srl_gym.policy import load_entry_point
+
+    cls = load_entry_point(gym.spec(env_id).entry_point)
+    return "joint_pd" in getattr(cls, "ACTION_MODES", ())
 
 
 def reacher_rate(steps: int = 20_000) -> float:
@@ -121,8 +140,11 @@ def main(argv: list[str] | None = None) -> int:
     import torch
 
     torch.set_num_threads(1)
+    skipped = [(e, m) for e in args.envs for m in args.methods if not supports(e, m)]
+    for e, m in skipped:
+        print(f"{e}: method {m} skipped (the env has no {m} action mode)")
     jobs = [(e, m, s, str(out / e.split("/")[-1] / f"{m}_s{s}")) for e in args.envs for m in args.methods
-            for s in range(args.seeds)]
+            if (e, m) not in skipped for s in range(args.seeds)]
     refs = {e: scripted_reference(e) for e in args.envs}
     rand = {e: random_reference(e) for e in args.envs}
     with ProcessPoolExecutor(args.workers) as pool:
@@ -139,6 +161,8 @@ def main(argv: list[str] | None = None) -> int:
                      "return": [rand[e]["return_mean"]], "label": label})
         for m in args.methods:
             rs = [r for r in results if r["env"] == e and r["method"] == m]
+            if not rs:
+                continue
             reach = []
             for r in rs:
                 hit = [t for t, v in zip(r["eval_timesteps"], r["eval_returns"]) if v >= ref_return]
