@@ -135,3 +135,13 @@ def test_pretrained_cli_lists_every_agent_and_refuses_unknown_names(capsys):
     assert main(["score", "no_such_agent"]) == 2
     err = capsys.readouterr().err
     assert "no_such_agent" in err and SHIPPED[0] in err
+
+
+def test_pretrained_agent_refuses_an_env_in_another_action_mode():
+    """The shipped agents act in their training env's action mode; an env in another mode would misread every
+    action, so loading refuses it and names the mode to use."""
+    from srl_gym.pretrained import load_agent
+
+    with pytest.raises(ConfigError, match="action_mode='torque'"):
+        load_agent(gym.make("srl_gym/SitToStand-v0", action_mode="joint_pd"))
+    assert load_agent(gym.make("srl_gym/SitToStand-v0")).name == "sit_to_stand"

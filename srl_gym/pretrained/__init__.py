@@ -150,6 +150,11 @@ def load_agent(env, name: str | None = None) -> PretrainedAgent:
     agent = PretrainedAgent(name or agent_for(env_id, conditioned), env)
     m = agent.manifest
     expected = int(m["obs_dim"]) - (int(m["act_dim"]) if m.get("residual") is not None else 0)
+    mode = (m.get("env_kwargs") or {}).get("action_mode", "torque")
+    if getattr(base, "action_mode", mode) != mode:
+        raise ConfigError(f"pretrained agent {agent.name!r} acts in action_mode={mode!r}, the env in "
+                          f"{base.action_mode!r}; make the env with action_mode={mode!r} (the manifest's kwargs "
+                          f"{m.get('env_kwargs')})")
     if env.observation_space.shape != (expected,):
         raise ConfigError(f"pretrained agent {agent.name!r} expects observations of size {expected}, the env gives "
                           f"{env.observation_space.shape}; make the env with the manifest's kwargs "

@@ -185,7 +185,8 @@ def agent_and_scripted_reports(name: str, manifest: dict, episodes: int) -> tupl
     rep = evaluate_controller(manifest["train_env_id"], episodes, env_kwargs=kw or None, controller="pretrained",
                               agent=name)
     ref_id = manifest["train_env_id"] if manifest.get("design_conditioned") else manifest["env_id"]
-    ref = evaluate_controller(ref_id, episodes, env_kwargs=kw or None, controller="scripted")
+    ref_kw = {k: v for k, v in kw.items() if k != "action_mode"}  # the scripted controller in its own mode
+    ref = evaluate_controller(ref_id, episodes, env_kwargs=ref_kw or None, controller="scripted")
     return rep, ref
 
 
