@@ -18,18 +18,17 @@ def write_video(path: str | Path, frames: list, fps: int) -> str:
 def plot_muscles(env, metrics: dict, n_muscles: int = 6) -> list[tuple[str, int]]:
     """The EMG-proxy traces a plot shows, as (label, column of ``metrics["emg_series"]``): the env's
     ``PLOT_MUSCLES`` (the muscles its task's paper measures or discusses) that are active (above 1e-4 of MVC at
-    some step; at least two), else the ``n_muscles`` groups that differ most between with the device and unassisted
+    some step), then up to ``n_muscles`` in all the groups that differ most between with the device and unassisted
     (then the most active). A right / left pair with the same series (the symmetric sagittal models) is one trace,
     labelled so."""
     names = list(metrics["emg_mean"])
     A, U = metrics["emg_series"], metrics["emg_unassisted_series"]
     active = np.maximum(A.max(axis=0), U.max(axis=0)) >= 1e-4  # a trace that is not flat at 0
     wanted = [m for m in getattr(env.unwrapped, "PLOT_MUSCLES", ()) if m in names and active[names.index(m)]]
-    if len(wanted) >= 2:
-        order = [names.index(m) for m in wanted]
-    else:
-        diff = np.abs(A - U).mean(axis=0)
-        order = list(np.lexsort((-A.mean(axis=0), -np.round(diff, 4)))[:n_muscles])
+    diff = np.abs(A - U).mean(axis=0)
+    by_difference = [int(j) for j in np.lexsort((-A.mean(axis=0), -np.round(diff, 4)))]
+    order = [names.index(m) for m in wanted]  # the task's muscles first, then the largest differences
+    order += [j for j in by_difference if j not in order][: max(n_muscles - len(order), 0)]
     out, used = [], set()
     for j in order:
         if j in used:

@@ -26,9 +26,10 @@ def test_task_muscles_are_shown_where_active_and_identical_pairs_merge():
     s = {"trunk_r": 0.01 * t, "trunk_l": 0.01 * t, "flat_r": 0 * t, "flat_l": 0 * t, "leg_r": 0.2 * t,
          "leg_l": 0.3 * t}
     m = _metrics(s, {k: 0.5 * v for k, v in s.items()})
-    shown = plot_muscles(_env(PLOT_MUSCLES=("trunk_r", "trunk_l", "flat_r", "flat_l")), m)
-    assert [label for label, _ in shown] == ["trunk (right and left identical)"]  # one active task muscle: fallback
-    shown = plot_muscles(_env(PLOT_MUSCLES=("trunk_r", "leg_r", "flat_r")), m)
+    shown = plot_muscles(_env(PLOT_MUSCLES=("trunk_r", "trunk_l", "flat_r", "flat_l")), m, n_muscles=3)
+    # the active task muscles (flat ones left out), then the largest differences to unassisted
+    assert [label for label, _ in shown] == ["trunk (right and left identical)", "leg_l"]
+    shown = plot_muscles(_env(PLOT_MUSCLES=("trunk_r", "leg_r", "flat_r")), m, n_muscles=2)
     assert [label for label, _ in shown] == ["trunk (right and left identical)", "leg_r"]
     default = plot_muscles(_env(), m, n_muscles=3)
     assert [label for label, _ in default][:2] == ["leg_l", "leg_r"]  # the largest difference to unassisted first
