@@ -6,6 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
+#: an activation at or above this counts as at MVC in the plots (the static optimisation reaches 1 to ~1e-6)
+SATURATED = 0.999
+
 
 def write_video(path: str | Path, frames: list, fps: int) -> str:
     import imageio
@@ -66,8 +69,8 @@ def plot_episode(path: str | Path, env, record, n_muscles: int = 6) -> str:
         saturated = False
         for c, (label, j) in enumerate(plot_muscles(env, m, n_muscles)):
             pct = m["emg_change_pct"][names[j]]
-            sat = float(np.mean(A[:, j] >= 1.0 - 1e-9))
-            saturated |= sat > 0 or bool(np.any(U[:, j] >= 1.0 - 1e-9))
+            sat = float(np.mean(A[:, j] >= SATURATED))
+            saturated |= sat > 0 or bool(np.any(U[:, j] >= SATURATED))
             extra = f", at MVC {100 * sat:.0f} % of steps" if sat > 0 else ""
             ax.plot(tt, A[:, j], c=f"C{c}", lw=1.6, label=f"{label} ({'n/a' if pct is None else f'{pct:+.0f} %'}"
                                                              f"{extra})")
