@@ -24,20 +24,10 @@ def _load(entry: str):
 
 
 def _params(cls) -> dict[str, object]:
-    """Named keyword arguments of ``cls.__init__`` and their defaults; an ``__init__`` with ``**kwargs`` adds its
-    base classes' (HandoverEnv passes them on to GraspReachEnv)."""
-    out: dict[str, object] = {}
-    for c in cls.__mro__:
-        init = c.__dict__.get("__init__")
-        if init is None or c is object:
-            continue
-        params = inspect.signature(init).parameters
-        for name, p in params.items():
-            if name != "self" and p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL):
-                out.setdefault(name, p.default)
-        if not any(p.kind == p.VAR_KEYWORD for p in params.values()):
-            break
-    return out
+    """Named keyword arguments of ``cls`` and their defaults (`srl_gym.envs.base.init_kwargs`)."""
+    from srl_gym.envs.base import init_kwargs
+
+    return init_kwargs(cls)
 
 
 def env_kwargs(env_id: str) -> dict[str, object]:

@@ -131,9 +131,7 @@ class SRLVectorEnv(VectorEnv):
                 self.envs[i]._act = A[k]
         elif self._per_copy_emg:
             for i, _ in alive:
-                env = self.envs[i]
-                env._emg_q, env._emg_qd = env._effort_posture()
-                env._act = env.emg.activations(env._effort_torque(), env._emg_q, env._emg_qd)
+                self.envs[i]._solve_emg()
         for i, a in alive:
             env = self.envs[i]
             reward, terms = env._get_rew(a)

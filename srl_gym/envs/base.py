@@ -245,19 +245,20 @@ def emg_episode_summary(pair: EMGPair, infos: list[dict], env: SRLEnv | None = N
             "emg_series": A, "emg_unassisted_series": U}
 
 
-def accepted_kwargs(cls) -> list[str]:
-    """Keyword arguments ``cls(...)`` accepts: its ``__init__``'s, and its bases' while an ``__init__`` passes
-    ``**kwargs`` on."""
+def init_kwargs(cls) -> dict[str, Any]:
+    """Keyword arguments ``cls(...)`` accepts and their defaults: its ``__init__``'s, and its bases' while an
+    ``__init__`` passes ``**kwargs`` on (HandoverEnv to GraspReachEnv)."""
     import inspect
 
-    out: list[str] = []
+    out: dict[str, Any] = {}
     for c in cls.__mro__:
         init = c.__dict__.get("__init__")
         if init is None or c is object:
             continue
         params = inspect.signature(init).parameters
-        out += [n for n, p in params.items() if n != "self" and p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL)
-                and n not in out]
+        for name, p in params.items():
+            if name != "self" and p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL):
+                out.setdefault(name, p.default)
         if not any(p.kind == p.VAR_KEYWORD for p in params.values()):
             break
     return out
@@ -289,7 +290,7 @@ class SRLEnv(gym.Env):
     def __new__(cls, *args, **kwargs):
         """An unknown keyword argument is a TypeError naming the nearest accepted one (``profle=`` -> ``profile``)
         before anything is built (Python's own message gives no hint)."""
-        accepted = accepted_kwargs(cls)
+        accepted = list(init_kwargs(cls))
         unknown = [k for k in kwargs if k not in accepted]
         if unknown:
             import difflib
@@ -415,6 +416,15 @@ class SRLEnv(gym.Env):
         computed before ``_get_rew`` (by the vector env in one batch for all copies)."""
         raise NotImplementedError
 
+    def _solve_emg(self) -> None:
+        """This step's activations ``self._act`` of the human's effort torques (with the posture for the
+        musculoskeletal model); the vector env batches the torque-share solve over its copies instead."""
+        if self.emg.needs_posture:
+            self._emg_q, self._emg_qd = self._effort_posture()
+            self._act = self.emg.activations(self._effort_torque(), self._emg_q, self._emg_qd)
+        else:
+            self._act = self.emg.activations(self._effort_torque())
+
     def _effort_posture(self) -> tuple[np.ndarray, np.ndarray]:
         """The angles [rad] and velocities [rad/s] of the EMG pair's joints (anatomical signs), for
         ``emg_model="musculoskeletal"``; envs whose joints the model covers implement it."""
@@ -455,11 +465,7 @@ class SRLEnv(gym.Env):
                                                          "reward_diverged": DIVERGENCE_REWARD}
         self._after_step()
         if self.emg is not None:
-            if self.emg.needs_posture:
-                self._emg_q, self._emg_qd = self._effort_posture()
-                self._act = self.emg.activations(self._effort_torque(), self._emg_q, self._emg_qd)
-            else:
-                self._act = self.emg.activations(self._effort_torque())
+            self._solve_emg()
         reward, terms = self._get_rew(a)
         info = terms
         info["physics_diverged"] = False

@@ -121,8 +121,6 @@ class GaitPhysics(Physics):
         self.ref_model, self.ref_data = ref_model, mujoco.MjData(ref_model)
         self.ref_ix = self._indices(ref_model, False)
         self.leg = leg
-        self._fullM = np.zeros((m.nv, m.nv))
-        self._hh = np.ix_(self.human.vadr, self.human.vadr)
         self._jac = np.zeros((3, m.nv))
         self._jac_ref = np.zeros((3, ref_model.nv))
         self._f6 = np.zeros(6)
@@ -166,10 +164,6 @@ class GaitPhysics(Physics):
         """(3, nv) translational Jacobian of a point attached to ``body`` (``mj_jac``)."""
         mujoco.mj_jac(self.model, self.data, self._jac, None, point, body)
         return self._jac.copy()
-
-    def human_inertia(self) -> np.ndarray:
-        mujoco.mj_fullM(self.model, self.data, self._fullM)
-        return self._fullM[self._hh]
 
     def inertia_times(self, acc: np.ndarray) -> np.ndarray:
         """M_hh @ acc: the legs' block of the joint-space inertia times a leg acceleration (``mj_mulM``, the other

@@ -102,8 +102,6 @@ class StandingPhysics(Physics):
         self.ref_data = mujoco.MjData(self.ref_model)
         self.ref_human = JointGroup(self.ref_model, self.ref_data, self.human.names)
         self.ref_stance = StanceLegs(self.ref_model, "human/pelvis", self.legs, feet, strength)
-        self._fullM = np.zeros((m.nv, m.nv))
-        self._hh = np.ix_(self.human.vadr, self.human.vadr)
         self._Mqacc = np.zeros(m.nv)
         self._acc = np.zeros(m.nv)
 

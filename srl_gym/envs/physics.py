@@ -154,10 +154,7 @@ class StanceLegs:
     def ground_wrench(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
         """The wrench (torque, force) the weld and the floor apply to the human's tree (``cfrc_int`` of the pelvis plus
         ``cfrc_ext`` of the feet; needs ``mj_rnePostConstraint``), about ``subtree_com`` of the pelvis."""
-        w = data.cfrc_int[self.pelvis].copy()
-        for f in self.feet:
-            w += data.cfrc_ext[f]
-        return w
+        return data.cfrc_int[self.pelvis] + data.cfrc_ext[self.feet[0]] + data.cfrc_ext[self.feet[1]]
 
     def hanging_torques(self, model: mujoco.MjModel, data: mujoco.MjData, qfrc_hang: np.ndarray) -> list[np.ndarray]:
         """Each leg's entries of the free-hanging generalised forces ``qfrc_hang`` (nv,) (M qdd + bias - passive)."""
@@ -170,7 +167,7 @@ class StanceLegs:
         (A_r^T A_r + A_l^T A_l + 2 eps I) F_r = A_r^T b_r - A_l^T (b_l - A_l W) + eps W,
         A_i = S_i J_i^T, b_i = S_i tau_hang_i (S: 1 / MVC)."""
         mujoco.mj_rnePostConstraint(model, data)
-        W = data.cfrc_int[self.pelvis] + data.cfrc_ext[self.feet[0]] + data.cfrc_ext[self.feet[1]]
+        W = self.ground_wrench(model, data)
         ref = data.subtree_com[self.pelvis]
         J12 = self._J12
         for k, foot in enumerate(self.feet):

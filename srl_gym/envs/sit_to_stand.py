@@ -62,8 +62,6 @@ class SitToStandPhysics(Physics):
         self.ref_data = mujoco.MjData(ref_model)
         self.ref_human = JointGroup(ref_model, self.ref_data, HUMAN_JOINTS)
         self._jac = np.zeros((3, m.nv))
-        self._fullM = np.zeros((m.nv, m.nv))
-        self._hh = np.ix_(self.human.vadr, self.human.vadr)
         self._acc = np.zeros(m.nv)
         self._Macc = np.zeros(m.nv)
 
@@ -105,10 +103,6 @@ class SitToStandPhysics(Physics):
         self._acc[v] = acc
         mujoco.mj_mulM(self.model, self.data, self._Macc, self._acc)
         return self._Macc[v]
-
-    def human_inertia(self) -> np.ndarray:
-        mujoco.mj_fullM(self.model, self.data, self._fullM)
-        return self._fullM[self._hh]
 
     def unassisted_state(self) -> np.ndarray:
         """The human's joint positions, velocities and accelerations (9,): what the unassisted reference needs."""
