@@ -770,9 +770,12 @@ def _tensorboard_run(cfg: TrainConfig, out: Path, start: Start | None) -> Path:
 
 
 def train(cfg: TrainConfig, out: Path, progress: bool = True, start: Start | None = None,
-          trust: bool = False) -> dict:
+          trust: bool = False, after_eval=None, final_eval: bool = True) -> dict:
     """Train, save and evaluate one run into ``out``; returns the final metrics. ``start``: continue that model (its
-    normalisation statistics, step counter and TensorBoard run) up to ``cfg.n_timesteps`` steps in all."""
+    normalisation statistics, step counter and TensorBoard run) up to ``cfg.n_timesteps`` steps in all.
+    ``after_eval``: an SB3 callback run after each periodic evaluation (its ``parent`` is the EvalCallback; returning
+    False stops the training, as `srl_gym.tune` prunes). ``final_eval=False``: no final evaluation (the metrics hold
+    the training's counters only)."""
     import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
     from stable_baselines3.common.logger import configure
@@ -835,7 +838,7 @@ def train(cfg: TrainConfig, out: Path, progress: bool = True, start: Start | Non
         cb = emg_eval_callback(eval_env=eval_env, n_eval_episodes=cfg.eval_episodes,
                                eval_freq=max(cfg.eval_freq // cfg.n_envs, 1), best_model_save_path=str(out / "best"),
                                log_path=str(out / "eval"), deterministic=True, verbose=0, evaluate_at_start=at_start,
-                               callback_on_new_best=save_best)
+                               callback_on_new_best=save_best, callback_after_eval=after_eval)
         cb.load_history()  # a continued run keeps its evaluation curve and best model
         callbacks.append(cb)
     if cfg.checkpoint_freq > 0:
@@ -871,8 +874,8 @@ def train(cfg: TrainConfig, out: Path, progress: bool = True, start: Start | Non
                   "train_steps_requested": more, "train_steps_per_s": (after - before) / max(wall, 1e-9),
                   "tensorboard_run": str(tb_run.relative_to(out)) if tb_run.is_relative_to(out) else str(tb_run),
                   "sessions": sessions}
-    if interrupted:
-        metrics = {"interrupted": True, **train_info}
+    if interrupted or not final_eval:
+        metrics = {"interrupted": True, **train_info} if interrupted else dict(train_info)
         (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
         return metrics
     from srl_gym.evaluate import evaluate_run
@@ -958,6 +961,23 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("-P", "--progress", dest="progress", action="store_true", default=True,
                     help="show a progress bar (the default)")
     ap.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    op = ap.add_argument_group("hyperparameter search (Optuna, rl-zoo's flags; srl_gym.tune)")
+    op.add_argument("-optimize", "--optimize-hyperparameters", dest="optimize", action="store_true",
+                    help="search PPO hyperparameters instead of one run: each trial trains -n steps of the config "
+                         "with sampled values (what -params, --residual set stays fixed); the study, report.csv and "
+                         "best.yml go to --out (default: runs/tune/<env-name>_<algo>_s<seed>); the same --out "
+                         "continues the study")
+    op.add_argument("--n-trials", type=int, default=10, help="trials to run")
+    op.add_argument("--n-jobs", type=int, default=1, help="worker processes sharing the study")
+    op.add_argument("--sampler", default="tpe", help="tpe or random")
+    op.add_argument("--pruner", default="median", help="median, halving or none")
+    op.add_argument("--n-startup-trials", type=int, default=5, help="trials sampled at random before TPE and pruning")
+    op.add_argument("--n-evaluations", type=int, default=4,
+                    help="periodic evaluations per trial, reported to the pruner")
+    op.add_argument("--objective", default="score",
+                    help="score: the task score (srl_gym.rollout.task_score) on validation episodes, seeds 20,000 + e; "
+                         "return: their mean return")
+    op.add_argument("--study-name", default=None, help="Optuna study name (default: <env-name>_<algo>)")
     ma = ap.add_argument_group("multi-agent (human + SRL, srl_gym.multiagent.joint_train)")
     ma.add_argument("--multiagent", action="store_true", help="train the human and the SRL with independent PPO")
     ma.add_argument("--task", default="sit_to_stand", help="human_srl_v0 task (with --multiagent)")
@@ -1034,6 +1054,36 @@ def main(argv: list[str] | None = None) -> int:
     return run_cli(lambda: _main(args), args.debug, "error: interrupted")
 
 
+def _main_optimize(args: argparse.Namespace) -> int:
+    """``-optimize``: an Optuna search (`srl_gym.tune`) over the configuration the other options give."""
+    from srl_gym.tune import format_summary, optimize
+
+    for name in ("resume", "trained_agent", "overwrite"):
+        if getattr(args, name):
+            raise ConfigError(f"-optimize starts each trial from scratch; it does not take --{name.replace('_', '-')}")
+    if _given(args.algo, "ppo") != "ppo":
+        raise ConfigError(f"-optimize samples PPO hyperparameters; --algo {args.algo!r} is not supported")
+    cfg = build_config(args)
+    given = canonical_entry(parse_hyperparams(args.hyperparams), "-params", algo_class(cfg.algo))
+    fixed = set(given.get("hyperparameters", {}))
+    if "policy_kwargs" in given:
+        fixed |= {"net_arch", "log_std_init"}
+    if args.residual is not None:
+        fixed.add("residual")
+    if args.out:
+        out = Path(args.out)
+    elif args.log_folder:
+        out = Path(args.log_folder) / cfg.algo / f"tune_{env_name(cfg.env)}_s{cfg.seed}"
+    else:
+        out = Path(f"runs/tune/{env_name(cfg.env)}_{cfg.algo}_s{cfg.seed}")
+    summary = optimize(cfg, out, n_trials=args.n_trials, n_evaluations=args.n_evaluations,
+                       episodes=cfg.eval_episodes, n_jobs=args.n_jobs, sampler=args.sampler, pruner=args.pruner,
+                       n_startup_trials=args.n_startup_trials, objective=args.objective, study_name=args.study_name,
+                       fixed=fixed)
+    print(f"{cfg.env} {cfg.algo} search, {cfg.n_timesteps} steps per trial: {format_summary(summary, out)}")
+    return 0
+
+
 def _main(args: argparse.Namespace) -> int:
     if args.resume and not args.out:
         raise ConfigError("--resume continues the run in --out RUN: give --out")
@@ -1041,6 +1091,8 @@ def _main(args: argparse.Namespace) -> int:
         if getattr(args, a) and getattr(args, b):
             flag_a, flag_b = (f"--{x.replace('_', '-')}" for x in (a, b))
             raise ConfigError(f"{flag_a} and {flag_b} exclude each other")
+    if args.optimize:
+        return _main_optimize(args)
     start = None
     if args.resume:
         run = Path(args.out)

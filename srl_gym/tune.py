@@ -1,0 +1,324 @@
+"""Hyperparameter search with Optuna for ``python -m srl_gym.train -optimize`` (rl-baselines3-zoo's flags).
+
+Each trial is one ``srl_gym.train`` run of the configuration given on the command line with sampled PPO
+hyperparameters (`sample_ppo_params`), ``-n`` steps long, in ``<out>/trials/<number>``. The periodic evaluation
+(``--n-evaluations`` of them, ``--eval-episodes`` episodes on the training's evaluation seeds) reports its mean return
+to the pruner; a trial that is not pruned is scored at the end on separate validation episodes (seeds
+20,000 + e, the ones `srl_gym.pretrained` selects checkpoints on; never the evaluation seeds 1,000,000 + e the
+baselines report) by the task score (`srl_gym.rollout.task_score`, its direction from `TASK_SCORES`) or, with
+``--objective return``, by the mean return. Written to ``<out>``: the study (an Optuna journal file, so a second
+call with the same ``--out`` continues it, as rl-zoo does with ``--storage``), ``report.csv`` (every trial: number,
+state, value, parameters, steps, wall time) and ``best.yml`` (the best trial's entry in rl-zoo's format, usable as
+``-conf``). Trials run one after another on one process per ``--n-jobs`` worker; a trial's training is deterministic
+given its parameters and seed, but with ``--n-jobs`` > 1 which parameters the sampler proposes depends on the order in
+which trials finish.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, replace
+from pathlib import Path
+
+import yaml
+
+from srl_gym.errors import ConfigError
+
+SAMPLERS = ("tpe", "random")
+PRUNERS = ("median", "halving", "none")
+OBJECTIVES = ("score", "return")
+#: validation episodes' first seed (apart from training 0.., evaluation during training 10,000 + seed and the
+#: reported evaluation 1,000,000 + e)
+VALIDATION_SEED = 20_000
+#: net_arch choices by name (the name is what Optuna stores)
+NET_ARCH = {"small": [64, 64], "medium": [128, 128], "large": [256, 256]}
+
+
+#: the searched values: name -> ("cat", choices) or ("log" / "float", low, high); rl-zoo's PPO sampler, narrowed to
+#: the budgets of 2 cores. net_arch and log_std_init go to policy_kwargs, residual is the correction's scale.
+SPACE = {
+    "n_steps": ("cat", [256, 512, 1024, 2048]),
+    "batch_size": ("cat", [64, 128, 256]),
+    "n_epochs": ("cat", [3, 5, 10]),
+    "learning_rate": ("log", 1e-5, 1e-3),
+    "gamma": ("cat", [0.95, 0.98, 0.99, 0.995]),
+    "gae_lambda": ("cat", [0.9, 0.95, 0.98]),
+    "clip_range": ("cat", [0.05, 0.1, 0.2, 0.3]),
+    "ent_coef": ("log", 1e-8, 1e-2),
+    "net_arch": ("cat", list(NET_ARCH)),
+    "log_std_init": ("float", -3.0, -0.5),
+    "residual": ("cat", [0.05, 0.1, 0.2]),
+}
+_POLICY_KEYS = ("net_arch", "log_std_init")
+
+
+def searched(cfg, fixed: set[str]) -> list[str]:
+    """The names the search samples: `SPACE` without what the command line fixed (``-params`` keys, a
+    ``policy_kwargs`` override fixes net_arch and log_std_init, ``--residual``) and without ``residual`` for a run
+    that is not residual."""
+    return [k for k in SPACE if k not in fixed and (k != "residual" or cfg.residual is not None)]
+
+
+def sample_ppo_params(trial, cfg, fixed: set[str] = frozenset()) -> dict:
+    """One trial's entry overrides (``hyperparameters``, ``policy_kwargs``, ``residual``) for the searched names;
+    the batch is capped at one rollout (n_steps x n_envs)."""
+    values = {}
+    for name in searched(cfg, fixed):
+        kind, *args = SPACE[name]
+        if kind == "cat":
+            values[name] = trial.suggest_categorical(name, args[0])
+        else:
+            values[name] = trial.suggest_float(name, *args, log=kind == "log")
+    out: dict = {"hyperparameters": {}, "policy_kwargs": {}}
+    for name, v in values.items():
+        if name == "residual":
+            out["residual"] = v
+        elif name in _POLICY_KEYS:
+            out["policy_kwargs"][name] = NET_ARCH[v] if name == "net_arch" else v
+        else:
+            out["hyperparameters"][name] = v
+    hyper = {**cfg.hyperparameters, **out["hyperparameters"]}
+    if "batch_size" in hyper and "n_steps" in hyper:  # PPO needs a minibatch inside one rollout
+        out["hyperparameters"]["batch_size"] = min(hyper["batch_size"], hyper["n_steps"] * cfg.n_envs)
+    return out
+
+
+def make_sampler(name: str, seed: int, n_startup_trials: int):
+    import optuna
+
+    if name == "tpe":
+        return optuna.samplers.TPESampler(n_startup_trials=n_startup_trials, seed=seed)
+    if name == "random":
+        return optuna.samplers.RandomSampler(seed=seed)
+    raise ConfigError(f"--sampler must be one of {', '.join(SAMPLERS)}, got {name!r}")
+
+
+def make_pruner(name: str, n_startup_trials: int, n_evaluations: int):
+    import optuna
+
+    if name == "median":  # rl-zoo: no pruning during the first third of the evaluations
+        return optuna.pruners.MedianPruner(n_startup_trials=n_startup_trials, n_warmup_steps=n_evaluations // 3)
+    if name == "halving":
+        return optuna.pruners.SuccessiveHalvingPruner(min_resource=1, reduction_factor=4)
+    if name == "none":
+        return optuna.pruners.NopPruner()
+    raise ConfigError(f"--pruner must be one of {', '.join(PRUNERS)}, got {name!r}")
+
+
+def check_options(cfg, n_trials: int, n_evaluations: int, n_jobs: int, sampler: str, pruner: str,
+                  objective: str, n_startup_trials: int) -> None:
+    """Every search option checked before anything is written."""
+    if cfg.algo != "ppo":
+        raise ConfigError(f"-optimize samples PPO hyperparameters; --algo {cfg.algo!r} is not supported")
+    for flag, value, low in (("--n-trials", n_trials, 1), ("--n-evaluations", n_evaluations, 1),
+                             ("--n-jobs", n_jobs, 1), ("--n-startup-trials", n_startup_trials, 0)):
+        if value < low:
+            raise ConfigError(f"{flag} must be >= {low}, got {value}")
+    if cfg.n_timesteps < n_evaluations:
+        raise ConfigError(f"-n {cfg.n_timesteps}: fewer steps than --n-evaluations {n_evaluations}")
+    make_sampler(sampler, 0, n_startup_trials)
+    make_pruner(pruner, n_startup_trials, n_evaluations)
+    if objective not in OBJECTIVES:
+        raise ConfigError(f"--objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+
+
+def trial_objective(cfg, entry: dict, out: Path, trial, n_evaluations: int, episodes: int, objective: str):
+    """Train one trial's configuration into ``out``, report the periodic evaluations' mean return to ``trial``
+    (pruned: `optuna.TrialPruned`), then the objective on the validation episodes and the task score beside it."""
+    import optuna
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from srl_gym.evaluate import evaluate_run
+    from srl_gym.rollout import TASK_SCORES, task_score
+    from srl_gym.train import train
+
+    class ReportToTrial(BaseCallback):
+        """After each periodic evaluation: its mean return to the trial; stop the training if pruned."""
+
+        def __init__(self):
+            super().__init__()
+            self.step = 0
+            self.pruned = False
+
+        def _on_step(self) -> bool:
+            self.step += 1
+            trial.report(float(self.parent.last_mean_reward), self.step)
+            self.pruned = trial.should_prune()
+            return not self.pruned
+
+    tcfg = replace(cfg, hyperparameters={**cfg.hyperparameters, **entry["hyperparameters"]},
+                   policy_kwargs={**cfg.policy_kwargs, **entry["policy_kwargs"]},
+                   residual=entry.get("residual", cfg.residual),
+                   eval_freq=max(cfg.n_timesteps // n_evaluations, 1), checkpoint_freq=-1)
+    report = ReportToTrial()
+    t0 = time.perf_counter()
+    metrics = train(tcfg, out, progress=False, after_eval=report, final_eval=False)
+    trial.set_user_attr("train_steps", int(metrics["train_steps"]))
+    trial.set_user_attr("wall_s", time.perf_counter() - t0)
+    if report.pruned:
+        raise optuna.TrialPruned()
+    rep = evaluate_run(out, episodes=episodes, seed=VALIDATION_SEED)
+    score = task_score(cfg.env, rep)
+    trial.set_user_attr("return_mean", float(rep["return_mean"]))
+    trial.set_user_attr("success_rate", rep.get("success_rate"))
+    if score is not None:
+        trial.set_user_attr("task_score", score)
+    if objective == "return" or score is None:
+        return float(rep["return_mean"])
+    higher_is_better = TASK_SCORES[cfg.env][1]
+    return score if higher_is_better else -score
+
+
+def _direction_note(env_id: str, objective: str) -> str:
+    from srl_gym.rollout import TASK_SCORES
+
+    if objective == "return" or env_id not in TASK_SCORES:
+        return "mean return on the validation episodes"
+    label, higher = TASK_SCORES[env_id]
+    return f"{label} on the validation episodes" + ("" if higher else " (negated: lower is better)")
+
+
+def _worker(cfg_dict: dict, out: str, study_name: str, fixed: list[str], n_trials: int, n_evaluations: int,
+            episodes: int, objective: str, sampler: str, pruner: str, n_startup_trials: int) -> None:
+    """One process of the search: ``n_trials`` trials of the shared study."""
+    import optuna
+    import torch
+
+    from srl_gym.train import TrainConfig
+
+    torch.set_num_threads(1)
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    cfg = TrainConfig(**cfg_dict)
+    study = load_study(Path(out), study_name, sampler, pruner, cfg.seed, n_startup_trials, n_evaluations)
+
+    def objective_fn(trial):
+        entry = sample_ppo_params(trial, cfg, set(fixed))
+        return trial_objective(cfg, entry, Path(out) / "trials" / str(trial.number), trial, n_evaluations, episodes,
+                               objective)
+
+    study.optimize(objective_fn, n_trials=n_trials, catch=(ConfigError,))
+
+
+def load_study(out: Path, study_name: str, sampler: str, pruner: str, seed: int, n_startup_trials: int,
+               n_evaluations: int):
+    """The study in ``out/study.journal`` (created, or continued if it exists), maximised."""
+    import optuna
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    storage = JournalStorage(JournalFileBackend(str(out / "study.journal")))
+    return optuna.create_study(study_name=study_name, storage=storage, load_if_exists=True, direction="maximize",
+                               sampler=make_sampler(sampler, seed, n_startup_trials),
+                               pruner=make_pruner(pruner, n_startup_trials, n_evaluations))
+
+
+def best_entry(cfg, trial) -> dict:
+    """The trial's whole configuration (the searched values over the fixed ones) as an rl-zoo entry: the
+    hyperparameters at the top level, ``policy_kwargs`` as a Python string."""
+    p = trial.params
+    over = {"hyperparameters": {}, "policy_kwargs": {}}
+    for name, v in p.items():
+        if name == "residual":
+            continue
+        if name in _POLICY_KEYS:
+            over["policy_kwargs"][name] = NET_ARCH[v] if name == "net_arch" else v
+        else:
+            over["hyperparameters"][name] = v
+    hyper = {**cfg.hyperparameters, **over["hyperparameters"]}
+    if "batch_size" in hyper and "n_steps" in hyper:
+        hyper["batch_size"] = min(hyper["batch_size"], hyper["n_steps"] * cfg.n_envs)
+    entry = {"n_timesteps": int(cfg.n_timesteps), "policy": cfg.policy, "n_envs": int(cfg.n_envs),
+             "normalize": bool(cfg.normalize)}
+    if cfg.normalize_kwargs:
+        entry["normalize"] = repr({"norm_obs": True, "norm_reward": True, **cfg.normalize_kwargs})
+    residual = p.get("residual", cfg.residual)
+    if residual is not None:
+        entry["residual"] = float(residual)
+    if cfg.pretrain:
+        entry.update({"pretrain": cfg.pretrain, "demos": int(cfg.demos), "bc_epochs": int(cfg.bc_epochs)})
+    if cfg.env_kwargs:
+        entry["env_kwargs"] = dict(cfg.env_kwargs)
+    entry.update({k: (float(v) if isinstance(v, float) else v) for k, v in hyper.items()})
+    policy_kwargs = {**cfg.policy_kwargs, **over["policy_kwargs"]}
+    if policy_kwargs:
+        entry["policy_kwargs"] = "dict(" + ", ".join(f"{k}={v!r}" for k, v in policy_kwargs.items()) + ")"
+    return entry
+
+
+def write_report(study, cfg, out: Path, objective: str) -> dict:
+    """``report.csv`` of every trial and ``best.yml`` of the best one; returns a summary."""
+    import optuna
+
+    trials = sorted(study.get_trials(deepcopy=False), key=lambda t: t.number)
+    names = sorted({k for t in trials for k in t.params})
+    attrs = ["task_score", "return_mean", "success_rate", "train_steps", "wall_s"]
+    with open(out / "report.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["number", "state", "value", *names, *attrs])
+        for t in trials:
+            value = t.value if t.state == optuna.trial.TrialState.COMPLETE else ""  # a pruned trial's: a return
+            w.writerow([t.number, t.state.name, value,
+                        *[t.params.get(n, "") for n in names], *[t.user_attrs.get(a, "") for a in attrs]])
+    done = [t for t in trials if t.state == optuna.trial.TrialState.COMPLETE]
+    summary = {"trials": len(trials), "complete": len(done),
+               "pruned": sum(t.state == optuna.trial.TrialState.PRUNED for t in trials),
+               "failed": sum(t.state == optuna.trial.TrialState.FAIL for t in trials),
+               "objective": _direction_note(cfg.env, objective)}
+    if done:
+        best = study.best_trial
+        entry = best_entry(cfg, best)
+        header = (f"# Best of {len(done)} complete trials ({summary['pruned']} pruned) of srl_gym.train -optimize, "
+                  f"trial {best.number}: objective {best.value:.6g} ({summary['objective']}).\n"
+                  f"# Use it with: python -m srl_gym.train --env {cfg.env} -conf {out / 'best.yml'}\n")
+        (out / "best.yml").write_text(header + yaml.safe_dump({cfg.env: entry}, sort_keys=False))
+        summary.update({"best_trial": best.number, "best_value": best.value, "best_params": best.params,
+                        "best_user_attrs": best.user_attrs, "best_run": str(out / "trials" / str(best.number))})
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    return summary
+
+
+def optimize(cfg, out: Path, n_trials: int = 10, n_evaluations: int = 4, episodes: int = 10, n_jobs: int = 1,
+             sampler: str = "tpe", pruner: str = "median", n_startup_trials: int = 5, objective: str = "score",
+             study_name: str | None = None, fixed: set[str] = frozenset()) -> dict:
+    """Run ``n_trials`` more trials of the study in ``out`` (split over ``n_jobs`` processes) and write the report.
+    ``fixed``: names of `SPACE` the command line set, held at the config's value instead of searched."""
+    check_options(cfg, n_trials, n_evaluations, n_jobs, sampler, pruner, objective, n_startup_trials)
+    out.mkdir(parents=True, exist_ok=True)
+    name = study_name or f"{cfg.env.split('/')[-1]}_{cfg.algo}"
+    spec = out / "search.json"
+    this = {"config": asdict(cfg), "n_evaluations": n_evaluations, "episodes": episodes, "objective": objective,
+            "study_name": name, "searched": searched(cfg, fixed)}
+    if spec.is_file():
+        old = json.loads(spec.read_text())
+        if old != json.loads(json.dumps(this)):
+            raise ConfigError(f"{out} holds a search with other settings ({spec}); give another --out to start a new "
+                              f"one (a search continues only with the same configuration, budget and objective)")
+    else:
+        spec.write_text(json.dumps(this, indent=2))
+    per = [n_trials // n_jobs + (1 if i < n_trials % n_jobs else 0) for i in range(n_jobs)]
+    args = (asdict(cfg), str(out), name, sorted(fixed))
+    rest = (n_evaluations, episodes, objective, sampler, pruner, n_startup_trials)
+    if n_jobs == 1:
+        _worker(*args, n_trials, *rest)
+    else:
+        with ProcessPoolExecutor(n_jobs) as pool:
+            for f in [pool.submit(_worker, *args, k, *rest) for k in per if k > 0]:
+                f.result()
+    study = load_study(out, name, sampler, pruner, cfg.seed, n_startup_trials, n_evaluations)
+    return write_report(study, cfg, out, objective)
+
+
+def format_summary(summary: dict, out: Path) -> str:
+    lines = [f"{summary['trials']} trials ({summary['complete']} complete, {summary['pruned']} pruned, "
+             f"{summary['failed']} failed); objective: {summary['objective']}"]
+    if "best_trial" in summary:
+        params = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) and not math.isnan(v) else f"{k}={v}"
+                           for k, v in summary["best_params"].items())
+        lines.append(f"best trial {summary['best_trial']}: {summary['best_value']:.6g} ({params})")
+        lines.append(f"best configuration: {out / 'best.yml'}; its run: {summary['best_run']}; every trial: "
+                     f"{out / 'report.csv'}")
+    return "\n".join(lines)

@@ -1,0 +1,92 @@
+"""``python -m srl_gym.train -optimize`` (srl_gym.tune, issue #15 item 4): an Optuna search that is reproducible,
+holds what the command line fixed, writes a best.yml that trains as -conf, continues a study in the same folder and
+refuses bad options before writing anything."""
+
+import csv
+from pathlib import Path
+
+import pytest
+import yaml
+
+from srl_gym import train
+from srl_gym.train import load_train_config
+
+ENV = "srl_gym/Bracing-v0"  # the fastest id to train
+#: two trials of 1,024 steps with n_steps fixed at 256 (rollouts of 512 over 2 envs), 2 validation episodes
+SEARCH = ["--env", ENV, "-optimize", "-n", "1024", "--n-trials", "2", "--n-evaluations", "2", "--eval-episodes",
+          "2", "--n-startup-trials", "1", "-params", "n_steps:256", "--no-progress"]
+
+
+def rows(folder: Path) -> list[dict]:
+    with open(folder / "report.csv") as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.fixture(scope="module")
+def search(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tune") / "s"
+    assert train.main([*SEARCH, "--out", str(out)]) == 0
+    return out
+
+
+def test_search_writes_every_trial_and_the_best_config(search):
+    trials = rows(search)
+    assert [t["number"] for t in trials] == ["0", "1"]
+    assert "n_steps" not in trials[0]  # fixed by -params: not searched
+    done = [t for t in trials if t["state"] == "COMPLETE"]
+    assert done, trials
+    # the objective of Bracing is its task score, lower is better: the trial's value is its negation
+    for t in done:
+        assert float(t["value"]) == pytest.approx(-float(t["task_score"]))
+        assert (search / "trials" / t["number"] / "model.zip").is_file()
+    best = max(done, key=lambda t: float(t["value"]))
+    entry = load_train_config("ppo", ENV, search / "best.yml")
+    assert entry["hyperparameters"]["n_steps"] == 256
+    assert entry["hyperparameters"]["learning_rate"] == pytest.approx(float(best["learning_rate"]))
+    assert entry["policy_kwargs"]["log_std_init"] == pytest.approx(float(best["log_std_init"]))
+    assert entry["n_timesteps"] == 1024
+
+
+def test_same_seed_same_search(search, tmp_path):
+    again = tmp_path / "again"
+    assert train.main([*SEARCH, "--out", str(again)]) == 0
+    a, b = rows(search), rows(again)
+    drop = ("wall_s",)
+    assert [{k: v for k, v in r.items() if k not in drop} for r in a] == \
+           [{k: v for k, v in r.items() if k not in drop} for r in b]
+
+
+def test_best_config_trains_as_conf(search, tmp_path):
+    out = tmp_path / "run"
+    assert train.main(["--env", ENV, "-conf", str(search / "best.yml"), "-n", "512", "--out", str(out),
+                       "--no-progress", "--eval-freq", "-1", "--eval-episodes", "1"]) == 0
+    cfg = yaml.safe_load((out / "config.yaml").read_text())
+    best = yaml.safe_load((search / "best.yml").read_text())[ENV]
+    assert cfg["hyperparameters"]["learning_rate"] == pytest.approx(best["learning_rate"])
+
+
+def test_same_folder_continues_the_study_other_settings_refused(tmp_path, capsys):
+    out = tmp_path / "c"
+    one = [a if a != "2" or i != SEARCH.index("--n-trials") + 1 else "1" for i, a in enumerate(SEARCH)]
+    assert train.main([*one, "--out", str(out)]) == 0
+    assert len(rows(out)) == 1
+    assert train.main([*one, "--out", str(out)]) == 0
+    assert [t["number"] for t in rows(out)] == ["0", "1"]
+    assert train.main([*one, "--out", str(out), "--objective", "return"]) == 2
+    assert "other settings" in capsys.readouterr().err
+    assert len(rows(out)) == 2  # nothing lost
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--n-trials", "0"], "--n-trials must be >= 1, got 0"),
+    (["--sampler", "grid"], "--sampler must be one of tpe, random, got 'grid'"),
+    (["--pruner", "hyperband"], "--pruner must be one of median, halving, none"),
+    (["--objective", "speed"], "--objective must be one of score, return"),
+    (["--algo", "sac"], "samples PPO hyperparameters"),
+    (["--resume"], "does not take --resume"),
+])
+def test_bad_options_are_refused_before_writing(tmp_path, capsys, extra, message):
+    out = tmp_path / "bad"
+    assert train.main([*SEARCH, "--out", str(out), *extra]) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
