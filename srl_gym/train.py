@@ -976,7 +976,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="periodic evaluations per trial, reported to the pruner")
     op.add_argument("--objective", default="score",
                     help="score: the task score (srl_gym.rollout.task_score) on validation episodes, seeds 20,000 + e; "
-                         "return: their mean return")
+                         "return: their mean return; or a key of the evaluation report, dotted for a nested one "
+                         "(e.g. emg_change_vs_no_device_pct.soleus_l), with --direction")
+    op.add_argument("--direction", default=None, help="maximize or minimize, for a report key as --objective")
     op.add_argument("--study-name", default=None, help="Optuna study name (default: <env-name>_<algo>)")
     ma = ap.add_argument_group("multi-agent (human + SRL, srl_gym.multiagent.joint_train)")
     ma.add_argument("--multiagent", action="store_true", help="train the human and the SRL with independent PPO")
@@ -1079,7 +1081,7 @@ def _main_optimize(args: argparse.Namespace) -> int:
     summary = optimize(cfg, out, n_trials=args.n_trials, n_evaluations=args.n_evaluations,
                        episodes=cfg.eval_episodes, n_jobs=args.n_jobs, sampler=args.sampler, pruner=args.pruner,
                        n_startup_trials=args.n_startup_trials, objective=args.objective, study_name=args.study_name,
-                       fixed=fixed)
+                       fixed=fixed, direction=args.direction)
     print(f"{cfg.env} {cfg.algo} search, {cfg.n_timesteps} steps per trial: {format_summary(summary, out)}")
     return 0
 

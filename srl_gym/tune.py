@@ -30,7 +30,8 @@ from srl_gym.errors import ConfigError
 
 SAMPLERS = ("tpe", "random")
 PRUNERS = ("median", "halving", "none")
-OBJECTIVES = ("score", "return")
+OBJECTIVES = ("score", "return")  # or a key of the evaluation report, dotted for a nested one
+DIRECTIONS = ("maximize", "minimize")
 #: validation episodes' first seed (apart from training 0.., evaluation during training 10,000 + seed and the
 #: reported evaluation 1,000,000 + e)
 VALIDATION_SEED = 20_000
@@ -109,8 +110,51 @@ def make_pruner(name: str, n_startup_trials: int, n_evaluations: int):
     raise ConfigError(f"--pruner must be one of {', '.join(PRUNERS)}, got {name!r}")
 
 
+def report_value(report: dict, key: str) -> float | None:
+    """``key`` of an evaluation report, dotted for a nested value (``emg_change_vs_no_device_pct.soleus_l``)."""
+    v = report
+    for part in key.split("."):
+        if not isinstance(v, dict) or part not in v:
+            return None
+        v = v[part]
+    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None
+
+
+def _numeric_keys(report: dict, prefix: str = "") -> list[str]:
+    out = []
+    for k, v in report.items():
+        if isinstance(v, dict):
+            out += _numeric_keys(v, f"{prefix}{k}.")
+        elif isinstance(v, (int, float)) and not isinstance(v, bool):
+            out.append(prefix + k)
+    return out
+
+
+def check_objective(cfg, objective: str, direction: str | None) -> None:
+    """A report key as the objective must be one the env's evaluation reports (checked on one episode of its
+    scripted controller) and comes with a direction; ``score`` / ``return`` have theirs."""
+    if objective in OBJECTIVES:
+        if direction is not None:
+            raise ConfigError(f"--direction is for a report key as --objective; {objective!r} has its own direction")
+        return
+    if direction not in DIRECTIONS:
+        raise ConfigError(f"--objective {objective!r} (a report key) needs --direction {' or '.join(DIRECTIONS)}, got "
+                          f"{direction!r}")
+    from srl_gym.evaluate import evaluate_controller
+
+    rep = evaluate_controller(cfg.env, 1, env_kwargs=cfg.env_kwargs or None)
+    if report_value(rep, objective) is None:
+        keys = _numeric_keys({k: v for k, v in rep.items() if k not in ("files", "per_episode")})
+        import difflib
+
+        hint = difflib.get_close_matches(objective, keys, n=1)
+        extra = f"; did you mean {hint[0]!r}?" if hint else ""
+        raise ConfigError(f"--objective must be score, return or a numeric key of {cfg.env}'s evaluation report, got "
+                          f"{objective!r}{extra} (keys: {', '.join(keys)})")
+
+
 def check_options(cfg, n_trials: int, n_evaluations: int, n_jobs: int, sampler: str, pruner: str,
-                  objective: str, n_startup_trials: int) -> None:
+                  objective: str, n_startup_trials: int, direction: str | None = None) -> None:
     """Every search option checked before anything is written."""
     if cfg.algo != "ppo":
         raise ConfigError(f"-optimize samples PPO hyperparameters; --algo {cfg.algo!r} is not supported")
@@ -122,13 +166,14 @@ def check_options(cfg, n_trials: int, n_evaluations: int, n_jobs: int, sampler: 
         raise ConfigError(f"-n {cfg.n_timesteps}: fewer steps than --n-evaluations {n_evaluations}")
     make_sampler(sampler, 0, n_startup_trials)
     make_pruner(pruner, n_startup_trials, n_evaluations)
-    if objective not in OBJECTIVES:
-        raise ConfigError(f"--objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    check_objective(cfg, objective, direction)
 
 
-def trial_objective(cfg, entry: dict, out: Path, trial, n_evaluations: int, episodes: int, objective: str):
+def trial_objective(cfg, entry: dict, out: Path, trial, n_evaluations: int, episodes: int, objective: str,
+                    direction: str | None = None):
     """Train one trial's configuration into ``out``, report the periodic evaluations' mean return to ``trial``
-    (pruned: `optuna.TrialPruned`), then the objective on the validation episodes and the task score beside it."""
+    (pruned: `optuna.TrialPruned`), then the objective on the validation episodes (maximised: a minimised one
+    negated) and the task score beside it."""
     import optuna
     from stable_baselines3.common.callbacks import BaseCallback
 
@@ -167,15 +212,23 @@ def trial_objective(cfg, entry: dict, out: Path, trial, n_evaluations: int, epis
     trial.set_user_attr("success_rate", rep.get("success_rate"))
     if score is not None:
         trial.set_user_attr("task_score", score)
+    if objective not in OBJECTIVES:
+        value = report_value(rep, objective)
+        if value is None:
+            raise ConfigError(f"trial {trial.number}: the evaluation report has no {objective!r}")
+        trial.set_user_attr("objective_value", value)
+        return value if direction == "maximize" else -value
     if objective == "return" or score is None:
         return float(rep["return_mean"])
     higher_is_better = TASK_SCORES[cfg.env][1]
     return score if higher_is_better else -score
 
 
-def _direction_note(env_id: str, objective: str) -> str:
+def _direction_note(env_id: str, objective: str, direction: str | None = None) -> str:
     from srl_gym.rollout import TASK_SCORES
 
+    if objective not in OBJECTIVES:
+        return f"{objective} on the validation episodes" + (" (negated: minimised)" if direction == "minimize" else "")
     if objective == "return" or env_id not in TASK_SCORES:
         return "mean return on the validation episodes"
     label, higher = TASK_SCORES[env_id]
@@ -183,7 +236,8 @@ def _direction_note(env_id: str, objective: str) -> str:
 
 
 def _worker(cfg_dict: dict, out: str, study_name: str, fixed: list[str], n_trials: int, n_evaluations: int,
-            episodes: int, objective: str, sampler: str, pruner: str, n_startup_trials: int) -> None:
+            episodes: int, objective: str, direction: str | None, sampler: str, pruner: str,
+            n_startup_trials: int) -> None:
     """One process of the search: ``n_trials`` trials of the shared study."""
     import optuna
     import torch
@@ -198,7 +252,7 @@ def _worker(cfg_dict: dict, out: str, study_name: str, fixed: list[str], n_trial
     def objective_fn(trial):
         entry = sample_ppo_params(trial, cfg, set(fixed))
         return trial_objective(cfg, entry, Path(out) / "trials" / str(trial.number), trial, n_evaluations, episodes,
-                               objective)
+                               objective, direction)
 
     study.optimize(objective_fn, n_trials=n_trials, catch=(ConfigError,))
 
@@ -249,13 +303,13 @@ def best_entry(cfg, trial) -> dict:
     return entry
 
 
-def write_report(study, cfg, out: Path, objective: str) -> dict:
+def write_report(study, cfg, out: Path, objective: str, direction: str | None = None) -> dict:
     """``report.csv`` of every trial and ``best.yml`` of the best one; returns a summary."""
     import optuna
 
     trials = sorted(study.get_trials(deepcopy=False), key=lambda t: t.number)
     names = sorted({k for t in trials for k in t.params})
-    attrs = ["task_score", "return_mean", "success_rate", "train_steps", "wall_s"]
+    attrs = ["objective_value", "task_score", "return_mean", "success_rate", "train_steps", "wall_s"]
     with open(out / "report.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["number", "state", "value", *names, *attrs])
@@ -267,7 +321,7 @@ def write_report(study, cfg, out: Path, objective: str) -> dict:
     summary = {"trials": len(trials), "complete": len(done),
                "pruned": sum(t.state == optuna.trial.TrialState.PRUNED for t in trials),
                "failed": sum(t.state == optuna.trial.TrialState.FAIL for t in trials),
-               "objective": _direction_note(cfg.env, objective)}
+               "objective": _direction_note(cfg.env, objective, direction)}
     if done:
         best = study.best_trial
         entry = best_entry(cfg, best)
@@ -283,15 +337,15 @@ def write_report(study, cfg, out: Path, objective: str) -> dict:
 
 def optimize(cfg, out: Path, n_trials: int = 10, n_evaluations: int = 4, episodes: int = 10, n_jobs: int = 1,
              sampler: str = "tpe", pruner: str = "median", n_startup_trials: int = 5, objective: str = "score",
-             study_name: str | None = None, fixed: set[str] = frozenset()) -> dict:
+             study_name: str | None = None, fixed: set[str] = frozenset(), direction: str | None = None) -> dict:
     """Run ``n_trials`` more trials of the study in ``out`` (split over ``n_jobs`` processes) and write the report.
     ``fixed``: names of `SPACE` the command line set, held at the config's value instead of searched."""
-    check_options(cfg, n_trials, n_evaluations, n_jobs, sampler, pruner, objective, n_startup_trials)
+    check_options(cfg, n_trials, n_evaluations, n_jobs, sampler, pruner, objective, n_startup_trials, direction)
     out.mkdir(parents=True, exist_ok=True)
     name = study_name or f"{cfg.env.split('/')[-1]}_{cfg.algo}"
     spec = out / "search.json"
     this = {"config": asdict(cfg), "n_evaluations": n_evaluations, "episodes": episodes, "objective": objective,
-            "study_name": name, "searched": searched(cfg, fixed)}
+            "direction": direction, "study_name": name, "searched": searched(cfg, fixed)}
     if spec.is_file():
         old = json.loads(spec.read_text())
         if old != json.loads(json.dumps(this)):
@@ -301,7 +355,7 @@ def optimize(cfg, out: Path, n_trials: int = 10, n_evaluations: int = 4, episode
         spec.write_text(json.dumps(this, indent=2))
     per = [n_trials // n_jobs + (1 if i < n_trials % n_jobs else 0) for i in range(n_jobs)]
     args = (asdict(cfg), str(out), name, sorted(fixed))
-    rest = (n_evaluations, episodes, objective, sampler, pruner, n_startup_trials)
+    rest = (n_evaluations, episodes, objective, direction, sampler, pruner, n_startup_trials)
     if n_jobs == 1:
         _worker(*args, n_trials, *rest)
     else:
@@ -309,7 +363,7 @@ def optimize(cfg, out: Path, n_trials: int = 10, n_evaluations: int = 4, episode
             for f in [pool.submit(_worker, *args, k, *rest) for k in per if k > 0]:
                 f.result()
     study = load_study(out, name, sampler, pruner, cfg.seed, n_startup_trials, n_evaluations)
-    return write_report(study, cfg, out, objective)
+    return write_report(study, cfg, out, objective, direction)
 
 
 def format_summary(summary: dict, out: Path) -> str:

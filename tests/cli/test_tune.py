@@ -81,11 +81,33 @@ def test_same_folder_continues_the_study_other_settings_refused(tmp_path, capsys
     (["--n-trials", "0"], "--n-trials must be >= 1, got 0"),
     (["--sampler", "grid"], "--sampler must be one of tpe, random, got 'grid'"),
     (["--pruner", "hyperband"], "--pruner must be one of median, halving, none"),
-    (["--objective", "speed"], "--objective must be one of score, return"),
+    (["--objective", "speed", "--direction", "maximize"], "--objective must be score, return or a numeric key"),
     (["--algo", "sac"], "samples PPO hyperparameters"),
     (["--resume"], "does not take --resume"),
 ])
 def test_bad_options_are_refused_before_writing(tmp_path, capsys, extra, message):
+    out = tmp_path / "bad"
+    assert train.main([*SEARCH, "--out", str(out), *extra]) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_a_report_key_as_objective(tmp_path):
+    out = tmp_path / "key"
+    one = [a if a != "2" or i != SEARCH.index("--n-trials") + 1 else "1" for i, a in enumerate(SEARCH)]
+    assert train.main([*one, "--out", str(out), "--objective", "tau_h_sq_mean", "--direction", "minimize"]) == 0
+    (t,) = rows(out)
+    assert t["state"] == "COMPLETE"
+    assert float(t["objective_value"]) == pytest.approx(float(t["task_score"]))  # Bracing's task score is that key
+    assert float(t["value"]) == pytest.approx(-float(t["objective_value"]))
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--objective", "tau_h_sq_man", "--direction", "minimize"], "did you mean 'tau_h_sq_mean'?"),
+    (["--objective", "tau_h_sq_mean"], "needs --direction maximize or minimize, got None"),
+    (["--direction", "minimize"], "--direction is for a report key"),
+])
+def test_bad_objective_key_refused_before_writing(tmp_path, capsys, extra, message):
     out = tmp_path / "bad"
     assert train.main([*SEARCH, "--out", str(out), *extra]) == 2
     assert message in capsys.readouterr().err
