@@ -7,6 +7,7 @@
     python -m srl_gym.train --out runs/grasp_ppo --resume -n 50000       # 50,000 more steps into the same run
     python -m srl_gym.train -i runs/grasp_ppo --out runs/grasp_ppo_more  # a new run continuing that one
     python -m srl_gym.train --multiagent --task sit_to_stand --total-timesteps 20000 --rounds 2 --out runs/ma_sts
+    python -m srl_gym.train --env srl_gym/Bracing-v0 -optimize -n 20000 --n-trials 20 --out runs/tune/bracing
 
 rl-baselines3-zoo's command line works next to the srl-gym flags: ``-n/--n-timesteps``, ``-params/--hyperparams
 k:v`` (Python literals, evaluated without running code), ``-conf/--conf-file`` (a zoo YAML keyed by env id, with
@@ -20,7 +21,8 @@ Every option is checked before anything is created or trained. The run folder ho
 ``config.yaml`` (the resolved configuration), ``versions.json``, ``metrics.json`` (final deterministic evaluation and
 the steps actually trained), ``tb/`` (TensorBoard), ``eval/`` and ``checkpoints/``. On CPU, the same seed gives the
 same result. ``--multiagent`` trains both agents of `srl_gym.multiagent.human_srl_v0` with independent, alternating
-PPO instead (`srl_gym.multiagent.joint_train`: ``srl.zip`` and ``human.zip``).
+PPO instead (`srl_gym.multiagent.joint_train`: ``srl.zip`` and ``human.zip``). ``-optimize`` searches PPO
+hyperparameters with Optuna instead of one run (`srl_gym.tune`: ``report.csv`` and ``best.yml`` in ``--out``).
 """
 
 from __future__ import annotations
