@@ -70,7 +70,7 @@ def random_reference(env_id: str) -> dict:
     return rep
 
 
-def run_one(env_id: str, method: str, seed: int, out: str) -> dict:
+def run_one(env_id: str, method: str, seed: int, out: str, budget: int | None = None) -> dict:
     import srl_gym  # noqa: F401
     from srl_gym.evaluate import evaluate_run
     from srl_gym.train import build_config, build_parser, train
@@ -78,7 +78,7 @@ def run_one(env_id: str, method: str, seed: int, out: str) -> dict:
     done = Path(out) / "bench_result.json"
     if done.is_file():  # a rerun reads the runs that finished (the bench resumes)
         return json.loads(done.read_text())
-    budget = ENVS[env_id]
+    budget = budget or ENVS[env_id]
     args = ["--env", env_id, "--seed", str(seed), "--total-timesteps", str(budget), "--out", out, "--no-progress",
             "--eval-freq", str(max(budget // 10, 2_000)), "--eval-episodes", "5", *METHODS[method]]
     cfg = build_config(build_parser().parse_args(args))
@@ -134,7 +134,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="runs/bench/learned_vs_scripted")
+    ap.add_argument("--budget", nargs="*", default=[], metavar="ENV=STEPS",
+                    help="training steps per run for an env instead of ENVS' (its runs go to a folder named by it)")
     args = ap.parse_args(argv)
+    budgets = {}
+    for item in args.budget:
+        env_id, _, steps = item.partition("=")
+        if env_id not in ENVS or not steps.isdigit() or int(steps) < 1:
+            ap.error(f"--budget {item!r}: expected ENV=STEPS with ENV one of {', '.join(ENVS)} and STEPS >= 1")
+        budgets[env_id] = int(steps)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     import torch
@@ -143,7 +151,10 @@ def main(argv: list[str] | None = None) -> int:
     skipped = [(e, m) for e in args.envs for m in args.methods if not supports(e, m)]
     for e, m in skipped:
         print(f"{e}: method {m} skipped (the env has no {m} action mode)")
-    jobs = [(e, m, s, str(out / e.split("/")[-1] / f"{m}_s{s}")) for e in args.envs for m in args.methods
+    def folder(e):  # a run trained with another budget never resumes from these
+        return out / (e.split("/")[-1] + (f"_{budgets[e]}" if e in budgets and budgets[e] != ENVS[e] else ""))
+
+    jobs = [(e, m, s, str(folder(e) / f"{m}_s{s}"), budgets.get(e)) for e in args.envs for m in args.methods
             if (e, m) not in skipped for s in range(args.seeds)]
     refs = {e: scripted_reference(e) for e in args.envs}
     rand = {e: random_reference(e) for e in args.envs}
@@ -172,8 +183,8 @@ def main(argv: list[str] | None = None) -> int:
                          "wall_s": [r["wall_s"] for r in rs], "steps_per_s": [r["train_steps_per_s"] for r in rs]})
     (out / "results.json").write_text(json.dumps({"rows": rows, "reacher_ppo_steps_per_s": reacher,
                                                   "runs": results}, indent=2, default=float))
-    lines = ["| env | method | task score (mean ± std over seeds) | return | steps to the scripted return | wall [s] | "
-             "train steps/s (vs Reacher-v5) |", "|---|---|---|---|---|---|---|"]
+    lines = ["| env | method | steps | task score (mean ± std over seeds) | return | steps to the scripted return | "
+             "wall [s] | train steps/s (vs Reacher-v5) |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         s, ret = np.array(r["score"]), np.array(r["return"])
         reach = r.get("reach_steps")
@@ -181,7 +192,8 @@ def main(argv: list[str] | None = None) -> int:
         sps = r.get("steps_per_s")
         speed = "" if not sps else f"{np.mean(sps):.0f} ({np.mean(sps) / reacher:.2f})"
         wall = "" if not r.get("wall_s") else f"{np.mean(r['wall_s']):.0f}"
-        lines.append(f"| {r['env']} | {r['method']} | {r['label']} {s.mean():.3f} ± {s.std():.3f} | "
+        steps = "" if r["method"] in ("scripted", "random") else f"{budgets.get(r['env'], ENVS[r['env']]):,}"
+        lines.append(f"| {r['env']} | {r['method']} | {steps} | {r['label']} {s.mean():.3f} ± {s.std():.3f} | "
                      f"{ret.mean():.1f} ± {ret.std():.1f} | {reach_s} | {wall} | {speed} |")
     table = "\n".join(lines)
     (out / "results.md").write_text(table + f"\n\nReacher-v5 PPO: {reacher:.0f} steps/s in the same run.\n")
