@@ -257,7 +257,7 @@ class WELiBotAssistEnv(SRLEnv):
     | ``robot`` | Table I | `WELiBotParams` or config name |
     | ``human_effort`` | 0.5 | share of its own inverse-dynamics feed-forward the person produces, [0, 1] |
     | ``human_bandwidth_hz`` | 2 | the person's PD bandwidth |
-    | ``tracking_weight``, ``emg_weight``, ``ctrl_weight`` | 1, 1, 0.05 | reward weights |
+    | ``tracking_weight``, ``emg_weight``, ``ctrl_weight`` | 1, 1, 0.01 | reward weights |
     | ``tracking_scale`` | 0.01 | tracking error normaliser [m] |
     | ``hold_time`` | 0.5 | hold at the end point [s] |
     | ``start_noise``, ``torque_noise`` | 0.25 mm, 0.02 | start noise [m]; motor noise (x 0.1 x limit) |
@@ -268,7 +268,9 @@ class WELiBotAssistEnv(SRLEnv):
     | ``render_mode``, ``width``, ``height``, ``camera_name`` | None, 480, 480, ``"side"`` | rendering |
 
     ## Version history
-    - v0: initial version; the env-layer release kept the trajectories in torque mode.
+    - v0: initial version; the env-layer release kept the trajectories in torque mode. Reward audit (issue #15):
+      ``ctrl_weight`` 0.05 -> 0.01, because at 0.05 the return ranked a policy that tracks 5 % better (3.06 vs 3.23 mm
+      RMS on 10 validation episodes) with slightly less EMG below the PD agent, for 1.6 more motor-effort penalty.
     """
 
     metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 100}
@@ -283,7 +285,7 @@ class WELiBotAssistEnv(SRLEnv):
     def __init__(self, motion: str = "assist", human: Human | str | None = None, side: str = "right",
                  robot: WELiBotParams | str | None = None, human_effort: float = 0.5,
                  human_bandwidth_hz: float = 2.0, tracking_weight: float = 1.0, emg_weight: float = 1.0,
-                 ctrl_weight: float = 0.05, tracking_scale: float = 0.01, hold_time: float = 0.5,
+                 ctrl_weight: float = 0.01, tracking_scale: float = 0.01, hold_time: float = 0.5,
                  start_noise: float = 0.00025, torque_noise: float = 0.02, frame_skip: int = 5,
                  render_mode: str | None = None, width: int = 480, height: int = 480, camera_name: str = "side",
                  action_mode: str = "torque", pd_kp: float = 1500.0, pd_kd: float = 5.0, ee_step: float = 0.02,
