@@ -18,11 +18,11 @@ bracing:
   n_timesteps: 10240
   pretrain: bc
   demos: 40
-welibot_assist:  # BC + PPO (40 demos, 60k) reached success 0.8 / 4.1 mm vs the PD agent's 1.0 / 3.1 mm
-  env: srl_gym/WELiBotAssist-v0
-  config: ppo_residual
+welibot_assist:  # BC + PPO (40 demos, 60k) reached success 0.8 / 4.1 mm vs the PD agent's 1.0 / 3.1 mm; residual x0.1
+  env: srl_gym/WELiBotAssist-v0  # with ppo_residual's settings 3.110 vs 3.109 mm; ppo_tuned: the Optuna search's best
+  config: ppo_tuned
   n_timesteps: 30000
-  residual: 0.1
+  residual: 0.2
   env_kwargs: {motion: random}
 gait_follow:  # BC (15 demos) + PPO 60k: overlap 0.853 vs the replay agent's 0.862, left soleus -16.4 % vs -20.4 %
   env: srl_gym/GaitFollow-v0

@@ -1,0 +1,26 @@
+# PPO settings found by the Optuna search of `python -m srl_gym.train -optimize` (srl_gym.tune; issue #15 item 4),
+# one entry per env id in srl-gym's layout. Each entry names its search: the command, the trials and what the best
+# one scored on the validation episodes (seeds 20,000 + e). The full trial tables are in docs/baselines.md.
+
+# python -m srl_gym.train --env srl_gym/WELiBotAssist-v0 --config configs/train/ppo_residual.yaml \
+#     --env-kwargs motion=random -optimize -n 30000 --n-trials 10 --n-startup-trials 4 --n-evaluations 3 \
+#     --eval-episodes 10 --out runs/tune/welibot_residual
+# 10 trials (6 complete, 4 pruned), TPE, objective: tracking RMS on 10 validation episodes. Best (trial 4):
+# 3.064 mm; the PD agent scores 3.235 mm on the same episodes, the other complete trials 3.09-3.25 mm.
+srl_gym/WELiBotAssist-v0:
+  n_envs: 2
+  n_timesteps: 30000
+  policy: MlpPolicy
+  normalize: true
+  residual: 0.2
+  env_kwargs: {motion: random}
+  policy_kwargs: {net_arch: [64, 64], log_std_init: -1.445}
+  hyperparameters:
+    n_steps: 1024
+    batch_size: 256
+    n_epochs: 5
+    learning_rate: 6.831e-4
+    gamma: 0.98
+    gae_lambda: 0.95
+    clip_range: 0.3
+    ent_coef: 2.1e-7
