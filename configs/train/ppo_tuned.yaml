@@ -24,3 +24,27 @@ srl_gym/WELiBotAssist-v0:
     gae_lambda: 0.95
     clip_range: 0.3
     ent_coef: 2.1e-7
+
+# python -m srl_gym.train --env srl_gym/GaitFollow-v0 --config configs/train/ppo_residual.yaml -optimize -n 40000 \
+#     --n-trials 8 --n-startup-trials 3 --n-evaluations 4 --eval-episodes 10 \
+#     --objective emg_change_vs_no_device_pct.soleus_l --direction minimize --out runs/tune/gait_residual
+# 8 trials (4 complete, 4 pruned), TPE, objective: the left soleus change vs no device on 10 validation episodes
+# (the calf reduction is the target the residual agent of ppo_residual missed). Best (trial 2): -20.44 % at stance
+# overlap 0.864; the replay agent scores -20.04 % at 0.861 on the same episodes, the other complete trials
+# -15.8 to -20.0 %.
+srl_gym/GaitFollow-v0:
+  n_envs: 2
+  n_timesteps: 40000
+  policy: MlpPolicy
+  normalize: true
+  residual: 0.2
+  policy_kwargs: {net_arch: [64, 64], log_std_init: -1.692}
+  hyperparameters:
+    n_steps: 1024
+    batch_size: 256
+    n_epochs: 5
+    learning_rate: 8.973e-4
+    gamma: 0.98
+    gae_lambda: 0.95
+    clip_range: 0.3
+    ent_coef: 2.4e-8

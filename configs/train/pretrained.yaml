@@ -24,11 +24,11 @@ welibot_assist:  # BC + PPO (40 demos, 60k) reached success 0.8 / 4.1 mm vs the 
   n_timesteps: 30000
   residual: 0.2
   env_kwargs: {motion: random}
-gait_follow:  # BC (15 demos) + PPO 60k: overlap 0.853 vs the replay agent's 0.862, left soleus -16.4 % vs -20.4 %
-  env: srl_gym/GaitFollow-v0
-  config: ppo_residual
+gait_follow:  # BC (15 demos) + PPO 60k: overlap 0.853 vs the replay agent's 0.862, left soleus -16.4 % vs -20.4 %;
+  env: srl_gym/GaitFollow-v0  # residual x0.1 with ppo_residual: 0.864, -19.8 %; ppo_tuned: the Optuna search's best
+  config: ppo_tuned
   n_timesteps: 40000
-  residual: 0.1
+  residual: 0.2
 humansrl_sit_to_stand:  # BC (20 demos) + PPO 21k: vastus -17.3 % vs the scripted SRL's -17.9 %
   env: srl_gym/HumanSRL-SitToStand-v0
   config: ppo_residual
