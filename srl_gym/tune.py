@@ -202,6 +202,8 @@ def trial_objective(cfg, entry: dict, out: Path, trial, n_evaluations: int, epis
     report = ReportToTrial()
     t0 = time.perf_counter()
     metrics = train(tcfg, out, progress=False, after_eval=report, final_eval=False)
+    if metrics.get("interrupted"):  # Ctrl-C: train() saved what it had; the trial fails, the search stops
+        raise KeyboardInterrupt
     trial.set_user_attr("train_steps", int(metrics["train_steps"]))
     trial.set_user_attr("wall_s", time.perf_counter() - t0)
     if report.pruned:
@@ -356,14 +358,17 @@ def optimize(cfg, out: Path, n_trials: int = 10, n_evaluations: int = 4, episode
     per = [n_trials // n_jobs + (1 if i < n_trials % n_jobs else 0) for i in range(n_jobs)]
     args = (asdict(cfg), str(out), name, sorted(fixed))
     rest = (n_evaluations, episodes, objective, direction, sampler, pruner, n_startup_trials)
-    if n_jobs == 1:
-        _worker(*args, n_trials, *rest)
-    else:
-        with ProcessPoolExecutor(n_jobs) as pool:
-            for f in [pool.submit(_worker, *args, k, *rest) for k in per if k > 0]:
-                f.result()
-    study = load_study(out, name, sampler, pruner, cfg.seed, n_startup_trials, n_evaluations)
-    return write_report(study, cfg, out, objective, direction)
+    try:
+        if n_jobs == 1:
+            _worker(*args, n_trials, *rest)
+        else:
+            with ProcessPoolExecutor(n_jobs) as pool:
+                for f in [pool.submit(_worker, *args, k, *rest) for k in per if k > 0]:
+                    f.result()
+    finally:  # also after Ctrl-C: the report holds every trial finished so far
+        study = load_study(out, name, sampler, pruner, cfg.seed, n_startup_trials, n_evaluations)
+        summary = write_report(study, cfg, out, objective, direction)
+    return summary
 
 
 def format_summary(summary: dict, out: Path) -> str:

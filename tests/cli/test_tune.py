@@ -112,3 +112,32 @@ def test_bad_objective_key_refused_before_writing(tmp_path, capsys, extra, messa
     assert train.main([*SEARCH, "--out", str(out), *extra]) == 2
     assert message in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_two_jobs_share_one_study(tmp_path):
+    out = tmp_path / "jobs"
+    assert train.main([*SEARCH, "--out", str(out), "--n-jobs", "2"]) == 0
+    trials = rows(out)
+    assert sorted(t["number"] for t in trials) == ["0", "1"]
+    assert all(t["state"] in ("COMPLETE", "PRUNED") for t in trials)
+    assert {p.name for p in (out / "trials").iterdir()} == {"0", "1"}
+
+
+def test_ctrl_c_keeps_the_report_of_finished_trials(tmp_path, monkeypatch, capsys):
+    """Ctrl-C in the second trial: exit 130, the first trial stays in report.csv."""
+    from srl_gym import tune
+
+    out = tmp_path / "stop"
+    real = tune.trial_objective
+
+    def stop_in_second(cfg, entry, folder, trial, *a, **k):
+        if trial.number == 1:
+            raise KeyboardInterrupt
+        return real(cfg, entry, folder, trial, *a, **k)
+
+    monkeypatch.setattr(tune, "trial_objective", stop_in_second)
+    assert train.main([*SEARCH, "--out", str(out)]) == 130
+    assert "interrupted" in capsys.readouterr().err
+    trials = rows(out)
+    assert trials[0]["number"] == "0" and trials[0]["state"] in ("COMPLETE", "PRUNED")
+    assert len(trials) == 2 and trials[1]["state"] == "FAIL"
