@@ -63,3 +63,10 @@ sit_to_stand_conditioned:
   config: ppo_residual
   n_timesteps: 42000
   residual: 0.1
+gait_follow_conditioned:  # the inner policy of the bi-level gait study (configs/design/bilevel_gait.yaml)
+  env: srl_gym/DesignConditioned-v0
+  env_kwargs: {env_id: srl_gym/GaitFollow-v0, randomize_design: true}
+  design_conditioned: true
+  config: ppo_residual
+  n_timesteps: 40000
+  residual: 0.1
