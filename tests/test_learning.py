@@ -145,3 +145,26 @@ def test_pretrained_agent_refuses_an_env_in_another_action_mode():
     with pytest.raises(ConfigError, match="action_mode='torque'"):
         load_agent(gym.make("srl_gym/SitToStand-v0", action_mode="joint_pd"))
     assert load_agent(gym.make("srl_gym/SitToStand-v0")).name == "sit_to_stand"
+
+
+def test_every_recipe_resolves_and_its_shipped_agent_was_built_by_it(tmp_path):
+    """Each recipe of configs/train/pretrained.yaml is a valid training run (its config file, e.g. ppo_tuned.yaml,
+    loads for its env), and the agent shipped under its name was trained by it: a recipe changed without rebuilding
+    its agent fails here."""
+    from srl_gym.pretrained.__main__ import load_recipes, train_args
+    from srl_gym.train import build_config, build_parser
+
+    shipped = pretrained.available()
+    recipes = load_recipes()
+    assert set(shipped) <= set(recipes)
+    for name, r in recipes.items():
+        cfg = build_config(build_parser().parse_args(train_args(r, tmp_path / name)))
+        assert cfg.env == r["env"] and cfg.n_timesteps == r["n_timesteps"]
+        if name not in shipped:
+            continue
+        m = shipped[name]
+        assert m["train_env_id"] == r["env"], name
+        assert m["n_timesteps"] == r["n_timesteps"], name
+        assert m.get("residual") == cfg.residual, name
+        assert bool(m.get("pretrain")) == bool(r.get("pretrain")), name
+        assert m["policy_kwargs"] == cfg.policy_kwargs, name
