@@ -969,17 +969,18 @@ def build_parser() -> argparse.ArgumentParser:
                          "with sampled values (what -params, --residual set stays fixed); the study, report.csv and "
                          "best.yml go to --out (default: runs/tune/<env-name>_<algo>_s<seed>); the same --out "
                          "continues the study")
-    op.add_argument("--n-trials", type=int, default=10, help="trials to run")
-    op.add_argument("--n-jobs", type=int, default=1, help="worker processes sharing the study")
-    op.add_argument("--sampler", default="tpe", help="tpe or random")
-    op.add_argument("--pruner", default="median", help="median, halving or none")
-    op.add_argument("--n-startup-trials", type=int, default=5, help="trials sampled at random before TPE and pruning")
-    op.add_argument("--n-evaluations", type=int, default=4,
-                    help="periodic evaluations per trial, reported to the pruner")
-    op.add_argument("--objective", default="score",
-                    help="score: the task score (srl_gym.rollout.task_score) on validation episodes, seeds 20,000 + e; "
-                         "return: their mean return; or a key of the evaluation report, dotted for a nested one "
-                         "(e.g. emg_change_vs_no_device_pct.soleus_l), with --direction")
+    op.add_argument("--n-trials", type=int, default=None, help="trials to run (default: 10)")
+    op.add_argument("--n-jobs", type=int, default=None, help="worker processes sharing the study (default: 1)")
+    op.add_argument("--sampler", default=None, help="tpe or random (default: tpe)")
+    op.add_argument("--pruner", default=None, help="median, halving or none (default: median)")
+    op.add_argument("--n-startup-trials", type=int, default=None,
+                    help="trials sampled at random before TPE and pruning (default: 5)")
+    op.add_argument("--n-evaluations", type=int, default=None,
+                    help="periodic evaluations per trial, reported to the pruner (default: 4)")
+    op.add_argument("--objective", default=None,
+                    help="score (the default): the task score (srl_gym.rollout.task_score) on validation episodes, "
+                         "seeds 20,000 + e; return: their mean return; or a key of the evaluation report, dotted for "
+                         "a nested one (e.g. emg_change_vs_no_device_pct.soleus_l), with --direction")
     op.add_argument("--direction", default=None, help="maximize or minimize, for a report key as --objective")
     op.add_argument("--study-name", default=None, help="Optuna study name (default: <env-name>_<algo>)")
     ma = ap.add_argument_group("multi-agent (human + SRL, srl_gym.multiagent.joint_train)")
@@ -1044,7 +1045,10 @@ def _new_log_folder(log_folder: str, cfg: TrainConfig) -> Path:
             n += 1
 
 
-_ZOO_ONLY = ("trained_agent", "resume", "log_folder", "hyperparams", "tensorboard_log")
+_ZOO_ONLY = ("trained_agent", "resume", "log_folder", "hyperparams", "tensorboard_log", "optimize")
+#: the options of -optimize and their defaults (None on the parser, so that one given without -optimize is refused)
+OPTIMIZE_DEFAULTS = {"n_trials": 10, "n_jobs": 1, "sampler": "tpe", "pruner": "median", "n_startup_trials": 5,
+                     "n_evaluations": 4, "objective": "score", "direction": None, "study_name": None}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -1080,10 +1084,8 @@ def _main_optimize(args: argparse.Namespace) -> int:
         out = Path(args.log_folder) / cfg.algo / f"tune_{env_name(cfg.env)}_s{cfg.seed}"
     else:
         out = Path(f"runs/tune/{env_name(cfg.env)}_{cfg.algo}_s{cfg.seed}")
-    summary = optimize(cfg, out, n_trials=args.n_trials, n_evaluations=args.n_evaluations,
-                       episodes=cfg.eval_episodes, n_jobs=args.n_jobs, sampler=args.sampler, pruner=args.pruner,
-                       n_startup_trials=args.n_startup_trials, objective=args.objective, study_name=args.study_name,
-                       fixed=fixed, direction=args.direction)
+    o = {k: _given(getattr(args, k), v) for k, v in OPTIMIZE_DEFAULTS.items()}
+    summary = optimize(cfg, out, episodes=cfg.eval_episodes, fixed=fixed, **o)
     print(f"{cfg.env} {cfg.algo} search, {cfg.n_timesteps} steps per trial: {format_summary(summary, out)}")
     return 0
 
@@ -1097,6 +1099,9 @@ def _main(args: argparse.Namespace) -> int:
             raise ConfigError(f"{flag_a} and {flag_b} exclude each other")
     if args.optimize:
         return _main_optimize(args)
+    alone = [k for k in OPTIMIZE_DEFAULTS if getattr(args, k) is not None]
+    if alone:
+        raise ConfigError(f"--{alone[0].replace('_', '-')} is an option of the hyperparameter search: add -optimize")
     start = None
     if args.resume:
         run = Path(args.out)

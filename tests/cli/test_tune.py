@@ -141,3 +141,9 @@ def test_ctrl_c_keeps_the_report_of_finished_trials(tmp_path, monkeypatch, capsy
     trials = rows(out)
     assert trials[0]["number"] == "0" and trials[0]["state"] in ("COMPLETE", "PRUNED")
     assert len(trials) == 2 and trials[1]["state"] == "FAIL"
+
+
+def test_a_search_option_without_optimize_is_refused(tmp_path, capsys):
+    assert train.main(["--env", ENV, "--n-trials", "5", "--out", str(tmp_path / "r"), "--no-progress"]) == 2
+    assert "--n-trials is an option of the hyperparameter search: add -optimize" in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()
