@@ -134,6 +134,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="runs/bench/learned_vs_scripted")
+    ap.add_argument("--report-only", action="store_true",
+                    help="train nothing: the table from the runs that finished (the missing ones are listed)")
     ap.add_argument("--budget", nargs="*", default=[], metavar="ENV=STEPS",
                     help="training steps per run for an env instead of ENVS' (its runs go to a folder named by it)")
     args = ap.parse_args(argv)
@@ -158,10 +160,19 @@ def main(argv: list[str] | None = None) -> int:
             if (e, m) not in skipped for s in range(args.seeds)]
     refs = {e: scripted_reference(e) for e in args.envs}
     rand = {e: random_reference(e) for e in args.envs}
-    with ProcessPoolExecutor(args.workers) as pool:
-        futures = [pool.submit(run_one, *j) for j in jobs]
+    if args.report_only:
+        results, missing = [], []
+        for j in jobs:
+            done = Path(j[3]) / "bench_result.json"
+            (results.append(json.loads(done.read_text())) if done.is_file() else missing.append(j[3]))
+        for m in missing:
+            print(f"not finished (left out of the table): {m}")
         reacher = reacher_rate()
-        results = [f.result() for f in futures]
+    else:
+        with ProcessPoolExecutor(args.workers) as pool:
+            futures = [pool.submit(run_one, *j) for j in jobs]
+            reacher = reacher_rate()
+            results = [f.result() for f in futures]
     rows = []
     for e in args.envs:
         label = TASK_SCORES[e][0]
@@ -178,7 +189,8 @@ def main(argv: list[str] | None = None) -> int:
             for r in rs:
                 hit = [t for t, v in zip(r["eval_timesteps"], r["eval_returns"]) if v >= ref_return]
                 reach.append(hit[0] if hit else None)
-            rows.append({"env": e, "method": m, "label": label, "score": [task_score(e, r["report"]) for r in rs],
+            name = m if len(rs) == args.seeds else f"{m} ({len(rs)} of {args.seeds} seeds)"
+            rows.append({"env": e, "method": name, "label": label, "score": [task_score(e, r["report"]) for r in rs],
                          "return": [r["report"]["return_mean"] for r in rs], "reach_steps": reach,
                          "wall_s": [r["wall_s"] for r in rs], "steps_per_s": [r["train_steps_per_s"] for r in rs]})
     (out / "results.json").write_text(json.dumps({"rows": rows, "reacher_ppo_steps_per_s": reacher,
