@@ -48,3 +48,49 @@ srl_gym/GaitFollow-v0:
     gae_lambda: 0.95
     clip_range: 0.3
     ent_coef: 2.4e-8
+
+# python -m srl_gym.train --env srl_gym/SitToStand-v0 --config configs/train/ppo_finetune.yaml --pretrain bc --demos 30 \
+#     -optimize -n 21000 --n-trials 8 --n-startup-trials 3 --n-evaluations 3 --eval-episodes 10 --out runs/tune/sts_bc
+# 8 trials (6 complete, 2 pruned), TPE, objective: the vastus lateralis reduction vs no device on 10 validation
+# episodes. Best (trial 3): 15.99 %; the statics controller scores 12.94 % on the same episodes, the other complete
+# trials 12.9-15.5 %.
+srl_gym/SitToStand-v0:
+  n_envs: 2
+  n_timesteps: 21000
+  policy: MlpPolicy
+  normalize: true
+  pretrain: bc
+  demos: 30
+  policy_kwargs: {net_arch: [64, 64], log_std_init: -0.823}
+  hyperparameters:
+    n_steps: 512
+    batch_size: 256
+    n_epochs: 5
+    learning_rate: 4.18e-5
+    gamma: 0.99
+    gae_lambda: 0.98
+    clip_range: 0.2
+    ent_coef: 7.56e-5
+
+# python -m srl_gym.train --env srl_gym/HumanSRL-SitToStand-v0 --config configs/train/ppo_residual.yaml -optimize \
+#     -n 21000 --n-trials 8 --n-startup-trials 3 --n-evaluations 3 --eval-episodes 10 \
+#     --out runs/tune/humansrl_sts_residual
+# 8 trials (7 complete, 1 pruned), TPE, objective: the vastus lateralis reduction vs the unassisted reference on 10
+# validation episodes. Best (trial 5): 19.21 %; the scripted SRL scores 18.41 % on the same episodes, the other
+# complete trials 17.2-18.5 %.
+srl_gym/HumanSRL-SitToStand-v0:
+  n_envs: 2
+  n_timesteps: 21000
+  policy: MlpPolicy
+  normalize: true
+  residual: 0.1
+  policy_kwargs: {net_arch: [256, 256], log_std_init: -0.635}
+  hyperparameters:
+    n_steps: 256
+    batch_size: 128
+    n_epochs: 5
+    learning_rate: 5.985e-4
+    gamma: 0.98
+    gae_lambda: 0.95
+    clip_range: 0.1
+    ent_coef: 1.23e-6

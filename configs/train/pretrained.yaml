@@ -6,9 +6,9 @@
 #   residual: SCALE   - PPO learns a correction of the scripted controller's action (srl_gym/Residual-v0).
 # GraspReach and the handover use residual learning: their scripted controller's joint set points follow timers and
 # a global plan that are not functions of the observation, and its clone fails (docs/baselines.md).
-sit_to_stand:
+sit_to_stand:  # with ppo_finetune's settings: vastus -13.6 % vs the statics controller's -12.9 %; ppo_tuned: the search's best
   env: srl_gym/SitToStand-v0
-  config: ppo_finetune
+  config: ppo_tuned
   n_timesteps: 21000
   pretrain: bc
   demos: 30
@@ -29,9 +29,9 @@ gait_follow:  # BC (15 demos) + PPO 60k: overlap 0.853 vs the replay agent's 0.8
   config: ppo_tuned
   n_timesteps: 40000
   residual: 0.2
-humansrl_sit_to_stand:  # BC (20 demos) + PPO 21k: vastus -17.3 % vs the scripted SRL's -17.9 %
-  env: srl_gym/HumanSRL-SitToStand-v0
-  config: ppo_residual
+humansrl_sit_to_stand:  # BC (20 demos) + PPO 21k: vastus -17.3 % vs the scripted SRL's -17.9 %; residual with
+  env: srl_gym/HumanSRL-SitToStand-v0  # ppo_residual: -18.6 %; ppo_tuned: the Optuna search's best
+  config: ppo_tuned
   n_timesteps: 21000
   residual: 0.1
 humansrl_gait:  # BC (15 demos) + PPO 60k: overlap 0.836 vs the scripted SRL's 0.862
