@@ -53,7 +53,9 @@ srl_gym/GaitFollow-v0:
 #     -optimize -n 21000 --n-trials 8 --n-startup-trials 3 --n-evaluations 3 --eval-episodes 10 --out runs/tune/sts_bc
 # 8 trials (6 complete, 2 pruned), TPE, objective: the vastus lateralis reduction vs no device on 10 validation
 # episodes. Best (trial 3): 15.99 %; the statics controller scores 12.94 % on the same episodes, the other complete
-# trials 12.9-15.5 %.
+# trials 12.9-15.5 %. The shipped sit_to_stand agent does NOT use this entry: retrained with it (seed 0), it lowers
+# the vastus lateralis by 16.8 % vs no device (the statics controller: 12.9 %) but raises the rectus femoris by
+# +1,152 % (the statics controller: +774 %, the shipped agent: +741 %), because the reward counts the vastus only.
 srl_gym/SitToStand-v0:
   n_envs: 2
   n_timesteps: 21000

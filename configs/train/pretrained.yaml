@@ -6,9 +6,9 @@
 #   residual: SCALE   - PPO learns a correction of the scripted controller's action (srl_gym/Residual-v0).
 # GraspReach and the handover use residual learning: their scripted controller's joint set points follow timers and
 # a global plan that are not functions of the observation, and its clone fails (docs/baselines.md).
-sit_to_stand:  # with ppo_finetune's settings: vastus -13.6 % vs the statics controller's -12.9 %; ppo_tuned: the search's best
+sit_to_stand:  # ppo_tuned's SitToStand entry gave vastus -16.8 % but rectus femoris +1,152 % (this: +741 %, statics +774 %)
   env: srl_gym/SitToStand-v0
-  config: ppo_tuned
+  config: ppo_finetune
   n_timesteps: 21000
   pretrain: bc
   demos: 30
