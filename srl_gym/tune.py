@@ -74,6 +74,12 @@ def sample_ppo_params(trial, cfg, fixed: set[str] = frozenset()) -> dict:
             values[name] = trial.suggest_categorical(name, args[0])
         else:
             values[name] = trial.suggest_float(name, *args, log=kind == "log")
+    return entry_overrides(cfg, values)
+
+
+def entry_overrides(cfg, values: dict) -> dict:
+    """Sampled values (Optuna's names and stored choices) as entry overrides: ``hyperparameters``,
+    ``policy_kwargs`` (net_arch by name), ``residual``; the batch capped at one rollout (n_steps x n_envs)."""
     out: dict = {"hyperparameters": {}, "policy_kwargs": {}}
     for name, v in values.items():
         if name == "residual":
@@ -276,17 +282,8 @@ def best_entry(cfg, trial) -> dict:
     """The trial's whole configuration (the searched values over the fixed ones) as an rl-zoo entry: the
     hyperparameters at the top level, ``policy_kwargs`` as a Python string."""
     p = trial.params
-    over = {"hyperparameters": {}, "policy_kwargs": {}}
-    for name, v in p.items():
-        if name == "residual":
-            continue
-        if name in _POLICY_KEYS:
-            over["policy_kwargs"][name] = NET_ARCH[v] if name == "net_arch" else v
-        else:
-            over["hyperparameters"][name] = v
+    over = entry_overrides(cfg, p)
     hyper = {**cfg.hyperparameters, **over["hyperparameters"]}
-    if "batch_size" in hyper and "n_steps" in hyper:
-        hyper["batch_size"] = min(hyper["batch_size"], hyper["n_steps"] * cfg.n_envs)
     entry = {"n_timesteps": int(cfg.n_timesteps), "policy": cfg.policy, "n_envs": int(cfg.n_envs),
              "normalize": bool(cfg.normalize)}
     if cfg.normalize_kwargs:

@@ -17,6 +17,10 @@ SEARCH = ["--env", ENV, "-optimize", "-n", "1024", "--n-trials", "2", "--n-evalu
           "2", "--n-startup-trials", "1", "-params", "n_steps:256", "--no-progress"]
 
 
+#: the same search with one trial
+ONE = [a if i != SEARCH.index("--n-trials") + 1 else "1" for i, a in enumerate(SEARCH)]
+
+
 def rows(folder: Path) -> list[dict]:
     with open(folder / "report.csv") as f:
         return list(csv.DictReader(f))
@@ -67,12 +71,11 @@ def test_best_config_trains_as_conf(search, tmp_path):
 
 def test_same_folder_continues_the_study_other_settings_refused(tmp_path, capsys):
     out = tmp_path / "c"
-    one = [a if a != "2" or i != SEARCH.index("--n-trials") + 1 else "1" for i, a in enumerate(SEARCH)]
-    assert train.main([*one, "--out", str(out)]) == 0
+    assert train.main([*ONE, "--out", str(out)]) == 0
     assert len(rows(out)) == 1
-    assert train.main([*one, "--out", str(out)]) == 0
+    assert train.main([*ONE, "--out", str(out)]) == 0
     assert [t["number"] for t in rows(out)] == ["0", "1"]
-    assert train.main([*one, "--out", str(out), "--objective", "return"]) == 2
+    assert train.main([*ONE, "--out", str(out), "--objective", "return"]) == 2
     assert "other settings" in capsys.readouterr().err
     assert len(rows(out)) == 2  # nothing lost
 
@@ -84,6 +87,9 @@ def test_same_folder_continues_the_study_other_settings_refused(tmp_path, capsys
     (["--objective", "speed", "--direction", "maximize"], "--objective must be score, return or a numeric key"),
     (["--algo", "sac"], "samples PPO hyperparameters"),
     (["--resume"], "does not take --resume"),
+    (["--objective", "tau_h_sq_man", "--direction", "minimize"], "did you mean 'tau_h_sq_mean'?"),
+    (["--objective", "tau_h_sq_mean"], "needs --direction maximize or minimize, got None"),
+    (["--direction", "minimize"], "--direction is for a report key"),
 ])
 def test_bad_options_are_refused_before_writing(tmp_path, capsys, extra, message):
     out = tmp_path / "bad"
@@ -94,24 +100,11 @@ def test_bad_options_are_refused_before_writing(tmp_path, capsys, extra, message
 
 def test_a_report_key_as_objective(tmp_path):
     out = tmp_path / "key"
-    one = [a if a != "2" or i != SEARCH.index("--n-trials") + 1 else "1" for i, a in enumerate(SEARCH)]
-    assert train.main([*one, "--out", str(out), "--objective", "tau_h_sq_mean", "--direction", "minimize"]) == 0
+    assert train.main([*ONE, "--out", str(out), "--objective", "tau_h_sq_mean", "--direction", "minimize"]) == 0
     (t,) = rows(out)
     assert t["state"] == "COMPLETE"
     assert float(t["objective_value"]) == pytest.approx(float(t["task_score"]))  # Bracing's task score is that key
     assert float(t["value"]) == pytest.approx(-float(t["objective_value"]))
-
-
-@pytest.mark.parametrize("extra, message", [
-    (["--objective", "tau_h_sq_man", "--direction", "minimize"], "did you mean 'tau_h_sq_mean'?"),
-    (["--objective", "tau_h_sq_mean"], "needs --direction maximize or minimize, got None"),
-    (["--direction", "minimize"], "--direction is for a report key"),
-])
-def test_bad_objective_key_refused_before_writing(tmp_path, capsys, extra, message):
-    out = tmp_path / "bad"
-    assert train.main([*SEARCH, "--out", str(out), *extra]) == 2
-    assert message in capsys.readouterr().err
-    assert not out.exists()
 
 
 def test_two_jobs_share_one_study(tmp_path):
