@@ -13,13 +13,22 @@ the action and the env's PD loop does the tracking.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from srl_gym.kinematics import current_axes, joint_positions, srl_chain
+from srl_gym.kinematics import joint_positions, single_pose, srl_chain
 from srl_gym.policy import ScriptedPolicy, joint_inertia, require_action_mode
 
 __all__ = ["ScriptedPolicy", "joint_inertia", "IKGraspAgent", "HandoverSRLAgent", "AnalyticBracingAgent",
            "WELiBotPDAgent", "STSSupportAgent", "GaitReplayAgent"]
+
+
+def _cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross products a_i x b (b (3,) or (n, 3)) of small arrays, without ``np.cross``'s axis handling."""
+    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=1)
 
 
 class IKGraspAgent(ScriptedPolicy):
@@ -72,23 +81,24 @@ class IKGraspAgent(ScriptedPolicy):
         ch = self._chain()
         q = q0.copy()
         down = np.array([0.0, 0.0, -1.0])
+        ridge = damping**2 * np.eye(3)
+        eye = np.eye(len(q))
+        mid = 0.5 * (ch.lower + ch.upper)
+        span2 = (ch.upper - ch.lower) ** 2
         for _ in range(iters):
-            jp = joint_positions(ch, q[None])[0, 0]
+            jp, w = single_pose(ch, q)  # joint points (5, 3), current axes (4, 3)
             v = jp[-1] - jp[-2]
-            v = v / np.linalg.norm(v)
-            w = current_axes(ch, q[None])[0, 0]  # (4, 3)
-            J = np.cross(w, jp[-1] - jp[:-1]).T  # (3, 4) point Jacobian
-            Jd = np.cross(w, v).T  # (3, 4) direction Jacobian
+            v = v / math.sqrt(v @ v)
+            J = _cross_rows(w, jp[-1] - jp[:-1]).T  # (3, 4) point Jacobian
+            Jd = _cross_rows(w, v).T  # (3, 4) direction Jacobian
             err = target - (jp[-1] + self._world)
-            J_pinv = J.T @ np.linalg.inv(J @ J.T + damping**2 * np.eye(3))
+            J_pinv = J.T @ np.linalg.inv(J @ J.T + ridge)
             dq = J_pinv @ err  # position first
-            null = np.eye(len(q)) - J_pinv @ J  # the orientation goal acts in the null space only
-            mid = 0.5 * (ch.lower + ch.upper)
-            span = ch.upper - ch.lower
-            away = -(q - mid) / span**2  # gradient of the distance from the middle of the ranges
+            null = eye - J_pinv @ J  # the orientation goal acts in the null space only
+            away = -(q - mid) / span2  # gradient of the distance from the middle of the ranges
             dq = dq + null @ (self.orientation_weight * (Jd.T @ (down - v)) + 0.05 * away)
-            q = np.clip(q + np.clip(dq, -0.3, 0.3), ch.lower, ch.upper)
-            if np.linalg.norm(err) < 1e-4:
+            q = np.minimum(np.maximum(q + np.minimum(np.maximum(dq, -0.3), 0.3), ch.lower), ch.upper)
+            if err @ err < 1e-8:
                 break
         return q
 

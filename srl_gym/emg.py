@@ -24,7 +24,6 @@ from __future__ import annotations
 import math
 import os
 
-import mujoco
 import numpy as np
 
 from srl_gym.config import load_yaml, resolve_config_path
@@ -171,44 +170,39 @@ class EMGProxy:
         a = np.maximum(lam @ self.M, 0.0)
         return a.reshape(tau.shape[:-1] + (len(self.muscle_names),))
 
-    def _active_factor(self, key: bytes) -> np.ndarray:
-        """Cholesky factor of M_S M_S^T + rho I for the active set S coded by ``key`` (cached; MuJoCo's
-        ``mju_cholFactor`` layout, solved with ``mju_cholSolve``)."""
-        L = self._active_cache.get(key)
-        if L is None:
+    def _active_maps(self, key: bytes) -> tuple[np.ndarray, np.ndarray]:
+        """(H_S^-1, H_S) with H_S = M_S M_S^T + rho I for the active set S coded by ``key`` (cached): within S the
+        dual maximiser is the linear map lam = H_S^-1 tau, and H_S checks its residual."""
+        maps = self._active_cache.get(key)
+        if maps is None:
             S = np.frombuffer(key, dtype=bool)
             Ms = self.M[:, S]
-            L = Ms @ Ms.T + self._ridge_eye
-            mujoco.mju_cholFactor(L, 0.0)
+            H = Ms @ Ms.T + self._ridge_eye
+            maps = (np.linalg.inv(H), H)
             if len(self._active_cache) > 4096:
                 self._active_cache.clear()
-            self._active_cache[key] = L
-        return L
+            self._active_cache[key] = maps
+        return maps
 
     def _solve_active_set(self, tau: np.ndarray, tol: float, iters: int = 6) -> tuple | None:
         """Primal-dual active-set steps from the previous step's active set: within an active set S the dual is
-        quadratic and its maximiser is lam = (M_S M_S^T + rho I)^-1 tau (its Cholesky factor cached per S);
+        quadratic and its maximiser is lam = (M_S M_S^T + rho I)^-1 tau (the inverse cached per S);
         S <- {M^T lam >= 0} until it repeats (full semismooth-Newton steps; typically one or two between env steps).
-        Returns (lam, M^T lam,
-        the set's key), or None after ``iters`` steps without a fixed point (the safeguarded Newton iteration takes
-        over) or on a cold start."""
+        Returns (lam, M^T lam, the set's key), or None after ``iters`` steps without a fixed point or when the
+        torque residual exceeds the tolerance (the safeguarded Newton iteration takes over), or on a cold start."""
         key = self._last_active
         if key is None:
             return None
         M, cache = self.M, self._active_cache
-        if not (tau.flags.c_contiguous and tau.dtype == np.float64):
-            tau = np.ascontiguousarray(tau, dtype=float)
-        n = len(tau)
         for _ in range(iters):
-            L = cache.get(key)
-            if L is None:
-                L = self._active_factor(key)
-            lam = np.empty(n)
-            mujoco.mju_cholSolve(lam, L, tau)
+            maps = cache.get(key)
+            if maps is None:
+                maps = self._active_maps(key)
+            lam = maps[0] @ tau
             z = lam @ M
             new = (z >= 0).tobytes()
             if new == key:  # round-off guard: the residual within the tolerance (2-norms)
-                g = tau - M @ np.maximum(z, 0.0) - self._ridge * lam
+                g = tau - maps[1] @ lam
                 if g @ g > tol * tol * max(float(tau @ tau), 1.0):
                     return None
                 return lam, z, key

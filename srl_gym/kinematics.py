@@ -11,6 +11,7 @@ theta_J}(p0))``, so the point is rotated about each joint axis, distal joint fir
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -190,9 +191,51 @@ def joint_heights(chain: Chain, theta: np.ndarray) -> np.ndarray:
     return out
 
 
+def _rotation3(w: np.ndarray, angle: float) -> np.ndarray:
+    """e^{[w] angle} (3, 3) of one unit axis (Rodrigues, scalar arithmetic)."""
+    x, y, z = w.tolist()
+    c, s = math.cos(angle), math.sin(angle)
+    v = 1.0 - c
+    return np.array([[c + x * x * v, x * y * v - z * s, x * z * v + y * s],
+                     [x * y * v + z * s, c + y * y * v, y * z * v - x * s],
+                     [x * z * v - y * s, y * z * v + x * s, c + z * z * v]])
+
+
+def single_pose(chain: Chain, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Joint axis points and tool point (J + 1, 3) and current axes omega'_i (J, 3) of a one-design chain at one
+    posture ``q`` (J,): the values of `joint_positions` and `current_axes` for that posture, in one pass (the
+    scripted controllers' IK and the ``ee_delta`` Jacobian call this every step). The PoE (Huo eqs. 5, 7) is
+    accumulated as one rigid map p -> C_i p + t_i with C_i = C_{i-1} R_i and t_i = t_{i-1} + (C_{i-1} - C_i) q_i
+    (R_i = e^{[omega_i] theta_i} about the axis through q_i), so joint i sits at C_{i-1} q_i + t_{i-1} and turns about
+    C_{i-1} omega_i."""
+    if chain.n_designs != 1:
+        raise ValueError(f"single_pose takes a chain of one design, got {chain.n_designs}")
+    J = chain.n_joints
+    th = np.asarray(q, dtype=float).reshape(-1)
+    if th.shape != (J,):
+        raise ValueError(f"joint angles must have shape ({J},), got {np.shape(q)}")
+    om, pt = chain.omega[0], chain.point[0]
+    C, t = np.eye(3), np.zeros(3)
+    pos, axes = np.empty((J + 1, 3)), np.empty((J, 3))
+    for i, angle in enumerate(th.tolist()):
+        axes[i] = C @ om[i]
+        pos[i] = C @ pt[i] + t
+        Cn = C @ _rotation3(om[i], angle)
+        t = t + (C - Cn) @ pt[i]
+        C = Cn
+    pos[J] = C @ chain.tool[0] + t
+    return pos, axes
+
+
+def _one_posture(chain: Chain, th: np.ndarray) -> bool:
+    return th.shape[0] == 1 and th.shape[1] == 1 and chain.n_designs == 1
+
+
 def joint_positions(chain: Chain, theta: np.ndarray) -> np.ndarray:
     """Positions of every joint axis point and the tool, shape (D, N, J + 1, 3)."""
     th = _theta(chain, theta)
+    if _one_posture(chain, th):
+        return single_pose(chain, th[0, 0])[0][None, None]
     D = max(chain.n_designs, th.shape[0])
     out = np.empty((D, th.shape[1], chain.n_joints + 1, 3))
     for k in range(chain.n_joints):
@@ -205,6 +248,8 @@ def joint_positions(chain: Chain, theta: np.ndarray) -> np.ndarray:
 def current_axes(chain: Chain, theta: np.ndarray) -> np.ndarray:
     """Joint axes omega'_i = R_{1..i-1} omega_i at ``theta``, shape (D, N, J, 3)."""
     th = _theta(chain, theta)
+    if _one_posture(chain, th):
+        return single_pose(chain, th[0, 0])[1][None, None]
     D = max(chain.n_designs, th.shape[0])
     c, s = np.cos(th), np.sin(th)
     out = np.empty((D, th.shape[1], chain.n_joints, 3))
@@ -229,6 +274,10 @@ def space_jacobian(chain: Chain, theta: np.ndarray) -> np.ndarray:
 
 def point_jacobian(chain: Chain, theta: np.ndarray) -> np.ndarray:
     """End-point (tool position) Jacobian dp/dtheta, columns omega'_i x (p - q'_i), shape (D, N, 3, J)."""
+    th = _theta(chain, theta)
+    if _one_posture(chain, th):
+        jp, w = single_pose(chain, th[0, 0])
+        return np.cross(w, jp[-1] - jp[:-1]).T[None, None]
     w = current_axes(chain, theta)
     jp = joint_positions(chain, theta)
     p = jp[:, :, -1:, :]

@@ -5,6 +5,7 @@ from conftest import random_designs
 from srl_gym.design import PRESETS
 from srl_gym.human import make_human
 from srl_gym.kinematics import (
+    current_axes,
     expand_locked,
     forward_kinematics,
     forward_kinematics_se3,
@@ -12,6 +13,7 @@ from srl_gym.kinematics import (
     human_leg_chain,
     joint_positions,
     point_jacobian,
+    single_pose,
     space_jacobian,
     srl_chain,
     srl_lower_ik,
@@ -73,6 +75,25 @@ def test_batched_equals_per_design_loop(human, structure, rng):
     rodrigues = forward_kinematics(srl_chain(X, structure, human, "upper"), np.broadcast_to(theta[0], theta.shape))
     np.testing.assert_allclose(shared, rodrigues, atol=1e-14)
     np.testing.assert_allclose(shared[0], batched[0], atol=1e-14)
+
+
+@pytest.mark.parametrize("mode", ["upper", "lower"])
+def test_single_posture_path_equals_batched_kinematics(human, structure, rng, mode):
+    """One design at one posture (the IK's and ee_delta's per-step call) takes `single_pose`; it must give the
+    batched Rodrigues path's joint points, axes and Jacobian (two postures force the batched path)."""
+    for x in random_designs(rng, 5):
+        chain = srl_chain(x[None], structure, human, mode)
+        theta = rng.uniform(chain.lower, chain.upper, size=(2, chain.n_joints))
+        pos, axes = single_pose(chain, theta[0])
+        np.testing.assert_allclose(pos, joint_positions(chain, theta)[0, 0], atol=1e-14)
+        np.testing.assert_allclose(axes, current_axes(chain, theta)[0, 0], atol=1e-14)
+        np.testing.assert_allclose(joint_positions(chain, theta[:1])[0, 0], pos, atol=1e-14)
+        np.testing.assert_allclose(point_jacobian(chain, theta[:1])[0, 0], point_jacobian(chain, theta)[0, 0],
+                                   atol=1e-14)
+    with pytest.raises(ValueError, match=r"shape \(4,\)"):
+        single_pose(srl_chain(PRESETS["huo2025_optimal"], structure, human, "upper"), np.zeros(3))
+    with pytest.raises(ValueError, match="one design"):
+        single_pose(srl_chain(random_designs(rng, 2), structure, human, "upper"), np.zeros(4))
 
 
 def test_se3_matches_points_and_is_a_rotation(human, structure, rng):
