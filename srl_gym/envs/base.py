@@ -97,15 +97,15 @@ def sum_terms(terms: dict[str, float]) -> float:
 
 def physics_diverged(data: mujoco.MjData, reset_warnings: bool = True) -> bool:
     """MuJoCo's divergence warnings fired or the state is not finite (DESIGN.md decision 5)."""
-    w = data.warning
-    bad = bool(w.number[_WARN_IDX].any()) or not math.isfinite(float(data.qpos.sum() + data.qvel.sum()))
+    number = data.warning.number
+    bad = any(number[i] for i in _WARN_IDX) or not math.isfinite(data.qpos @ data.qpos + data.qvel @ data.qvel)
     if bad and reset_warnings:
         for i in _WARN_IDX:
-            w[i].number = 0
+            number[i] = 0
     return bad
 
 
-_WARN_IDX = np.array([int(x) for x in DIVERGENCE_WARNINGS])
+_WARN_IDX = tuple(int(x) for x in DIVERGENCE_WARNINGS)
 
 
 def check_reset_options(env_id: str, options: dict | None, allowed: tuple[str, ...]) -> dict:

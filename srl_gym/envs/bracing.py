@@ -268,6 +268,9 @@ class BracingEnv(SRLEnv):
         J_H, F = self._J_H, self._F_ext
         if tau_r is None:
             return optimal_srl_torques(J_H, J_R, F, self.tau_max)
+        if J_R is self.J_R and self._tau_map is not None:  # the braced chain's map, formed once per contact
+            c0, A = self._tau_map
+            return tau_r, c0 - A @ tau_r
         return tau_r, J_H.T @ (F - np.linalg.solve(J_R.T, tau_r))
 
     # ------------------------------------------------------------------------------ gym API
@@ -284,6 +287,7 @@ class BracingEnv(SRLEnv):
         self.candidates = profile_candidates(self.segments, self.hip(), sum(self.pm.srl_links), self.K)
         self.contact = None
         self.J_R = None
+        self._tau_map = None
         self._eta = None
         self.tau_r = np.zeros(3)
         self.tau_h = self._J_H.T @ self._F_ext
@@ -314,6 +318,8 @@ class BracingEnv(SRLEnv):
             if k >= 0 and self._place_arm(self.candidates[k]):
                 self.contact = self.candidates[k].copy()
                 self.J_R = self._srl_jacobian()
+                # eq. 12 is affine in tau_R for the fixed braced chain: tau_H = J_H^T F_ext - J_H^T J_R^-T tau_R
+                self._tau_map = (self._J_H.T @ self._F_ext, self._J_H.T @ np.linalg.inv(self.J_R.T))
         tau_r = clip(a[1:4], -1, 1) * self.tau_max if self.contact is not None else np.zeros(3)
         if self.contact is not None:
             self.tau_r, self.tau_h = self.solve_torques(self.J_R, tau_r)
@@ -329,7 +335,7 @@ class BracingEnv(SRLEnv):
         terms = {
             "reward_human": -self.w["human"] * float(self.tau_h @ self.tau_h) / self.torque_scale,
             "reward_robot": -self.w["robot"] * float(self.tau_r @ self.tau_r) / self.torque_scale,
-            "reward_emg": -self.w["emg"] * float(np.mean(act)),
+            "reward_emg": -self.w["emg"] * float(act.sum()) / len(act),
         }
         if self.contact is not None and self._eta is None:
             self._eta = load_bearing_efficiency(self.J_R, self._J_H)

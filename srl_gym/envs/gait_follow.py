@@ -695,7 +695,7 @@ class GaitFollowEnv(SRLEnv):
         s.update(srl_contact=srl_contact, target_stance=target_stance, track_error=track_err, phase_error=phase_err,
                  stance_overlap=overlap, is_success=bool(success))
         self._step_state = s
-        terms["reward_emg"] = -self.w["emg"] * float(act.mean())
+        terms["reward_emg"] = -self.w["emg"] * float(act.sum()) / len(act)
         return sum_terms(terms), terms
 
     def _effort_torque(self) -> np.ndarray:

@@ -440,7 +440,7 @@ class SitToStandEnv(SRLEnv):
         self.standing = bool(t >= self.ref.end_time and q[1] < STAND_KNEE and q[2] < STAND_HIP
                              and self.feet[0] <= p.com_x() <= self.feet[1])
         self.power = float(np.abs(p.srl.torque * p.srl.qd).sum()) if self.with_srl else 0.0
-        terms = {"reward_emg": -self.w["emg"] * float(act[self._vastus].mean()),
+        terms = {"reward_emg": -self.w["emg"] * float(act[self._vastus].sum()) / len(self._vastus),
                  "reward_power": -self.w["power"] * self.power / self.power_scale,
                  "reward_success": self.w["success"] * float(self.standing)}
         return sum_terms(terms), terms

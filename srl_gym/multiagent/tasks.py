@@ -71,7 +71,8 @@ class TaskAdapter:
     def effort(info: dict) -> tuple[float, float]:
         """Mean EMG proxy over the task's reported muscle groups, with the SRL and without it (the core env's
         ``emg`` and ``emg_unassisted``)."""
-        return float(np.mean(list(info["emg"].values()))), float(np.mean(list(info["emg_unassisted"].values())))
+        emg, emg_u = info["emg"].values(), info["emg_unassisted"].values()
+        return sum(emg) / len(emg), sum(emg_u) / len(emg_u)
 
     def progress(self, info: dict) -> float:
         raise NotImplementedError
