@@ -8,7 +8,10 @@ Run: ``.venv/bin/python bench/env_throughput.py`` (or ``make bench``). Prints
     env-step time / physics time (target <= 2) and its steps/s against SB3's ``SubprocVecEnv`` with 2 workers and
     ``DummyVecEnv`` with the same copies (target: >= 2x SubprocVecEnv); the vector path steps the copies' physics
     in 2 threads where its physics is heavy (``physics_threads``, auto; MuJoCo releases the GIL), the one-thread
-    rate is printed beside it.
+    rate is printed beside it; the same copies split over 2 worker processes (``workers=2``,
+    `srl_gym.vector.SB3ProcessVecEnv`) are printed beside it too, and the faster of the two is the one compared
+    with ``SubprocVecEnv``. The env/physics ratio is the one-process path's (the process path's physics runs in
+    the workers, outside this process's timer).
 """
 
 from __future__ import annotations
@@ -118,10 +121,13 @@ def main(argv: list[str] | None = None) -> int:
         sub, _ = vec_rate(make_vec_env("srl_gym:" + env_id, n_envs=2, seed=0, vec_env_cls=SubprocVecEnv,
                                        vec_env_kwargs={"start_method": "spawn"}), args.vector_steps)
         dummy, _ = vec_rate(make_vec_env(env_id, n_envs=n, seed=0, vec_env_cls=DummyVecEnv), args.vector_steps)
+        procs, _ = vec_rate(make_sb3_vec_env(env_id, n, seed=0, workers=2), args.vector_steps)
         ratio = phys / rate
+        best = max(rate, procs)
         print(f"{env_id:31s} vector x{n}: {rate:7.0f} steps/s | env/physics {ratio:5.2f} (target <= 2: "
-              f"{'met' if ratio <= 2 else 'MISSED'}) | SubprocVecEnv(2) {sub:7.0f} steps/s -> x{rate / sub:4.2f} "
-              f"(target >= 2: {'met' if rate >= 2 * sub else 'MISSED'}) | DummyVecEnv(x{n}) {dummy:7.0f} steps/s | "
+              f"{'met' if ratio <= 2 else 'MISSED'}) | in 2 processes of {n // 2} {procs:7.0f} steps/s | "
+              f"SubprocVecEnv(2) {sub:7.0f} steps/s -> x{best / sub:4.2f} (target >= 2: "
+              f"{'met' if best >= 2 * sub else 'MISSED'}) | DummyVecEnv(x{n}) {dummy:7.0f} steps/s | "
               f"physics in one thread {serial:7.0f} steps/s")
     return 0
 

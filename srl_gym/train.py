@@ -495,7 +495,9 @@ def make_vec(cfg: TrainConfig, n: int, seed: int, env_kwargs: dict | None = None
     if cfg.vec_path == "srl":
         from srl_gym.vector import make_sb3_vec_env
 
-        return make_sb3_vec_env(cfg.env, n, seed, **kw)
+        # --vec-env subproc: the copies in one worker process per core (srl_gym.vector.SB3ProcessVecEnv)
+        workers = min(n, os.cpu_count() or 1) if cfg.vec_env == "subproc" else 1
+        return make_sb3_vec_env(cfg.env, n, seed, workers=workers, **kw)
     cls = SubprocVecEnv if cfg.vec_env == "subproc" else DummyVecEnv
     kwargs = {"start_method": "spawn"} if cfg.vec_env == "subproc" else None
     env_id = "srl_gym:" + cfg.env if cfg.env.startswith("srl_gym/") else cfg.env
@@ -957,8 +959,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--demos", type=int, default=None, help="demonstration episodes for --pretrain bc")
     ap.add_argument("--bc-epochs", type=int, default=None, help="passes over the demonstrations (default: 20)")
     ap.add_argument("--vec-path", choices=["sb3", "srl"], default=None,
-                    help="sb3: SB3's make_vec_env; srl: srl_gym.vector (one process, EMG of all copies together) "
-                         "(default: sb3)")
+                    help="sb3: SB3's make_vec_env; srl: srl_gym.vector (the copies in one process, EMG of all "
+                         "copies together; with --vec-env subproc split over one process per core) (default: sb3)")
     ap.add_argument("--device", default=None, help="torch device (default: cpu)")
     ap.add_argument("-P", "--progress", dest="progress", action="store_true", default=True,
                     help="show a progress bar (the default)")

@@ -9,7 +9,9 @@ reset in the same step (``autoreset_mode = SAME_STEP``: the last observation and
 ``infos["final_obs"]`` / ``infos["final_info"]``, as Gymnasium's ``SyncVectorEnv`` does in that mode).
 
 ``SB3VecEnv(vector_env)`` is the thin adapter for Stable-Baselines3 (``VecEnv``: ``terminal_observation`` and
-``TimeLimit.truncated`` in each info). ``make_sb3_vec_env(env_id, n, seed, **kwargs)`` builds both.
+``TimeLimit.truncated`` in each info). ``SB3ProcessVecEnv(env_id, n, workers)`` splits the copies over worker
+processes, each an ``SRLVectorEnv`` of its block (one pipe round trip per worker and step, not per copy as in SB3's
+``SubprocVecEnv``). ``make_sb3_vec_env(env_id, n, seed, workers=1, **kwargs)`` builds either.
 
 The copies are the single-agent env classes themselves, so every copy's trajectory is that env's (the EMG solve
 agrees with the per-copy solve to its tolerance, 1e-8 of the torque); copy i is seeded ``seed + i``.
@@ -270,9 +272,187 @@ class SB3VecEnv(_sb3_vec_env_base()):
         return [env.render() for env in self.venv.envs]
 
 
-def make_sb3_vec_env(env_id: str, n_envs: int, seed: int | None = None, **env_kwargs) -> SB3VecEnv:
-    """An :class:`SB3VecEnv` of ``n_envs`` copies, seeded ``seed + i`` at the first reset."""
-    vec = SB3VecEnv(SRLVectorEnv(env_id, n_envs, **env_kwargs))
+def _vector_worker(remote, parent_remote, env_id: str, n_envs: int, physics_threads: int | None,
+                   env_kwargs: dict) -> None:
+    """One worker process of :class:`SB3ProcessVecEnv`: an :class:`SB3VecEnv` of its block of copies, driven by
+    commands over ``remote``. An exception in a command is sent back (type name, message) and the worker goes on."""
+    parent_remote.close()
+    vec = None
+    while True:
+        try:
+            cmd, data = remote.recv()
+        except (EOFError, KeyboardInterrupt):
+            break
+        try:
+            if cmd == "init":
+                vec = SB3VecEnv(SRLVectorEnv(env_id, n_envs, physics_threads=physics_threads, **env_kwargs))
+                out = (vec.observation_space, vec.action_space)
+            elif cmd == "step":
+                vec.step_async(data)
+                out = vec.step_wait()
+            elif cmd == "reset":
+                vec._seeds, vec._options = data
+                out = (vec.reset(), vec.reset_infos)
+            elif cmd == "get_attr":
+                out = vec.get_attr(*data)
+            elif cmd == "set_attr":
+                out = vec.set_attr(*data)
+            elif cmd == "env_method":
+                name, args, kwargs, idx = data
+                out = vec.env_method(name, *args, indices=idx, **kwargs)
+            elif cmd == "get_images":
+                out = vec.get_images()
+            elif cmd == "close":
+                if vec is not None:
+                    vec.close()
+                remote.send(("ok", None))
+                remote.close()
+                break
+            else:
+                raise ValueError(f"unknown command {cmd!r}")
+            remote.send(("ok", out))
+        except Exception as exc:  # noqa: BLE001 - reported to the parent, which raises it
+            remote.send(("error", (type(exc).__name__, str(exc))))
+
+
+class SB3ProcessVecEnv(_sb3_vec_env_base()):
+    """Stable-Baselines3 ``VecEnv`` of ``n_envs`` copies split over ``workers`` processes, each an
+    :class:`SRLVectorEnv` of its block (copies ``[start, stop)``; EMG of the block solved together), so the copies
+    use every core without one pipe round trip per copy (SubprocVecEnv's cost). Copy i is seeded ``seed + i`` as on
+    the one-process path, so the trajectories do not depend on ``workers``. An error in a worker (a bad action, an
+    unknown attribute) is raised here with the worker's message."""
+
+    def __init__(self, env_id: str, n_envs: int, workers: int = 2, start_method: str = "spawn", **env_kwargs):
+        import multiprocessing as mp
+
+        from srl_gym.envs.base import check_number
+
+        check_number("SB3ProcessVecEnv", "n_envs", n_envs, 1, 4096, integer=True)
+        check_number("SB3ProcessVecEnv", "workers", workers, 1, int(n_envs), integer=True)
+        n, k = int(n_envs), int(workers)
+        edges = [round(i * n / k) for i in range(k + 1)]
+        self.blocks = [(edges[i], edges[i + 1]) for i in range(k)]
+        ctx = mp.get_context(start_method)
+        self.remotes, self.processes = [], []
+        self.closed = False
+        for a, b in self.blocks:
+            remote, work = ctx.Pipe()
+            proc = ctx.Process(target=_vector_worker, args=(work, remote, env_id, b - a, 1, env_kwargs),
+                               daemon=True)
+            proc.start()
+            work.close()
+            self.remotes.append(remote)
+            self.processes.append(proc)
+        spaces = self._call_all("init", [None] * k)
+        super().__init__(n, *spaces[0])
+        self.env_id = env_id
+        self._seeds: list[int | None] = [None] * n
+        self._actions = None
+
+    def _receive_all(self, remotes) -> list:
+        """Every worker's reply (all are read, so no reply is left in a pipe), or the first worker error raised as
+        its own type (ValueError, AttributeError, TypeError, KeyError; RuntimeError otherwise)."""
+        replies = [remote.recv() for remote in remotes]
+        for status, out in replies:
+            if status == "error":
+                name, msg = out
+                exc = {"ValueError": ValueError, "AttributeError": AttributeError, "TypeError": TypeError,
+                       "KeyError": KeyError}.get(name, RuntimeError)
+                raise exc(f"SB3ProcessVecEnv worker: {msg}" if exc is not RuntimeError else f"{name}: {msg}")
+        return [out for _, out in replies]
+
+    def _call_all(self, cmd: str, data: list) -> list:
+        for remote, d in zip(self.remotes, data):
+            remote.send((cmd, d))
+        return self._receive_all(self.remotes)
+
+    def _route(self, indices) -> list[tuple[int, list[int], list[int]]]:
+        """(worker, positions in ``indices``, local copy indices) for every worker holding some of ``indices``."""
+        out = []
+        idx = list(self._get_indices(indices))
+        for w, (a, b) in enumerate(self.blocks):
+            pos = [p for p, i in enumerate(idx) if a <= i < b]
+            if pos:
+                out.append((w, pos, [idx[p] - a for p in pos]))
+        return out
+
+    def _gather(self, cmd: str, make_data, indices) -> list:
+        routes = self._route(indices)
+        for w, _, local in routes:
+            self.remotes[w].send((cmd, make_data(local)))
+        result = [None] * sum(len(p) for _, p, _ in routes)
+        for (_, pos, _), values in zip(routes, self._receive_all([self.remotes[w] for w, _, _ in routes])):
+            for p, v in zip(pos, values):
+                result[p] = v
+        return result
+
+    def reset(self):
+        data = [(self._seeds[a:b], self._options[a:b]) for a, b in self.blocks]
+        out = self._call_all("reset", data)
+        self._seeds = [None] * self.num_envs
+        self._reset_options()
+        self.reset_infos = [i for _, infos in out for i in infos]
+        return np.concatenate([o for o, _ in out])
+
+    def seed(self, seed: int | None = None):
+        if seed is None:
+            seed = int(np.random.default_rng().integers(0, 2**31 - 1))
+        self._seeds = [seed + i for i in range(self.num_envs)]
+        return self._seeds
+
+    def step_async(self, actions: np.ndarray) -> None:
+        actions = np.asarray(actions)
+        for remote, (a, b) in zip(self.remotes, self.blocks):
+            remote.send(("step", actions[a:b]))
+
+    def step_wait(self):
+        out = self._receive_all(self.remotes)
+        obs = np.concatenate([o[0] for o in out])
+        rew = np.concatenate([o[1] for o in out])
+        dones = np.concatenate([o[2] for o in out])
+        return obs, rew, dones, [i for o in out for i in o[3]]
+
+    def close(self) -> None:
+        if self.closed:
+            return
+        for remote in self.remotes:
+            try:
+                remote.send(("close", None))
+                remote.recv()
+            except (BrokenPipeError, EOFError):
+                pass
+        for proc in self.processes:
+            proc.join(timeout=10)
+        self.closed = True
+
+    def get_attr(self, attr_name: str, indices=None):
+        return self._gather("get_attr", lambda local: (attr_name, local), indices)
+
+    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
+        routes = self._route(indices)
+        for w, _, local in routes:
+            self.remotes[w].send(("set_attr", (attr_name, value, local)))
+        self._receive_all([self.remotes[w] for w, _, _ in routes])
+
+    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs):
+        return self._gather("env_method", lambda local: (method_name, method_args, method_kwargs, local), indices)
+
+    def env_is_wrapped(self, wrapper_class, indices=None):
+        return [False for _ in self._get_indices(indices)]
+
+    def get_images(self):
+        return [img for imgs in self._call_all("get_images", [None] * len(self.remotes)) for img in imgs]
+
+
+def make_sb3_vec_env(env_id: str, n_envs: int, seed: int | None = None, workers: int = 1,
+                     **env_kwargs) -> SB3VecEnv | SB3ProcessVecEnv:
+    """An SB3 ``VecEnv`` of ``n_envs`` copies, seeded ``seed + i`` at the first reset: one process
+    (:class:`SB3VecEnv`) or, with ``workers`` > 1, that many processes of nearly equal blocks
+    (:class:`SB3ProcessVecEnv`; the same trajectories)."""
+    if workers == 1:
+        vec = SB3VecEnv(SRLVectorEnv(env_id, n_envs, **env_kwargs))
+    else:
+        vec = SB3ProcessVecEnv(env_id, n_envs, workers=workers, **env_kwargs)
     if seed is not None:
         vec.seed(seed)
     return vec

@@ -141,3 +141,16 @@ def test_a_second_run_into_the_same_folder_is_refused(ppo_run, capsys):
 def test_evaluate_refuses_env_beside_a_run_folder(ppo_run, capsys):
     assert evaluate.main([str(ppo_run), "--env", "srl_gym/Bracing-v0", "--episodes", "1"]) == 2
     assert "--env srl_gym/Bracing-v0" in capsys.readouterr().err
+
+
+def test_vector_path_in_worker_processes_trains_as_in_one_process(tmp_path):
+    """--vec-path srl --vec-env subproc splits the copies over one process per core; the copies' trajectories,
+    hence the trained policy and its evaluation, are those of the one-process vector path."""
+    returns = []
+    for vec_env in ("dummy", "subproc"):
+        out = tmp_path / vec_env
+        assert train.main(["--env", "srl_gym/SitToStand-v0", "--vec-path", "srl", "--vec-env", vec_env, "--n-envs",
+                           "4", "-n", "1024", "-params", "n_steps:256", "batch_size:256", "--seed", "3", "--out",
+                           str(out), "--no-progress", "--eval-episodes", "2", "--eval-freq", "-1"]) == 0
+        returns.append(json.loads((out / "metrics.json").read_text())["returns"])
+    assert returns[0] == returns[1]

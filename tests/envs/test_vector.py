@@ -73,3 +73,67 @@ def test_threaded_physics_gives_the_serial_trajectories():
         venv.close()
         runs.append(np.array(trace))
     np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def _trace(vec, steps: int, seed: int = 0):
+    obs = vec.reset()
+    rng = np.random.default_rng(seed)
+    trace, rews, dones, terminal = [obs], [], [], []
+    for _ in range(steps):
+        obs, rew, done, infos = vec.step(rng.uniform(-1, 1, (vec.num_envs,) + vec.action_space.shape)
+                                         .astype(np.float32))
+        trace.append(obs)
+        rews.append(rew)
+        dones.append(done)
+        terminal += [(i, f["terminal_observation"]) for i, f in enumerate(infos) if "terminal_observation" in f]
+    return np.array(trace), np.array(rews), np.array(dones), terminal
+
+
+def test_worker_processes_give_the_one_process_trajectories():
+    """Copies split over worker processes (SB3ProcessVecEnv) are seeded seed + i and stepped exactly as in one
+    process, through the episode ends (same-step resets, terminal observations)."""
+    limit = gym.spec("srl_gym/Bracing-v0").max_episode_steps
+    runs, attrs = [], []
+    for workers in (1, 2, 3):
+        vec = make_sb3_vec_env("srl_gym/Bracing-v0", 5, seed=4, workers=workers)
+        runs.append(_trace(vec, limit + 5))
+        # routed to the right copies and returned in the order asked
+        attrs.append((vec.get_attr("tau_h", [4, 0, 2]), vec.env_method("unassisted_state", indices=[3, 1])))
+        if workers == 3:
+            assert [b - a for a, b in vec.blocks] == [2, 1, 2]
+        vec.close()
+    for other, attr in zip(runs[1:], attrs[1:]):
+        for a, b in zip(runs[0][:3], other[:3]):
+            np.testing.assert_array_equal(a, b)
+        assert [i for i, _ in runs[0][3]] == [i for i, _ in other[3]] == list(range(5))
+        for (_, a), (_, b) in zip(runs[0][3], other[3]):
+            np.testing.assert_array_equal(a, b)
+        for a, b in zip(attrs[0][0] + attrs[0][1], attr[0] + attr[1]):
+            np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(attrs[0][0][0], attrs[0][0][1])  # copies 4 and 0 differ: the order is checked
+
+
+def test_worker_errors_are_raised_and_the_env_stays_usable():
+    vec = make_sb3_vec_env("srl_gym/SitToStand-v0", 4, seed=0, workers=2)
+    vec.reset()
+    bad = np.zeros((4, 3), dtype=np.float32)
+    bad[3] = np.nan
+    with pytest.raises(ValueError, match="action contains NaN"):
+        vec.step(bad)
+    with pytest.raises(AttributeError, match="no_such_attribute"):
+        vec.get_attr("no_such_attribute")
+    obs, rew, done, infos = vec.step(np.zeros((4, 3), dtype=np.float32))  # every worker's reply was read
+    assert obs.shape == (4,) + vec.observation_space.shape and len(infos) == 4
+    vec.close()
+    with pytest.raises(ValueError, match=r"workers must be in \[1, 2\]"):
+        make_sb3_vec_env("srl_gym/SitToStand-v0", 2, workers=3)
+
+
+def test_ppo_trains_on_worker_processes():
+    from stable_baselines3 import PPO
+
+    vec = make_sb3_vec_env("srl_gym/SitToStand-v0", 4, seed=0, workers=2)
+    model = PPO("MlpPolicy", vec, n_steps=16, batch_size=32, n_epochs=1, seed=0, device="cpu")
+    model.learn(64)
+    assert model.num_timesteps == 64
+    vec.close()
