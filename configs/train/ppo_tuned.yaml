@@ -96,3 +96,50 @@ srl_gym/HumanSRL-SitToStand-v0:
     gae_lambda: 0.95
     clip_range: 0.1
     ent_coef: 1.23e-6
+
+# python -m srl_gym.train --env srl_gym/Bracing-v0 --config configs/train/ppo_finetune.yaml --pretrain bc --demos 40 \
+#     -optimize -n 10240 --n-trials 10 --n-startup-trials 4 --n-evaluations 3 --eval-episodes 10 --out runs/tune/bracing_bc
+# 10 trials (10 complete), TPE, objective: mean tau_H^2 on 10 validation episodes (lower is better). Best (trial 3):
+# 1,457 N^2 m^2 (lr 2.2e-4, n_steps 1024, batch 128, clip 0.3, entropy 5.9e-3, 256x256, log-std -1.57); the other
+# trials 1,523-2,033. Every trial scored worse than ppo_finetune's hand-set settings, whose shipped agent scores
+# 1,328 on the same episodes (the analytic controller 1,306), so this entry keeps those settings (the shipped
+# bracing agent's recipe).
+srl_gym/Bracing-v0:
+  n_envs: 2
+  n_timesteps: 10240
+  policy: MlpPolicy
+  normalize: true
+  pretrain: bc
+  demos: 40
+  policy_kwargs: {net_arch: [256, 256], log_std_init: -2.0}
+  hyperparameters:
+    n_steps: 1024
+    batch_size: 256
+    n_epochs: 5
+    learning_rate: 1.0e-4
+    gamma: 0.99
+    gae_lambda: 0.95
+    clip_range: 0.1
+    ent_coef: 0.0
+
+# python -m srl_gym.train --env srl_gym/HumanSRL-Gait-v0 --config configs/train/ppo_residual.yaml -optimize -n 40000 \
+#     --n-trials 8 --n-startup-trials 3 --n-evaluations 3 --eval-episodes 10 --out runs/tune/humansrl_gait_residual
+# 8 trials (3 complete, 5 pruned after 13-27k steps), TPE, objective: stance overlap on 10 validation episodes. Best
+# (trial 0): 0.8623; the other complete trials 0.8556-0.8568. The scripted SRL scores 0.8608 and the shipped
+# humansrl_gait agent (ppo_residual, x0.1) 0.8622 on the same episodes: a tie, so its recipe keeps ppo_residual.
+srl_gym/HumanSRL-Gait-v0:
+  n_envs: 2
+  n_timesteps: 40000
+  policy: MlpPolicy
+  normalize: true
+  residual: 0.05
+  policy_kwargs: {net_arch: [64, 64], log_std_init: -2.642}
+  hyperparameters:
+    n_steps: 512
+    batch_size: 128
+    n_epochs: 5
+    learning_rate: 3.832e-4
+    gamma: 0.99
+    gae_lambda: 0.98
+    clip_range: 0.2
+    ent_coef: 5.9e-6
