@@ -231,11 +231,10 @@ class WELiBot:
     def jacobian(self, theta, eps: float = 1e-7) -> np.ndarray:
         """d(P_x, P_y, P_z, yaw)/d(theta11, theta21, theta12) by central differences (yaw of E = theta11)."""
         th = np.asarray(theta, dtype=float)
+        h = eps * np.eye(3)
+        P = self.forward(np.concatenate([th + h, th - h]))  # the six perturbed postures in one batched call
         J = np.zeros((4, 3))
-        for k in range(3):
-            h = np.zeros(3)
-            h[k] = eps
-            J[:3, k] = (self.forward(th + h) - self.forward(th - h)) / (2 * eps)
+        J[:3] = ((P[:3] - P[3:]) / (2 * eps)).T
         J[3, 0] = 1.0
         return J
 

@@ -267,6 +267,10 @@ class BracingEnv(SRLEnv):
         limits (eqs. 12-14) if not given."""
         J_H, F = self._J_H, self._F_ext
         if tau_r is None:
+            if J_R is self.J_R:  # the braced chain's optimum is fixed: computed once per contact
+                if self._optimal is None:
+                    self._optimal = optimal_srl_torques(J_H, J_R, F, self.tau_max)
+                return tuple(x.copy() for x in self._optimal)
             return optimal_srl_torques(J_H, J_R, F, self.tau_max)
         if J_R is self.J_R and self._tau_map is not None:  # the braced chain's map, formed once per contact
             c0, A = self._tau_map
@@ -288,6 +292,7 @@ class BracingEnv(SRLEnv):
         self.contact = None
         self.J_R = None
         self._tau_map = None
+        self._optimal = None
         self._eta = None
         self.tau_r = np.zeros(3)
         self.tau_h = self._J_H.T @ self._F_ext
@@ -318,6 +323,7 @@ class BracingEnv(SRLEnv):
             if k >= 0 and self._place_arm(self.candidates[k]):
                 self.contact = self.candidates[k].copy()
                 self.J_R = self._srl_jacobian()
+                self._optimal = None
                 # eq. 12 is affine in tau_R for the fixed braced chain: tau_H = J_H^T F_ext - J_H^T J_R^-T tau_R
                 self._tau_map = (self._J_H.T @ self._F_ext, self._J_H.T @ np.linalg.inv(self.J_R.T))
         tau_r = clip(a[1:4], -1, 1) * self.tau_max if self.contact is not None else np.zeros(3)
