@@ -202,3 +202,23 @@ def test_force_model_validation():
         STSForceModel(torque="max")
     with pytest.raises(ValueError, match="n_postures"):
         STSForceModel(n_postures=1)
+
+
+def test_support_direction_one_posture_equals_the_batched_path():
+    """The scripted STS controller's one-posture call takes a shorter path; it must return the batched path's
+    direction and force exactly (zero levers, an infeasible own-weight bias and both rules included)."""
+    rng = np.random.default_rng(3)
+    for k in range(400):
+        n = int(rng.integers(1, 4))
+        J = rng.normal(size=(2, n))
+        if k % 7 == 0:
+            J[:, 0] = 0.0
+        lim = rng.uniform(5.0, 40.0, n)
+        g = rng.normal(scale=20.0, size=n) if k % 3 else None
+        for rule in ("vertical", "max_vertical"):
+            u1, F1 = support_direction(J, lim, rule, g)
+            u2, F2 = support_direction(J[None], lim, rule, None if g is None else g[None])
+            np.testing.assert_array_equal(u1, u2[0])
+            assert F1 == F2[0]
+    with pytest.raises(ValueError, match="push rule"):
+        support_direction(np.ones((2, 2)), np.ones(2), "sideways")

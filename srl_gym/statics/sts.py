@@ -12,6 +12,7 @@ The push-direction rule (:func:`support_direction`) is shared with the scripted 
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -41,18 +42,22 @@ def support_direction(J: np.ndarray, limits: np.ndarray, rule: PushRule = "verti
     the support counted is the vertical component). Returns u (..., 2) and F (...) >= 0 (0 where even F = 0
     violates a limit).
     """
-    if rule not in PUSH_RULES:
-        raise ValueError(f"push rule must be one of {PUSH_RULES}, got {rule!r}")
+    U = _push_directions(rule, float(cone_deg), int(n_dirs))
     J = np.asarray(J, float)
     lim = np.asarray(limits, float)
+    if J.ndim == 2:  # one posture (the scripted controller's per-step call): the same arithmetic, fewer array ops
+        g = np.zeros(J.shape[-1]) if bias is None else np.asarray(bias, float)
+        if (np.abs(g) > lim).any():
+            return U[0].copy(), 0.0 * U[0, 0]
+        a = np.einsum("in,ki->kn", J, U)  # J^T u per direction: (K, n), summed as the batched path does
+        absa = np.abs(a)
+        room = lim - np.sign(a) * g
+        tiny = absa <= 1e-12
+        f = np.divide(room, absa, out=np.full(a.shape, np.inf), where=~tiny)  # a zero lever: this joint sets no limit
+        F = np.maximum(f.min(axis=-1), 0.0)
+        best = int(np.argmax(F * -U[:, 1]))
+        return U[best].copy(), F[best]
     g = np.zeros(J.shape[:-2] + (J.shape[-1],)) if bias is None else np.asarray(bias, float)
-    if rule == "vertical":
-        U = np.array([[0.0, -1.0]])
-    else:
-        if not 0.0 < cone_deg < 90.0 or n_dirs < 2:
-            raise ValueError(f"cone_deg must be in (0, 90) and n_dirs >= 2, got {cone_deg}, {n_dirs}")
-        phi = np.deg2rad(np.linspace(-cone_deg, cone_deg, int(n_dirs)))
-        U = np.stack([np.sin(phi), -np.cos(phi)], axis=1)
     a = np.einsum("...in,ki->...kn", J, U)  # J^T u per direction: (..., K, n)
     with np.errstate(divide="ignore", invalid="ignore"):
         room = lim - np.sign(a) * g[..., None, :]  # torque left for the push at each joint
@@ -62,6 +67,22 @@ def support_direction(J: np.ndarray, limits: np.ndarray, rule: PushRule = "verti
     best = np.argmax(F * -U[:, 1], axis=-1)
     F_best = np.take_along_axis(F, best[..., None], axis=-1)[..., 0]
     return U[best], F_best
+
+
+@functools.lru_cache(maxsize=64)
+def _push_directions(rule: str, cone_deg: float, n_dirs: int) -> np.ndarray:
+    """The candidate push directions u (K, 2) of ``rule`` (read-only; see `support_direction`)."""
+    if rule not in PUSH_RULES:
+        raise ValueError(f"push rule must be one of {PUSH_RULES}, got {rule!r}")
+    if rule == "vertical":
+        U = np.array([[0.0, -1.0]])
+    else:
+        if not 0.0 < cone_deg < 90.0 or n_dirs < 2:
+            raise ValueError(f"cone_deg must be in (0, 90) and n_dirs >= 2, got {cone_deg}, {n_dirs}")
+        phi = np.deg2rad(np.linspace(-cone_deg, cone_deg, int(n_dirs)))
+        U = np.stack([np.sin(phi), -np.cos(phi)], axis=1)
+    U.setflags(write=False)
+    return U
 
 
 def most_demanding_phase(pendulum: TriplePendulum, motion: STSMotion, n: int = 101) -> float:
