@@ -27,6 +27,7 @@ bench: $(STAMP)
 	$(PY) bench/static_metrics.py
 	$(PY) bench/optimizers.py
 	$(PY) bench/env_throughput.py
+	$(PY) bench/scripted_controllers.py
 	$(PY) bench/bilevel.py
 
 lint: $(STAMP)
