@@ -985,6 +985,10 @@ def build_parser() -> argparse.ArgumentParser:
                          "a nested one (e.g. emg_change_vs_no_device_pct.soleus_l), with --direction")
     op.add_argument("--direction", default=None, help="maximize or minimize, for a report key as --objective")
     op.add_argument("--study-name", default=None, help="Optuna study name (default: <env-name>_<algo>)")
+    op.add_argument("--enqueue-config", action="store_true", default=None,
+                    help="the first trial trains the configuration's own values (SB3's defaults where it sets none; "
+                         "report.csv's start_config column marks it), so the search measures its starting point on "
+                         "the same budget and validation episodes")
     ma = ap.add_argument_group("multi-agent (human + SRL, srl_gym.multiagent.joint_train)")
     ma.add_argument("--multiagent", action="store_true", help="train the human and the SRL with independent PPO")
     ma.add_argument("--task", default="sit_to_stand", help="human_srl_v0 task (with --multiagent)")
@@ -1050,7 +1054,8 @@ def _new_log_folder(log_folder: str, cfg: TrainConfig) -> Path:
 _ZOO_ONLY = ("trained_agent", "resume", "log_folder", "hyperparams", "tensorboard_log", "optimize")
 #: the options of -optimize and their defaults (None on the parser, so that one given without -optimize is refused)
 OPTIMIZE_DEFAULTS = {"n_trials": 10, "n_jobs": 1, "sampler": "tpe", "pruner": "median", "n_startup_trials": 5,
-                     "n_evaluations": 4, "objective": "score", "direction": None, "study_name": None}
+                     "n_evaluations": 4, "objective": "score", "direction": None, "study_name": None,
+                     "enqueue_config": False}
 
 
 def main(argv: list[str] | None = None) -> int:

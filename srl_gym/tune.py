@@ -9,9 +9,10 @@ baselines report) by the task score (`srl_gym.rollout.task_score`, its direction
 ``--objective return``, by the mean return. Written to ``<out>``: the study (an Optuna journal file, so a second
 call with the same ``--out`` continues it, as rl-zoo does with ``--storage``), ``report.csv`` (every trial: number,
 state, value, parameters, steps, wall time) and ``best.yml`` (the best trial's entry in rl-zoo's format, usable as
-``-conf``). Trials run one after another on one process per ``--n-jobs`` worker; a trial's training is deterministic
-given its parameters and seed, but with ``--n-jobs`` > 1 which parameters the sampler proposes depends on the order in
-which trials finish.
+``-conf``). With ``--enqueue-config`` the first trial trains the configuration's own values (`enqueue_start`), so
+the report shows where the search started. Trials run one after another on one process per ``--n-jobs`` worker; a
+trial's training is deterministic given its parameters and seed, but with ``--n-jobs`` > 1 which parameters the
+sampler proposes depends on the order in which trials finish.
 """
 
 from __future__ import annotations
@@ -92,6 +93,61 @@ def entry_overrides(cfg, values: dict) -> dict:
     if "batch_size" in hyper and "n_steps" in hyper:  # PPO needs a minibatch inside one rollout
         out["hyperparameters"]["batch_size"] = min(hyper["batch_size"], hyper["n_steps"] * cfg.n_envs)
     return out
+
+
+def start_params(cfg, fixed: set[str] = frozenset()) -> tuple[dict, list[str]]:
+    """The configuration's own values of the searched names, as Optuna parameters (``--enqueue-config``: the first
+    trial trains the starting configuration, so a search reports its start under the same budget and validation
+    episodes). A name the config leaves unset takes SB3's PPO default; a float outside its range is clamped to it and
+    a value that is not one of the choices is left to the sampler; both are listed in the returned notes."""
+    import inspect
+
+    from stable_baselines3 import PPO
+
+    defaults = {k: v.default for k, v in inspect.signature(PPO.__init__).parameters.items()
+                if v.default is not inspect.Parameter.empty}
+    policy_kwargs = {"net_arch": [64, 64], "log_std_init": 0.0, **cfg.policy_kwargs}  # SB3's MlpPolicy defaults
+    net_names = {tuple(v): k for k, v in NET_ARCH.items()}
+    params, notes = {}, []
+    for name in searched(cfg, fixed):
+        if name == "residual":
+            value = cfg.residual
+        elif name == "net_arch":
+            arch = policy_kwargs["net_arch"]
+            value = net_names.get(tuple(arch)) if isinstance(arch, (list, tuple)) else None
+            if value is None:
+                notes.append(f"net_arch {arch!r} is not one of {NET_ARCH}: sampled")
+                continue
+        elif name in _POLICY_KEYS:
+            value = policy_kwargs[name]
+        else:
+            value = cfg.hyperparameters.get(name, defaults.get(name))
+        kind, *args = SPACE[name]
+        if kind == "cat":
+            if value not in args[0]:
+                notes.append(f"{name} {value!r} is not one of {args[0]}: sampled")
+                continue
+        else:
+            if not isinstance(value, (int, float)) or isinstance(value, bool):
+                notes.append(f"{name} {value!r} is not a number: sampled")
+                continue
+            low, high = args
+            clamped = min(max(float(value), low), high)
+            if clamped != value:
+                notes.append(f"{name} {value!r} outside [{low:g}, {high:g}]: {clamped:g}")
+            value = clamped
+        params[name] = value
+    return params, notes
+
+
+def enqueue_start(study, cfg, fixed: set[str] = frozenset()) -> dict | None:
+    """Queue the configuration's own values (`start_params`) as the study's next trial, unless a trial of them is
+    already in the study; returns the queued parameters (None if there was one)."""
+    if any("start_config" in t.user_attrs for t in study.get_trials(deepcopy=False)):
+        return None
+    params, notes = start_params(cfg, fixed)
+    study.enqueue_trial(params, user_attrs={"start_config": "; ".join(notes) or "exact"})
+    return params
 
 
 def make_sampler(name: str, seed: int, n_startup_trials: int):
@@ -308,7 +364,7 @@ def write_report(study, cfg, out: Path, objective: str, direction: str | None = 
 
     trials = sorted(study.get_trials(deepcopy=False), key=lambda t: t.number)
     names = sorted({k for t in trials for k in t.params})
-    attrs = ["objective_value", "task_score", "return_mean", "success_rate", "train_steps", "wall_s"]
+    attrs = ["objective_value", "task_score", "return_mean", "success_rate", "train_steps", "wall_s", "start_config"]
     with open(out / "report.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["number", "state", "value", *names, *attrs])
@@ -330,15 +386,21 @@ def write_report(study, cfg, out: Path, objective: str, direction: str | None = 
         (out / "best.yml").write_text(header + yaml.safe_dump({cfg.env: entry}, sort_keys=False))
         summary.update({"best_trial": best.number, "best_value": best.value, "best_params": best.params,
                         "best_user_attrs": best.user_attrs, "best_run": str(out / "trials" / str(best.number))})
+    start = [t for t in trials if "start_config" in t.user_attrs]
+    if start:
+        summary.update({"start_trial": start[0].number, "start_state": start[0].state.name,
+                        "start_value": start[0].value if start[0].state == optuna.trial.TrialState.COMPLETE else None})
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
     return summary
 
 
 def optimize(cfg, out: Path, n_trials: int = 10, n_evaluations: int = 4, episodes: int = 10, n_jobs: int = 1,
              sampler: str = "tpe", pruner: str = "median", n_startup_trials: int = 5, objective: str = "score",
-             study_name: str | None = None, fixed: set[str] = frozenset(), direction: str | None = None) -> dict:
+             study_name: str | None = None, fixed: set[str] = frozenset(), direction: str | None = None,
+             enqueue_config: bool = False) -> dict:
     """Run ``n_trials`` more trials of the study in ``out`` (split over ``n_jobs`` processes) and write the report.
-    ``fixed``: names of `SPACE` the command line set, held at the config's value instead of searched."""
+    ``fixed``: names of `SPACE` the command line set, held at the config's value instead of searched;
+    ``enqueue_config``: a new study's trial 0 trains the configuration's own values (`start_params`)."""
     check_options(cfg, n_trials, n_evaluations, n_jobs, sampler, pruner, objective, n_startup_trials, direction)
     out.mkdir(parents=True, exist_ok=True)
     name = study_name or f"{cfg.env.split('/')[-1]}_{cfg.algo}"
@@ -352,6 +414,8 @@ def optimize(cfg, out: Path, n_trials: int = 10, n_evaluations: int = 4, episode
                               f"one (a search continues only with the same configuration, budget and objective)")
     else:
         spec.write_text(json.dumps(this, indent=2))
+    if enqueue_config:
+        enqueue_start(load_study(out, name, sampler, pruner, cfg.seed, n_startup_trials, n_evaluations), cfg, fixed)
     per = [n_trials // n_jobs + (1 if i < n_trials % n_jobs else 0) for i in range(n_jobs)]
     args = (asdict(cfg), str(out), name, sorted(fixed))
     rest = (n_evaluations, episodes, objective, direction, sampler, pruner, n_startup_trials)
@@ -377,4 +441,8 @@ def format_summary(summary: dict, out: Path) -> str:
         lines.append(f"best trial {summary['best_trial']}: {summary['best_value']:.6g} ({params})")
         lines.append(f"best configuration: {out / 'best.yml'}; its run: {summary['best_run']}; every trial: "
                      f"{out / 'report.csv'}")
+    if "start_trial" in summary:
+        value = summary["start_value"]
+        lines.append(f"the starting configuration (trial {summary['start_trial']}): "
+                     + (f"{value:.6g}" if value is not None else summary["start_state"].lower()))
     return "\n".join(lines)

@@ -140,3 +140,46 @@ def test_a_search_option_without_optimize_is_refused(tmp_path, capsys):
     assert train.main(["--env", ENV, "--n-trials", "5", "--out", str(tmp_path / "r"), "--no-progress"]) == 2
     assert "--n-trials is an option of the hyperparameter search: add -optimize" in capsys.readouterr().err
     assert not (tmp_path / "r").exists()
+
+
+def test_enqueue_config_trains_the_starting_configuration_first(tmp_path, capsys):
+    """--enqueue-config: trial 0 is the configuration itself (its validation result equals a plain run of the same
+    configuration), the TPE trials follow, and continuing the study does not queue it again."""
+    from srl_gym.evaluate import evaluate_run
+
+    residual = ["--config", "configs/train/ppo_residual.yaml", "-params", "n_steps:256", "ent_coef:0.0"]
+    base = [a for a in ONE if a not in ("-params", "n_steps:256")] + residual
+    out = tmp_path / "start"
+    assert train.main([*base, "--enqueue-config", "--out", str(out)]) == 0
+    assert "the starting configuration (trial 0)" in capsys.readouterr().out
+    (t0,) = rows(out)
+    entry = load_train_config("ppo", ENV, "configs/train/ppo_residual.yaml")
+    assert t0["start_config"] == "exact"
+    for name in ("learning_rate", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range"):
+        assert float(t0[name]) == pytest.approx(float(entry["hyperparameters"][name])), name
+    assert float(t0["log_std_init"]) == entry["policy_kwargs"]["log_std_init"] and t0["net_arch"] == "medium"
+    assert float(t0["residual"]) == entry["residual"]
+
+    plain = tmp_path / "plain"
+    assert train.main(["--env", ENV, *residual, "-n", "1024", "--eval-freq", "512", "--eval-episodes", "2",
+                       "--no-progress", "--out", str(plain)]) == 0
+    assert evaluate_run(plain, episodes=2, seed=20_000)["return_mean"] == pytest.approx(float(t0["return_mean"]),
+                                                                                       rel=1e-9)
+    assert train.main([*base, "--enqueue-config", "--out", str(out)]) == 0  # continued: a sampled trial, not trial 0
+    trials = rows(out)
+    assert [t["start_config"] for t in trials] == ["exact", ""]
+    assert trials[1]["learning_rate"] != t0["learning_rate"]
+
+
+def test_start_params_clamp_to_the_search_space_and_say_so():
+    """ppo.yaml's Bracing entry leaves log_std_init at SB3's 0.0 and sets ent_coef 0: both lie outside the searched
+    ranges and are clamped, with a note each; the rest are the entry's values."""
+    from srl_gym.tune import start_params
+
+    cfg = train.build_config(train.build_parser().parse_args(["--env", ENV]))
+    params, notes = start_params(cfg)
+    assert params["log_std_init"] == -0.5 and params["ent_coef"] == 1e-8
+    assert any(n.startswith("log_std_init 0.0 outside [-3, -0.5]") for n in notes), notes
+    assert any(n.startswith("ent_coef 0.0 outside") for n in notes), notes
+    assert params["n_steps"] == 512 and params["net_arch"] == "small" and params["learning_rate"] == 3e-4
+    assert "residual" not in params  # not a residual run
