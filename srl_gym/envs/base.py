@@ -339,6 +339,7 @@ class SRLEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(n_actions,), dtype=np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(obs_size,), dtype=np.float64)
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
+        self._obs_buf = np.zeros(obs_size)  # for envs that fill their observation in place
 
     @property
     def model(self) -> mujoco.MjModel:

@@ -14,6 +14,13 @@ import mujoco
 import numpy as np
 
 
+def contiguous(adr: np.ndarray) -> slice | np.ndarray:
+    """``adr`` as a slice if it is a run of consecutive addresses (indexing then reads a view), else ``adr``."""
+    if len(adr) and (np.diff(adr) == 1).all():
+        return slice(int(adr[0]), int(adr[-1]) + 1)
+    return adr
+
+
 class JointGroup:
     """Named 1-DoF joints of one model and their torque motors: addresses, limits and the current state.
 
@@ -32,6 +39,8 @@ class JointGroup:
         self.torque_limits = model.actuator_ctrlrange[self.act].copy()
         self.range = model.jnt_range[ids].copy()
         self._data = data
+        # the same addresses as slices where they are contiguous (a slice reads a view; the hot paths copy it)
+        self.qsl, self.vsl, self.asl = (contiguous(a) for a in (self.qadr, self.vadr, self.act))
 
     def __len__(self) -> int:
         return len(self.names)
@@ -39,17 +48,17 @@ class JointGroup:
     @property
     def q(self) -> np.ndarray:
         """Joint angles [rad]."""
-        return self._data.qpos[self.qadr]
+        return self._data.qpos[self.qsl].copy()
 
     @property
     def qd(self) -> np.ndarray:
         """Joint velocities [rad/s]."""
-        return self._data.qvel[self.vadr]
+        return self._data.qvel[self.vsl].copy()
 
     @property
     def torque(self) -> np.ndarray:
         """Torques the motors produced in the last step [N m] (``actuator_force``)."""
-        return self._data.actuator_force[self.act]
+        return self._data.actuator_force[self.asl].copy()
 
     @property
     def bias(self) -> np.ndarray:

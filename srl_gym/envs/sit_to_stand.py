@@ -99,10 +99,10 @@ class SitToStandPhysics(Physics):
     def inertia_times(self, acc: np.ndarray) -> np.ndarray:
         """M_hh @ acc: the human block of the joint-space inertia times a human acceleration (``mj_mulM`` on the
         sparse inertia, the SRL's entries of the acceleration zero)."""
-        v = self.human.vadr
+        v = self.human.vsl
         self._acc[v] = acc
         mujoco.mj_mulM(self.model, self.data, self._Macc, self._acc)
-        return self._Macc[v]
+        return self._Macc[v].copy()
 
     def unassisted_state(self) -> np.ndarray:
         """The human's joint positions, velocities and accelerations (9,): what the unassisted reference needs."""
@@ -352,19 +352,27 @@ class SitToStandEnv(SRLEnv):
         self.k = 0
         self.contact_c = None
         self.braced = False
-        self.grf_peak = np.zeros(2)
-        self._grf_f = None
+        self._grf_f = None  # the filtered force per foot [N] and its largest value so far
+        self._grf_max = 0.0
         return {"chair_height": self.chair_height, "seat_off_time": self.ref.seat_off_time}
 
     def _get_obs(self) -> np.ndarray:
         p = self.physics
-        d = p.data
-        q_ref, _, _ = self.reference_at(self.k)
-        t = self.k * self.dt
-        srl = np.concatenate([d.qpos[p.srl.qadr], d.qvel[p.srl.vadr]]) if self.with_srl else np.zeros(4)
-        return np.concatenate([d.qpos[p.human.qadr], d.qvel[p.human.vadr], q_ref, srl,
-                               [float(self.braced), 0.0 if self.contact_c is None else self.contact_c,
-                                t / self.ref.end_time], p.hip_position(), [p.com_x()]]).astype(np.float64)
+        d, h, s = p.data, p.human, p.srl
+        o = self._obs_buf  # filled in place (the SRL's entries stay zero without the SRL), returned as a copy
+        o[0:3] = d.qpos[h.qsl]
+        o[3:6] = d.qvel[h.vsl]
+        o[6:9] = self.ref.q[min(self.k, len(self.ref.q) - 1)]
+        if s is not None:
+            o[9:11] = d.qpos[s.qsl]
+            o[11:13] = d.qvel[s.vsl]
+        o[13] = float(self.braced)
+        o[14] = 0.0 if self.contact_c is None else self.contact_c
+        o[15] = self.k * self.dt / self.ref.end_time
+        hip = d.site_xpos[p.hip_site]
+        o[16], o[17] = hip[0], hip[2]
+        o[18] = d.subtree_com[p.shin, 0]
+        return o.copy()
 
     def human_tracking_torque(self, k: int | None = None, ref_offset: np.ndarray | None = None) -> np.ndarray:
         """The built-in human's lumped (both legs) ankle, knee, hip torques [N m], before the strength limits:
@@ -380,9 +388,9 @@ class SitToStandEnv(SRLEnv):
         q_ref, qd_ref, qdd_ref = self.reference_at(k)
         if ref_offset is not None:
             q_ref = q_ref + ref_offset
-        e, ed = q_ref - d.qpos[h.qadr], qd_ref - d.qvel[h.vadr]
+        e, ed = q_ref - d.qpos[h.qsl], qd_ref - d.qvel[h.vsl]
         w = self.w_h
-        tau = p.inertia_times(qdd_ref + (w * w) * e + (2.0 * w) * ed) + d.qfrc_bias[h.vadr] - d.qfrc_passive[h.vadr]
+        tau = p.inertia_times(qdd_ref + (w * w) * e + (2.0 * w) * ed) + d.qfrc_bias[h.vsl] - d.qfrc_passive[h.vsl]
         blend = min(max((k * self.dt - self.ref.seat_off_time + 0.2) / 0.2, 0.0), 1.0)
         if blend < 1.0:  # seated: the knee and ankle only hold the posture
             ws = w * SEATED_GAIN**0.5
@@ -435,11 +443,17 @@ class SitToStandEnv(SRLEnv):
         p = self.physics
         d = p.data
         act = self._act
-        q = d.qpos[p.human.qadr]
+        q = d.qpos[p.human.qsl]
         t = self.k * self.dt
         self.standing = bool(t >= self.ref.end_time and q[1] < STAND_KNEE and q[2] < STAND_HIP
                              and self.feet[0] <= p.com_x() <= self.feet[1])
-        self.power = float(np.abs(p.srl.torque * p.srl.qd).sum()) if self.with_srl else 0.0
+        if self.with_srl:  # sum of |torque x velocity| over the SRL's joints, in scalars (a few joints)
+            s = p.srl
+            self.power = 0.0
+            for tq, qd in zip(d.actuator_force[s.asl].tolist(), d.qvel[s.vsl].tolist()):
+                self.power += abs(tq * qd)
+        else:
+            self.power = 0.0
         terms = {"reward_emg": -self.w["emg"] * float(act[self._vastus].sum()) / len(self._vastus),
                  "reward_power": -self.w["power"] * self.power / self.power_scale,
                  "reward_success": self.w["success"] * float(self.standing)}
@@ -447,18 +461,22 @@ class SitToStandEnv(SRLEnv):
 
     def _get_info(self) -> dict:
         p = self.physics
-        grf_total = p.grf_total()  # world -> shin: the feet's vertical ground reaction
-        grf = np.full(2, 0.5 * grf_total)  # symmetric legs: each foot carries half (sagittal model)
+        g = 0.5 * p.grf_total()  # world -> shin: the feet's vertical reaction; symmetric legs: each foot carries half
         # peaks of the 50 ms low-passed force (a force plate's filtered signal; contact impulses do not count)
         a_f = self.dt / (GRF_FILTER_S + self.dt)
-        self._grf_f = grf if self._grf_f is None else self._grf_f + a_f * (grf - self._grf_f)
-        self.grf_peak = np.maximum(self.grf_peak, self._grf_f)
+        self._grf_f = g if self._grf_f is None else self._grf_f + a_f * (g - self._grf_f)
+        if self._grf_f > self._grf_max:
+            self._grf_max = self._grf_f
         legs = self._legs_now
-        return {"grf": {"right": float(grf[0]), "left": float(grf[1])},
-                "grf_peak": {"right": float(self.grf_peak[0]), "left": float(self.grf_peak[1])},
+        return {"grf": {"right": g, "left": g}, "grf_peak": {"right": self._grf_max, "left": self._grf_max},
                 "contact_c": self.contact_c, "braced": self.braced, "standing": self.standing,
                 "is_success": self.standing, "tau_h": legs["right"] + legs["left"],
                 "tau_r": p.srl.torque if self.with_srl else np.zeros(0), "srl_power": self.power}
+
+    @property
+    def grf_peak(self) -> np.ndarray:
+        """Each foot's peak low-passed vertical ground reaction so far this episode [N] (right, left)."""
+        return np.full(2, self._grf_max)
 
     def unassisted_state(self) -> np.ndarray:
         return self.physics.unassisted_state()
