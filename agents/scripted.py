@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from srl_gym.kinematics import joint_positions, single_pose, srl_chain
-from srl_gym.policy import ScriptedPolicy, joint_inertia, require_action_mode
+from srl_gym.policy import ScriptedPolicy, joint_inertia, joint_inertia_block, require_action_mode
 
 __all__ = ["ScriptedPolicy", "joint_inertia", "IKGraspAgent", "HandoverSRLAgent", "AnalyticBracingAgent",
            "WELiBotPDAgent", "STSSupportAgent", "GaitReplayAgent"]
@@ -219,12 +219,13 @@ class IKGraspAgent(ScriptedPolicy):
         self.q_cmd = self.q_cmd + np.clip(self.q_des - self.q_cmd, -self.max_speed * e.dt, self.max_speed * e.dt)
         if e.action_mode == "joint_pd":
             return e.actuation.normalized_targets(self.q_cmd)
-        inertia = joint_inertia(e.model, e.data, srl.vadr)
         err = self.q_cmd - q
         # integral action removes the steady error of loads the bias term does not see (a held object)
         self.integral = np.clip(self.integral + err * e.dt, -0.2, 0.2)
-        tau = (self.w**2 * inertia * err - 2.0 * self.w * inertia * qd + 0.5 * self.w**3 * inertia * self.integral
-               + srl.bias)
+        # computed torque with the SRL block of the joint-space inertia: per-joint (diagonal) gains held for the
+        # env step over-damp the coupled shoulder-elbow mode, which then flips sign every step (a limit cycle)
+        acc = self.w**2 * err - 2.0 * self.w * qd + 0.5 * self.w**3 * self.integral
+        tau = joint_inertia_block(e.model, e.data, srl.vadr) @ acc + srl.bias
         return np.clip(tau / srl.peak, -1.0, 1.0)
 
 

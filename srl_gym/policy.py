@@ -49,6 +49,14 @@ def joint_inertia(model, data, dofs: np.ndarray) -> np.ndarray:
     return np.diag(full)[dofs]
 
 
+def joint_inertia_block(model, data, dofs: np.ndarray) -> np.ndarray:
+    """The block of the joint-space inertia matrix at ``dofs`` (rows and columns; for computed-torque gains on
+    coupled joints)."""
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    return full[np.ix_(dofs, dofs)]
+
+
 def require_action_mode(policy: ScriptedPolicy, modes: tuple[str, ...]) -> None:
     """ValueError naming the controller, the env's ``action_mode`` and the modes the controller supports."""
     mode = getattr(policy.env, "action_mode", "torque")

@@ -61,3 +61,25 @@ def test_depth_frames():
     env.reset(seed=0)
     depth = env.render()
     assert depth.shape == (32, 32) and np.isfinite(depth).all()
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_ik_controller_moves_the_limb_smoothly(seed):
+    """The IK controller's computed torque uses the SRL block of the inertia: no full-range swing of a joint's action
+    from one step to the next and joint speeds below 3 rad/s (its set point moves at 1.2 rad/s). With per-joint
+    (diagonal) gains the shoulder-elbow mode flipped between -1 and +1 every step at ~23 rad/s for the first second."""
+    from agents.scripted import IKGraspAgent
+
+    env = gym.make("srl_gym/GraspReach-v0")
+    obs, _ = env.reset(seed=seed)
+    agent = IKGraspAgent(env)
+    actions, speeds = [], []
+    for _ in range(150):
+        a = agent.predict(obs)[0]
+        obs, _, term, trunc, _ = env.step(a)
+        actions.append(a[:4])
+        speeds.append(np.abs(env.unwrapped.physics.srl.qd).max())
+        if term or trunc:
+            break
+    assert int((np.abs(np.diff(np.array(actions), axis=0)) > 1.0).sum()) == 0
+    assert max(speeds) < 3.0
