@@ -1,6 +1,8 @@
 # PPO settings found by the Optuna search of `python -m srl_gym.train -optimize` (srl_gym.tune; issue #15 item 4),
 # one entry per env id in srl-gym's layout. Each entry names its search: the command, the trials and what the best
 # one scored on the validation episodes (seeds 20,000 + e). The full trial tables are in docs/baselines.md.
+# The design-conditioned tasks share the id srl_gym/DesignConditioned-v0, so their searched entries are files of
+# their own: ppo_tuned_sit_to_stand_conditioned.yaml (and ppo_tuned_grasp_reach_conditioned.yaml where it exists).
 
 # python -m srl_gym.train --env srl_gym/WELiBotAssist-v0 --config configs/train/ppo_residual.yaml \
 #     --env-kwargs motion=random -optimize -n 30000 --n-trials 10 --n-startup-trials 4 --n-evaluations 3 \

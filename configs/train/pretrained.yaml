@@ -60,7 +60,7 @@ sit_to_stand_conditioned:
   env: srl_gym/DesignConditioned-v0
   env_kwargs: {env_id: srl_gym/SitToStand-v0, randomize_design: true}
   design_conditioned: true  # BC (60 demos) + PPO 42k: vastus +12.6 % vs the statics controller's +4.6 % (20 designs)
-  config: ppo_residual
+  config: ppo_tuned_sit_to_stand_conditioned  # the Optuna search's best (its header); ppo_residual gave +4.3 %
   n_timesteps: 42000
   residual: 0.1
 gait_follow_conditioned:  # the inner policy of the bi-level gait study (configs/design/bilevel_gait.yaml)
