@@ -125,6 +125,29 @@ def inverse_dynamics(model: mujoco.MjModel, data: mujoco.MjData, qadr: np.ndarra
     return data.qfrc_inverse - data.qfrc_passive
 
 
+def adhesion_wrench(model: mujoco.MjModel, data: mujoco.MjData, body: int, force: float,
+                    ref: np.ndarray) -> np.ndarray:
+    """(torque about ``ref``, force) [N m, N] that an adhesion actuator producing ``force`` [N] applies to its target
+    ``body``: MuJoCo spreads it equally over the body's contacts, each along the contact normal toward the other
+    body (and the opposite on that body, at the same point)."""
+    gb = model.geom_bodyid
+    out = np.zeros(6)
+    hits = []
+    for i in range(data.ncon):
+        c = data.contact[i]
+        b1, b2 = gb[c.geom1], gb[c.geom2]
+        if b1 == body or b2 == body:
+            hits.append((c.pos, c.frame[:3] if b1 == body else -c.frame[:3]))
+    if not hits:
+        return out
+    share = force / len(hits)
+    for pos, n in hits:
+        f = share * n
+        out[3:] += f
+        out[:3] += np.cross(pos - ref, f)
+    return out
+
+
 class StanceLegs:
     """Leg torques of a human whose pelvis is welded to the world, as if its feet carried the weld's load.
 
@@ -159,11 +182,24 @@ class StanceLegs:
         rows = np.arange(6)
         self._take = np.stack([(6 * k + rows)[None, :] * nv + self.vadr[k][:, None] for k in range(2)])
         self._scale2 = np.stack(self.scale)[:, :, None]
+        # adhesion actuators (body transmission) acting on a body of the human's tree (the SRL's gripper, the hand)
+        root = model.body_rootid[self.pelvis]
+        self._adhesion = [(i, int(model.actuator_trnid[i, 0])) for i in range(model.nu)
+                          if model.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_BODY
+                          and model.body_rootid[model.actuator_trnid[i, 0]] == root]
 
     def ground_wrench(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
-        """The wrench (torque, force) the weld and the floor apply to the human's tree (``cfrc_int`` of the pelvis plus
-        ``cfrc_ext`` of the feet; needs ``mj_rnePostConstraint``), about ``subtree_com`` of the pelvis."""
-        return data.cfrc_int[self.pelvis] + data.cfrc_ext[self.feet[0]] + data.cfrc_ext[self.feet[1]]
+        """The wrench (torque, force) the ground must apply to the human's tree: the weld's (``cfrc_int`` of the
+        pelvis) plus the floor's contact wrenches on the feet (``cfrc_ext``), less the pull of the tree's adhesion
+        actuators on what they hold (MuJoCo applies it in joint space, so ``cfrc_int`` counts only the contact push
+        of a held object, not the adhesion that holds it); needs ``mj_rnePostConstraint``; about ``subtree_com`` of
+        the pelvis."""
+        W = data.cfrc_int[self.pelvis] + data.cfrc_ext[self.feet[0]] + data.cfrc_ext[self.feet[1]]
+        for act, body in self._adhesion:
+            force = float(data.actuator_force[act])
+            if force != 0.0:
+                W = W - adhesion_wrench(model, data, body, force, data.subtree_com[self.pelvis])
+        return W
 
     def hanging_torques(self, model: mujoco.MjModel, data: mujoco.MjData, qfrc_hang: np.ndarray) -> list[np.ndarray]:
         """Each leg's entries of the free-hanging generalised forces ``qfrc_hang`` (nv,) (M qdd + bias - passive)."""

@@ -28,6 +28,11 @@ for _id in ("srl_gym/SitToStand-v0", "srl_gym/HumanSRL-SitToStand-v0"):
 # replay agent); HumanSRL-Gait is listed above already
 for _pol in ("random", "scripted"):
     DELIBERATE[("srl_gym/GaitFollow-v0", _pol, "reward")] = "GaitFollow reward weights"
+# 2026-12-20: the IK grasp controller's computed torque uses the SRL block of the inertia (its per-joint gains drove
+# a limit cycle); the handover's SRL agent is the same controller up to the lift
+for _id in ("srl_gym/GraspReach-v0", "srl_gym/HumanSRL-Handover-v0"):
+    for _what in ("obs", "reward"):
+        DELIBERATE[(_id, "scripted", _what)] = "IK controller with the SRL inertia block"
 #: tolerance: the refactor reorders a few float operations (e.g. d / 0.1 instead of 10 d) and other CPUs round
 #: differently (4e-8 after 85 WELiBot steps on a fresh machine); contacts amplify them
 ATOL, RTOL = 1e-6, 1e-6
