@@ -145,3 +145,28 @@ srl_gym/HumanSRL-Gait-v0:
     gae_lambda: 0.98
     clip_range: 0.2
     ent_coef: 5.9e-6
+
+# python -m srl_gym.train --env srl_gym/GraspReach-v0 --config configs/train/ppo_residual.yaml -optimize -n 50000 \
+#     --n-trials 8 --n-startup-trials 3 --n-evaluations 3 --eval-episodes 10 --objective return --enqueue-config \
+#     --out runs/tune/grasp_residual
+# 8 trials (7 complete, 1 pruned), TPE, objective: mean return on 10 validation episodes (the success rate saturates:
+# 1.0 in 5 of the 7 complete trials). Best: trial 0, ppo_residual's own settings (--enqueue-config; entropy 1e-8 for
+# its 0, the searched range's floor), 825.1 at success 1.0; the sampled trials 669-795. The IK controller scores
+# 718.6 (success 0.9) and the shipped grasp_reach agent 798.9 (1.0) on the same episodes. So the entry keeps
+# ppo_residual's settings (2026-12-20, on the fixed IK controller).
+srl_gym/GraspReach-v0:
+  n_envs: 2
+  n_timesteps: 50000
+  policy: MlpPolicy
+  normalize: true
+  residual: 0.1
+  policy_kwargs: {net_arch: [128, 128], log_std_init: -2.0}
+  hyperparameters:
+    n_steps: 1024
+    batch_size: 256
+    n_epochs: 5
+    learning_rate: 1.0e-4
+    gamma: 0.98
+    gae_lambda: 0.95
+    clip_range: 0.1
+    ent_coef: 0.0
