@@ -170,3 +170,28 @@ srl_gym/GraspReach-v0:
     gae_lambda: 0.95
     clip_range: 0.1
     ent_coef: 0.0
+
+# python -m srl_gym.train --env srl_gym/HumanSRL-Handover-v0 --config configs/train/ppo_residual.yaml -optimize \
+#     -n 50000 --n-trials 8 --n-startup-trials 3 --n-evaluations 3 --eval-episodes 10 --enqueue-config \
+#     --out runs/tune/humansrl_handover_residual
+# 8 trials (5 complete, 3 pruned after 33k steps), TPE, objective: success rate on 10 validation episodes. Trial 0
+# (ppo_residual's own settings), trials 1 and 7 tie at 0.9 (returns 1549, 1499, 1552); trials 2 and 4 reach 0.8. The
+# scripted SRL scores 0.9 (1545) and the shipped humansrl_handover agent 0.9 (1509) on the same episodes: a tie, so
+# the entry keeps ppo_residual's settings (2026-12-20, on the fixed IK controller, before the held-object adhesion
+# entered the stance legs' load, which moves the EMG terms of this view's reward).
+srl_gym/HumanSRL-Handover-v0:
+  n_envs: 2
+  n_timesteps: 50000
+  policy: MlpPolicy
+  normalize: true
+  residual: 0.1
+  policy_kwargs: {net_arch: [128, 128], log_std_init: -2.0}
+  hyperparameters:
+    n_steps: 1024
+    batch_size: 256
+    n_epochs: 5
+    learning_rate: 1.0e-4
+    gamma: 0.98
+    gae_lambda: 0.95
+    clip_range: 0.1
+    ent_coef: 0.0
