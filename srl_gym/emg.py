@@ -47,6 +47,53 @@ def muscle_component(M: np.ndarray, joints: np.ndarray) -> tuple[np.ndarray, np.
         J = grown
 
 
+class _HessianBlocks:
+    """The joint components of a muscle map M (joints coupled through a muscle): the dual Hessian
+    M_S M_S^T + rho I is block diagonal over them for every active set S. ``assemble`` builds (H_S^-1, H_S) from
+    per-component blocks cached by the component's active set (a component has few muscles, so few sets)."""
+
+    def __init__(self, M: np.ndarray, components: list[tuple[np.ndarray, np.ndarray]]):
+        J = len(M)
+        self.J = J
+        self.components = components
+        # muscles reordered component by component: a component's active set is one slice of the reordered key
+        self.order = np.concatenate([mus for _, mus in components])
+        bounds = np.cumsum([0] + [len(mus) for _, mus in components])
+        self.slices = [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
+        self.flat = np.concatenate([(rows[:, None] * J + rows[None, :]).ravel() for rows, _ in components])
+        self.caches: list[dict[bytes, tuple[np.ndarray, np.ndarray]]] = [{} for _ in components]
+
+    def assemble(self, S: np.ndarray, M: np.ndarray, ridge: float) -> tuple[np.ndarray, np.ndarray]:
+        keys = S[self.order].tobytes()
+        inv_parts, h_parts = [], []
+        for (rows, mus), sl, cache in zip(self.components, self.slices, self.caches):
+            k = keys[sl]
+            block = cache.get(k)
+            if block is None:
+                if len(cache) > 4096:
+                    cache.clear()
+                Ms = M[np.ix_(rows, mus[S[mus]])]
+                H = Ms @ Ms.T + ridge * np.eye(len(rows))
+                block = cache[k] = (np.linalg.inv(H).ravel(), H.ravel())
+            inv_parts.append(block[0])
+            h_parts.append(block[1])
+        Hinv, H = np.zeros(self.J * self.J), np.zeros(self.J * self.J)
+        Hinv[self.flat] = np.concatenate(inv_parts)
+        H[self.flat] = np.concatenate(h_parts)
+        return Hinv.reshape(self.J, self.J), H.reshape(self.J, self.J)
+
+
+def _hessian_blocks(M: np.ndarray) -> _HessianBlocks | None:
+    """`_HessianBlocks` of M, or None when its joints form one component (the whole inverse is then the block)."""
+    left = set(range(len(M)))
+    components = []
+    while left:
+        rows, mus = muscle_component(M, np.array([min(left)]))
+        components.append((rows, mus))
+        left -= set(rows.tolist())
+    return _HessianBlocks(M, components) if len(components) > 1 else None
+
+
 class EMGProxy:
     """Muscle-group activations from the joint torques of one :class:`Human`.
 
@@ -108,6 +155,7 @@ class EMGProxy:
         self._outer = np.einsum("jm,km->mjk", self.M, self.M).reshape(self.M.shape[1], -1)
         self._ridge_eye = self._ridge * np.eye(len(self.M))
         self._mean_diag = float(np.einsum("jm,jm->", self.M, self.M)) / len(self.M)
+        self._blocks = _hessian_blocks(self.M)
 
     def index(self, name: str) -> int:
         return self.muscle_names.index(name)
@@ -172,13 +220,18 @@ class EMGProxy:
 
     def _active_maps(self, key: bytes) -> tuple[np.ndarray, np.ndarray]:
         """(H_S^-1, H_S) with H_S = M_S M_S^T + rho I for the active set S coded by ``key`` (cached): within S the
-        dual maximiser is the linear map lam = H_S^-1 tau, and H_S checks its residual."""
+        dual maximiser is the linear map lam = H_S^-1 tau, and H_S checks its residual. H_S is block diagonal over
+        the joint components the muscles couple (`_hessian_blocks`); each block's inverse is cached by that
+        component's own active set, so a new whole-body set costs an assembly, not a (J x J) inverse."""
         maps = self._active_cache.get(key)
         if maps is None:
             S = np.frombuffer(key, dtype=bool)
-            Ms = self.M[:, S]
-            H = Ms @ Ms.T + self._ridge_eye
-            maps = (np.linalg.inv(H), H)
+            if self._blocks is None:
+                Ms = self.M[:, S]
+                H = Ms @ Ms.T + self._ridge_eye
+                maps = (np.linalg.inv(H), H)
+            else:
+                maps = self._blocks.assemble(S, self.M, self._ridge)
             if len(self._active_cache) > 4096:
                 self._active_cache.clear()
             self._active_cache[key] = maps

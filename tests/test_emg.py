@@ -83,3 +83,23 @@ def test_bad_muscle_table(tmp_path):
     (tmp_path / "bad.yaml").write_text("per_side:\n  soleus: {ankle_flex: [-1, 1.5]}\n")
     with pytest.raises(ConfigError, match="share"):
         EMGProxy(HUMAN, tmp_path / "bad.yaml")
+
+
+def test_active_set_maps_assembled_per_joint_component_equal_the_whole_body_inverse(emg):
+    """The warm-started step path inverts the dual Hessian M_S M_S^T + rho I of an active set S block by block over
+    the joint components the muscles couple; the assembled maps must be the whole-body ones, and a warm-started
+    sequence of single solves must give the batched solver's activations."""
+    assert emg._blocks is not None and len(emg._blocks.components) > 1  # the whole body has separate components
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        S = rng.random(emg.M.shape[1]) > 0.4
+        Hinv, H = EMGProxy(HUMAN)._active_maps(S.tobytes())
+        Ms = emg.M[:, S]
+        H_direct = Ms @ Ms.T + emg._ridge * np.eye(len(emg.M))
+        np.testing.assert_allclose(H, H_direct, rtol=0, atol=1e-12 * np.abs(H_direct).max())
+        np.testing.assert_allclose(Hinv, np.linalg.inv(H_direct), rtol=1e-6, atol=1e-9 * np.abs(Hinv).max())
+    fresh = EMGProxy(HUMAN)
+    cap = np.array([min(HUMAN.joints[j].torque_limits) for j in emg.joint_names])
+    T = np.cumsum(rng.normal(0.0, 0.05, size=(60, len(cap))), axis=0) * cap  # a smooth torque series
+    seq = np.array([fresh.step_activations(t) for t in T])
+    np.testing.assert_allclose(seq, emg.activations(T), atol=1e-6)
