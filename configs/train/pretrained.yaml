@@ -54,7 +54,7 @@ grasp_reach_conditioned:
   env_kwargs: {env_id: srl_gym/GraspReach-v0, randomize_design: true}
   design_conditioned: true
   config: ppo_tuned_grasp_reach_conditioned  # the Optuna search's best (its header); before: ppo_residual
-  n_timesteps: 60000
+  n_timesteps: 150000
   residual: 0.1
 sit_to_stand_conditioned:
   env: srl_gym/DesignConditioned-v0
