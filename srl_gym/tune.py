@@ -10,9 +10,10 @@ baselines report) by the task score (`srl_gym.rollout.task_score`, its direction
 call with the same ``--out`` continues it, as rl-zoo does with ``--storage``), ``report.csv`` (every trial: number,
 state, value, parameters, steps, wall time) and ``best.yml`` (the best trial's entry in rl-zoo's format, usable as
 ``-conf``). With ``--enqueue-config`` the first trial trains the configuration's own values (`enqueue_start`), so
-the report shows where the search started. Trials run one after another on one process per ``--n-jobs`` worker; a
-trial's training is deterministic given its parameters and seed, but with ``--n-jobs`` > 1 which parameters the
-sampler proposes depends on the order in which trials finish.
+the report shows where the search started. Trials run one after another on one process per ``--n-jobs`` worker,
+worker k's sampler seeded with seed + k (so the workers propose different parameters); a trial's training is
+deterministic given its parameters and seed, but with ``--n-jobs`` > 1 which parameters the sampler proposes depends
+on the order in which trials finish.
 """
 
 from __future__ import annotations
@@ -301,8 +302,10 @@ def _direction_note(env_id: str, objective: str, direction: str | None = None) -
 
 def _worker(cfg_dict: dict, out: str, study_name: str, fixed: list[str], n_trials: int, n_evaluations: int,
             episodes: int, objective: str, direction: str | None, sampler: str, pruner: str,
-            n_startup_trials: int) -> None:
-    """One process of the search: ``n_trials`` trials of the shared study."""
+            n_startup_trials: int, worker: int = 0) -> None:
+    """One process of the search: ``n_trials`` trials of the shared study. Worker k's sampler is seeded with the
+    configuration's seed + k: with one seed for all, every worker proposed the same parameters (two workers trained
+    identical trials 1 and 2)."""
     import optuna
     import torch
 
@@ -311,7 +314,7 @@ def _worker(cfg_dict: dict, out: str, study_name: str, fixed: list[str], n_trial
     torch.set_num_threads(1)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     cfg = TrainConfig(**cfg_dict)
-    study = load_study(Path(out), study_name, sampler, pruner, cfg.seed, n_startup_trials, n_evaluations)
+    study = load_study(Path(out), study_name, sampler, pruner, cfg.seed + worker, n_startup_trials, n_evaluations)
 
     def objective_fn(trial):
         entry = sample_ppo_params(trial, cfg, set(fixed))
@@ -424,7 +427,7 @@ def optimize(cfg, out: Path, n_trials: int = 10, n_evaluations: int = 4, episode
             _worker(*args, n_trials, *rest)
         else:
             with ProcessPoolExecutor(n_jobs) as pool:
-                for f in [pool.submit(_worker, *args, k, *rest) for k in per if k > 0]:
+                for f in [pool.submit(_worker, *args, k, *rest, w) for w, k in enumerate(per) if k > 0]:
                     f.result()
     finally:  # also after Ctrl-C: the report holds every trial finished so far
         study = load_study(out, name, sampler, pruner, cfg.seed, n_startup_trials, n_evaluations)

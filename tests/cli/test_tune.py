@@ -114,6 +114,12 @@ def test_two_jobs_share_one_study(tmp_path):
     assert sorted(t["number"] for t in trials) == ["0", "1"]
     assert all(t["state"] in ("COMPLETE", "PRUNED") for t in trials)
     assert {p.name for p in (out / "trials").iterdir()} == {"0", "1"}
+    # each worker's sampler has its own seed: the two workers' first proposals differ
+    not_params = {"number", "state", "value", "objective_value", "task_score", "return_mean", "success_rate",
+                  "train_steps", "wall_s", "start_config"}
+    params = [{k: v for k, v in t.items() if k not in not_params} for t in trials]
+    assert len(params[0]) >= 5
+    assert params[0] != params[1]
 
 
 def test_ctrl_c_keeps_the_report_of_finished_trials(tmp_path, monkeypatch, capsys):
