@@ -43,8 +43,15 @@ from srl_gym.config import from_mapping, load_yaml, resolve_config_path
 from srl_gym.errors import ConfigError
 from srl_gym.human import SIDE_SUFFIX, Human, JointTable
 from srl_gym.models.myo import load_myo_model
+from srl_gym.polynomial_paths import PolynomialPaths
 
 Limb = Literal["legs", "right_leg", "left_leg", "right_arm", "left_arm"]
+Geometry = Literal["auto", "exact", "polynomial"]
+#: muscle geometry: "exact" = MuJoCo's kinematics and wrapping every call; "polynomial" = muscle-length polynomials
+#: fitted to it (legs only); "auto" = polynomial for the legs, exact for the arms
+GEOMETRIES: tuple[str, ...] = ("auto", "exact", "polynomial")
+PATH_DEGREE = 6  # total degree of the fitted muscle-length polynomials (held-out errors in docs/paper_mapping.md)
+_PATHS: dict = {}  # fitted PolynomialPaths per (model, mapping): fitted once per process
 LIMBS: tuple[str, ...] = ("legs", "right_leg", "left_leg", "right_arm", "left_arm")
 _MYO_SIDE = {"right": "_r", "left": "_l"}
 RIDGE = 1e-10  # dual ridge in MVC-normalised units: the reserve's quadratic penalty is 1 / RIDGE
@@ -138,11 +145,6 @@ def _solve3(A: np.ndarray, B: np.ndarray) -> np.ndarray:
 
 
 # ------------------------------------------------------------------------------------------ QP
-def _dual(lam, b, z, rho):
-    psi = np.where(z < 0.0, 0.0, np.where(z > 1.0, z - 0.5, 0.5 * z * z))
-    return lam @ b - psi.sum(-1) - 0.5 * rho * (lam @ lam)
-
-
 FEASIBLE_RIDGE_RESIDUAL = 1e-8  # max |rho lam| (MVC-normalised) under which the free muscles span every joint
 CONTINUATION = (1e-2, 1e-4, 1e-6, 1e-8)  # ridges walked down to RIDGE when the warm-started Newton stalls
 
@@ -206,44 +208,70 @@ def _spd_solve(H: np.ndarray, g: np.ndarray) -> np.ndarray:
     return x
 
 
+_RIDGES: dict = {}
+
+
+def _ridge(n: int, rho: float) -> np.ndarray:
+    """rho I (n x n), made once per (n, rho) and only read."""
+    r = _RIDGES.get((n, rho))
+    if r is None:
+        r = _RIDGES[(n, rho)] = rho * np.eye(n)
+        r.flags.writeable = False
+    return r
+
+
+def _dual_at(lam, b, z, a, rho):
+    """D(lam) from z = M^T lam and a = clip(z, 0, 1): sum psi(z) = a.(z - a/2) (0 below 0, z^2/2 inside, z - 1/2
+    above 1)."""
+    return lam @ b - a @ (z - 0.5 * a) - 0.5 * rho * (lam @ lam)
+
+
 def _newton(M: np.ndarray, b: np.ndarray, lam: np.ndarray, rho: float, max_iter: int):
     """Semismooth Newton ascent on the concave dual D(lam) = lam.b - sum psi(M^T lam) - rho/2 |lam|^2 of the ridge
     problem; a full step that keeps the active set lands on its exact optimum (D is quadratic on each active set),
     otherwise an exact line search along the step. Returns (lam, z, Hf, converged), Hf = M_free M_free^T of the
     final active set."""
-    MT = M.T
-    diag = np.arange(len(b))
+    ridge = _ridge(len(b), rho)
     z = lam @ M
+    on, sat = z >= 0.0, z > 1.0
+    a = np.minimum(np.maximum(z, 0.0), 1.0)
+    d_lam = None
     for _ in range(max_iter):
-        on, sat = z >= 0.0, z > 1.0
-        g = b - M @ np.minimum(np.maximum(z, 0.0), 1.0) - rho * lam
-        Hf = (M * (on ^ sat)) @ MT
-        H = Hf.copy()
-        H[diag, diag] += rho
-        step = _spd_solve(H, g)
-        w = step @ M
-        zc = z + w
-        if ((zc >= 0.0) == on).all() and ((zc > 1.0) == sat).all():
+        Mf = M[:, on ^ sat]
+        Hf = Mf @ Mf.T
+        step = _spd_solve(Hf + ridge, b - M @ a - rho * lam)
+        zc = z + step @ M
+        onc, satc = zc >= 0.0, zc > 1.0
+        if not ((onc ^ on).any() or (satc ^ sat).any()):
             return lam + step, zc, Hf, True
         cand = lam + step
-        if _dual(cand, b, zc, rho) >= _dual(lam, b, z, rho):  # the unit step ascends: take it
-            lam, z = cand, zc
+        ac = np.minimum(np.maximum(zc, 0.0), 1.0)
+        if d_lam is None:
+            d_lam = _dual_at(lam, b, z, a, rho)
+        d_cand = _dual_at(cand, b, zc, ac, rho)
+        if d_cand >= d_lam:  # the unit step ascends: take it
+            lam, z, a, on, sat, d_lam = cand, zc, ac, onc, satc, d_cand
             continue
-        t = _line_max(lam, step, z, w, b, rho)
+        t = _line_max(lam, step, z, zc - z, b, rho)
         if not t > 0.0:
             return lam, z, None, False
         lam = lam + t * step
         z = lam @ M
+        on, sat = z >= 0.0, z > 1.0
+        a = np.minimum(np.maximum(z, 0.0), 1.0)
+        d_lam = None
     return lam, z, None, False
 
 
 def solve_box_qp(M: np.ndarray, b: np.ndarray, lam: np.ndarray, rho: float = RIDGE,
                  max_iter: int = 12) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """min 1/2 |a|^2 + 1/(2 rho) |s|^2  s.t.  M a + s = b, 0 <= a <= 1, for one sample (M: (J, N)) from the dual
-    point lam, then the exact active-set polish. Returns (a, s, lam), lam being the warm start of the next call.
+    point lam. Returns (a, s, lam), lam being the warm start of the next call.
 
-    As rho -> 0 this is the lexicographic problem (smallest reserve, then min sum a^2); the polish returns its exact
-    solution on the active set found. Should the warm-started Newton not settle within ``max_iter`` iterations, it
+    As rho -> 0 this is the lexicographic problem (smallest reserve, then min sum a^2). When the muscles produce b
+    (|rho lam| <= FEASIBLE_RIDGE_RESIDUAL) one solve without the ridge on the active set found gives the exact
+    solution and s = 0; otherwise the exact active-set polish splits b into what the free muscles span and the
+    reserve. Should the warm-started Newton not settle within ``max_iter`` iterations, it
     restarts from lam = 0 on a ridge continuation (1e-2 ... RIDGE, each stage from the previous one's lam). Should
     even that end off an active set (never seen in the tests), whatever M a misses of b goes to the reserve, so
     M a + s = b holds in every case."""
@@ -253,13 +281,10 @@ def solve_box_qp(M: np.ndarray, b: np.ndarray, lam: np.ndarray, rho: float = RID
         lam = np.zeros_like(b)
         for r in (*CONTINUATION, rho):
             lam, z, Hf, ok = _newton(M, b, lam, r, 50)
-    sat = z > 1.0
-    if ok and np.abs(rho * lam).max() <= FEASIBLE_RIDGE_RESIDUAL:  # feasible: one exact solve on the active set
-        _, lam_e, info = _dposv(Hf, b - M @ sat)
-        if info == 0:
-            free = ~sat & (z >= 0.0)
-            a = np.where(sat, 1.0, np.where(free, np.minimum(np.maximum(lam_e @ M, 0.0), 1.0), 0.0))
-            return a, np.zeros_like(b), lam
+    if ok and rho * np.abs(lam).max() <= FEASIBLE_RIDGE_RESIDUAL:  # feasible: one exact solve on the active set
+        _, lam_e, info = _dposv(Hf, b - M @ (z > 1.0))
+        if info == 0:  # lam_e M is the ridge optimum's z to ~rho |lam|: clipping it keeps the active set
+            return np.minimum(np.maximum(lam_e @ M, 0.0), 1.0), np.zeros_like(b), lam
     a, s, _ = _polish(M, b, z)
     if not ok:
         s = b - M @ a
@@ -278,9 +303,15 @@ class MusculoskeletalEMG:
     """
 
     def __init__(self, human: Human, limb: Limb = "legs", *, passive: bool = True,
-                 table: str | os.PathLike = "myo_muscles"):
+                 table: str | os.PathLike = "myo_muscles", geometry: Geometry = "auto"):
         if limb not in LIMBS:
             raise ValueError(f"limb = {limb!r}; allowed: {', '.join(LIMBS)}")
+        if geometry not in GEOMETRIES:
+            raise ValueError(f"geometry = {geometry!r}; allowed: {', '.join(GEOMETRIES)}")
+        if geometry == "polynomial" and limb.endswith("arm"):
+            raise ValueError(f"geometry='polynomial' is fitted for the legs only (limb {limb!r}: the MyoArm shoulder's "
+                             "wrapping and the clamped Y-X-Y humerus angles are not fitted within a few millimetres "
+                             "by polynomials, see docs/paper_mapping.md); use geometry='exact' or 'auto'")
         self.human = human
         self.limb = limb
         self.passive = bool(passive)
@@ -457,6 +488,11 @@ class MusculoskeletalEMG:
         self._kp = self._f_passive * self.length_scale
         self._lam = np.zeros(len(self.joint_names))
         self._cache: dict = {}  # last posture's geometry, shared with twins (same q, qd -> same matrices)
+        #: "exact" (MuJoCo's kinematics and tendon wrapping every call) or "polynomial" (fitted muscle paths)
+        self.geometry_model = "exact" if (geometry == "exact" or is_arm) else "polynomial"
+        self.paths: PolynomialPaths | None = None
+        if self.geometry_model == "polynomial":
+            self.paths = self._fitted_paths(table)
 
     def twin(self) -> MusculoskeletalEMG:
         """A proxy of the same limb and human with its own warm start that shares this one's model, MjData and
@@ -504,9 +540,40 @@ class MusculoskeletalEMG:
                 blocks.append((k, E))
         return np.minimum(np.maximum(qi, lo), hi), blocks
 
+    def _fitted_paths(self, table) -> PolynomialPaths:
+        """The polynomial paths of this limb's exact geometry, fitted once per process and model mapping (the box:
+        the MyoSuite coordinate ranges, in srl_gym joint signs; every coordinate is clamped into them alike)."""
+        key = (self.model, self.joint_names, str(table), self._qpos.tobytes(), self._signs_filled.tobytes())
+        paths = _PATHS.get(key)
+        if paths is None:
+            lo = np.minimum(self._ind_range[:, 0] * self._signs_filled, self._ind_range[:, 1] * self._signs_filled)
+            hi = np.maximum(self._ind_range[:, 0] * self._signs_filled, self._ind_range[:, 1] * self._signs_filled)
+            sides = [[i for i, j in enumerate(self.joint_names) if j.endswith(sfx)] for sfx in ("_r", "_l")]
+            paths = PolynomialPaths(self._exact_paths, lo, hi, [b for b in sides if b], degree=PATH_DEGREE)
+            _PATHS[key] = paths
+        return paths
+
     def _geometry_one(self, q: np.ndarray, qd: np.ndarray | None):
         """Unscaled moment arms (n_muscles, n_joints) [m] and FL*FV, FP (multiples of F0) of one posture; leaves
-        the posture's muscle lengths in ``self.data``."""
+        the posture's muscle lengths in ``self.data.actuator_length``."""
+        if self.paths is not None:
+            L, G = self.paths.evaluate(q)
+        else:
+            L, G = self._exact_paths(q)
+        d = self.data
+        d.actuator_length[:] = L
+        d.actuator_velocity[:] = 0.0 if qd is None else G @ qd
+        # MuJoCo's own muscle curves (actearly off: the force uses act): force = -F0 (FL FV act + FP)
+        d.act[:] = 0.0
+        mujoco.mj_fwdActuation(self.model, d)
+        fp = d.actuator_force * self._neg_inv_f0
+        d.act[:] = 1.0
+        mujoco.mj_fwdActuation(self.model, d)
+        return -G, d.actuator_force * self._neg_inv_f0 - fp, fp
+
+    def _exact_paths(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Muscle lengths (n_muscles,) [m] and dL/dq (n_muscles, n_joints) [m/rad] at srl_gym angles q from
+        MuJoCo's kinematics and tendon wrapping (unscaled model units)."""
         m, d = self.model, self.data
         qi, blocks = self._myo_coordinates(q)
         qpos = d.qpos
@@ -529,15 +596,7 @@ class MusculoskeletalEMG:
             A = self._jacr[:, self._jac_used] @ C[:, self._sh_cols]  # humerus angular velocity per coordinate
             for k, E in blocks:
                 G[:, k : k + 3] = G[:, k : k + 3] @ _solve3(A, E)
-        d.actuator_length[:] = d.ten_length[self._tendon]
-        d.actuator_velocity[:] = 0.0 if qd is None else G @ qd
-        # MuJoCo's own muscle curves (actearly off: the force uses act): force = -F0 (FL FV act + FP)
-        d.act[:] = 0.0
-        mujoco.mj_fwdActuation(m, d)
-        fp = d.actuator_force * self._neg_inv_f0
-        d.act[:] = 1.0
-        mujoco.mj_fwdActuation(m, d)
-        return -G, d.actuator_force * self._neg_inv_f0 - fp, fp
+        return d.ten_length[self._tendon], G
 
     def _fibre_length(self) -> np.ndarray:
         """Normalised fibre lengths l / l_opt of the posture last set by :meth:`_geometry_one` (rigid tendon)."""
@@ -641,7 +700,7 @@ class MusculoskeletalProxy:
     model = "musculoskeletal"
 
     def __init__(self, human: Human, joints: tuple[str, ...] | None = None, *, passive: bool = True,
-                 table: str | os.PathLike = "myo_muscles", _parts: dict | None = None):
+                 table: str | os.PathLike = "myo_muscles", geometry: Geometry = "auto", _parts: dict | None = None):
         self.human = human
         if joints is None:
             joints = tuple(j for j in human.joints if _limb_of(j) is not None)
@@ -656,7 +715,7 @@ class MusculoskeletalProxy:
                 limbs.append(lb)
         self.joint_names = tuple(joints)
         self.parts = _parts if _parts is not None else {
-            lb: MusculoskeletalEMG(human, lb, passive=passive, table=table) for lb in limbs}
+            lb: MusculoskeletalEMG(human, lb, passive=passive, table=table, geometry=geometry) for lb in limbs}
         self._maps = []
         for lb in limbs:
             part = self.parts[lb]
