@@ -43,15 +43,8 @@ from srl_gym.config import from_mapping, load_yaml, resolve_config_path
 from srl_gym.errors import ConfigError
 from srl_gym.human import SIDE_SUFFIX, Human, JointTable
 from srl_gym.models.myo import load_myo_model
-from srl_gym.polynomial_paths import PolynomialPaths
 
 Limb = Literal["legs", "right_leg", "left_leg", "right_arm", "left_arm"]
-Geometry = Literal["auto", "exact", "polynomial"]
-#: muscle geometry: "exact" = MuJoCo's kinematics and wrapping every call; "polynomial" = muscle-length polynomials
-#: fitted to it (legs only); "auto" = polynomial for the legs, exact for the arms
-GEOMETRIES: tuple[str, ...] = ("auto", "exact", "polynomial")
-PATH_DEGREE = 6  # total degree of the fitted muscle-length polynomials (held-out errors in docs/paper_mapping.md)
-_PATHS: dict = {}  # fitted PolynomialPaths per (model, mapping): fitted once per process
 LIMBS: tuple[str, ...] = ("legs", "right_leg", "left_leg", "right_arm", "left_arm")
 _MYO_SIDE = {"right": "_r", "left": "_l"}
 RIDGE = 1e-10  # dual ridge in MVC-normalised units: the reserve's quadratic penalty is 1 / RIDGE
@@ -303,15 +296,9 @@ class MusculoskeletalEMG:
     """
 
     def __init__(self, human: Human, limb: Limb = "legs", *, passive: bool = True,
-                 table: str | os.PathLike = "myo_muscles", geometry: Geometry = "auto"):
+                 table: str | os.PathLike = "myo_muscles"):
         if limb not in LIMBS:
             raise ValueError(f"limb = {limb!r}; allowed: {', '.join(LIMBS)}")
-        if geometry not in GEOMETRIES:
-            raise ValueError(f"geometry = {geometry!r}; allowed: {', '.join(GEOMETRIES)}")
-        if geometry == "polynomial" and limb.endswith("arm"):
-            raise ValueError(f"geometry='polynomial' is fitted for the legs only (limb {limb!r}: the MyoArm shoulder's "
-                             "wrapping and the clamped Y-X-Y humerus angles are not fitted within a few millimetres "
-                             "by polynomials, see docs/paper_mapping.md); use geometry='exact' or 'auto'")
         self.human = human
         self.limb = limb
         self.passive = bool(passive)
@@ -488,11 +475,6 @@ class MusculoskeletalEMG:
         self._kp = self._f_passive * self.length_scale
         self._lam = np.zeros(len(self.joint_names))
         self._cache: dict = {}  # last posture's geometry, shared with twins (same q, qd -> same matrices)
-        #: "exact" (MuJoCo's kinematics and tendon wrapping every call) or "polynomial" (fitted muscle paths)
-        self.geometry_model = "exact" if (geometry == "exact" or is_arm) else "polynomial"
-        self.paths: PolynomialPaths | None = None
-        if self.geometry_model == "polynomial":
-            self.paths = self._fitted_paths(table)
 
     def twin(self) -> MusculoskeletalEMG:
         """A proxy of the same limb and human with its own warm start that shares this one's model, MjData and
@@ -540,40 +522,9 @@ class MusculoskeletalEMG:
                 blocks.append((k, E))
         return np.minimum(np.maximum(qi, lo), hi), blocks
 
-    def _fitted_paths(self, table) -> PolynomialPaths:
-        """The polynomial paths of this limb's exact geometry, fitted once per process and model mapping (the box:
-        the MyoSuite coordinate ranges, in srl_gym joint signs; every coordinate is clamped into them alike)."""
-        key = (self.model, self.joint_names, str(table), self._qpos.tobytes(), self._signs_filled.tobytes())
-        paths = _PATHS.get(key)
-        if paths is None:
-            lo = np.minimum(self._ind_range[:, 0] * self._signs_filled, self._ind_range[:, 1] * self._signs_filled)
-            hi = np.maximum(self._ind_range[:, 0] * self._signs_filled, self._ind_range[:, 1] * self._signs_filled)
-            sides = [[i for i, j in enumerate(self.joint_names) if j.endswith(sfx)] for sfx in ("_r", "_l")]
-            paths = PolynomialPaths(self._exact_paths, lo, hi, [b for b in sides if b], degree=PATH_DEGREE)
-            _PATHS[key] = paths
-        return paths
-
     def _geometry_one(self, q: np.ndarray, qd: np.ndarray | None):
         """Unscaled moment arms (n_muscles, n_joints) [m] and FL*FV, FP (multiples of F0) of one posture; leaves
-        the posture's muscle lengths in ``self.data.actuator_length``."""
-        if self.paths is not None:
-            L, G = self.paths.evaluate(q)
-        else:
-            L, G = self._exact_paths(q)
-        d = self.data
-        d.actuator_length[:] = L
-        d.actuator_velocity[:] = 0.0 if qd is None else G @ qd
-        # MuJoCo's own muscle curves (actearly off: the force uses act): force = -F0 (FL FV act + FP)
-        d.act[:] = 0.0
-        mujoco.mj_fwdActuation(self.model, d)
-        fp = d.actuator_force * self._neg_inv_f0
-        d.act[:] = 1.0
-        mujoco.mj_fwdActuation(self.model, d)
-        return -G, d.actuator_force * self._neg_inv_f0 - fp, fp
-
-    def _exact_paths(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Muscle lengths (n_muscles,) [m] and dL/dq (n_muscles, n_joints) [m/rad] at srl_gym angles q from
-        MuJoCo's kinematics and tendon wrapping (unscaled model units)."""
+        the posture's muscle lengths in ``self.data``."""
         m, d = self.model, self.data
         qi, blocks = self._myo_coordinates(q)
         qpos = d.qpos
@@ -596,7 +547,15 @@ class MusculoskeletalEMG:
             A = self._jacr[:, self._jac_used] @ C[:, self._sh_cols]  # humerus angular velocity per coordinate
             for k, E in blocks:
                 G[:, k : k + 3] = G[:, k : k + 3] @ _solve3(A, E)
-        return d.ten_length[self._tendon], G
+        d.actuator_length[:] = d.ten_length[self._tendon]
+        d.actuator_velocity[:] = 0.0 if qd is None else G @ qd
+        # MuJoCo's own muscle curves (actearly off: the force uses act): force = -F0 (FL FV act + FP)
+        d.act[:] = 0.0
+        mujoco.mj_fwdActuation(m, d)
+        fp = d.actuator_force * self._neg_inv_f0
+        d.act[:] = 1.0
+        mujoco.mj_fwdActuation(m, d)
+        return -G, d.actuator_force * self._neg_inv_f0 - fp, fp
 
     def _fibre_length(self) -> np.ndarray:
         """Normalised fibre lengths l / l_opt of the posture last set by :meth:`_geometry_one` (rigid tendon)."""
@@ -700,7 +659,7 @@ class MusculoskeletalProxy:
     model = "musculoskeletal"
 
     def __init__(self, human: Human, joints: tuple[str, ...] | None = None, *, passive: bool = True,
-                 table: str | os.PathLike = "myo_muscles", geometry: Geometry = "auto", _parts: dict | None = None):
+                 table: str | os.PathLike = "myo_muscles", _parts: dict | None = None):
         self.human = human
         if joints is None:
             joints = tuple(j for j in human.joints if _limb_of(j) is not None)
@@ -715,7 +674,7 @@ class MusculoskeletalProxy:
                 limbs.append(lb)
         self.joint_names = tuple(joints)
         self.parts = _parts if _parts is not None else {
-            lb: MusculoskeletalEMG(human, lb, passive=passive, table=table, geometry=geometry) for lb in limbs}
+            lb: MusculoskeletalEMG(human, lb, passive=passive, table=table) for lb in limbs}
         self._maps = []
         for lb in limbs:
             part = self.parts[lb]

@@ -15,16 +15,9 @@ LEG_JOINTS = ("hip_flex_r", "hip_abd_r", "knee_flex_r", "ankle_flex_r",
 ARM_JOINTS = ("shoulder_flex_r", "shoulder_abd_r", "shoulder_rot_r", "elbow_flex_r", "wrist_flex_r")
 
 
-@pytest.fixture(scope="module", params=["auto", "exact"])
-def legs(request):
-    """Both legs with the default geometry (fitted polynomial paths) and with MuJoCo's exact geometry."""
-    return MusculoskeletalEMG(HUMAN, "legs", geometry=request.param)
-
-
 @pytest.fixture(scope="module")
-def legs_exact():
-    """MuJoCo's geometry every call (the tests that read the model's state after a call)."""
-    return MusculoskeletalEMG(HUMAN, "legs", geometry="exact")
+def legs():
+    return MusculoskeletalEMG(HUMAN, "legs")
 
 
 @pytest.fixture(scope="module")
@@ -105,15 +98,15 @@ def test_arm_moment_arm_signs(arm, muscle, joint, sign):
     assert sign * _native_arm(arm, q, muscle, joint) > 0.003
 
 
-def test_knee_moment_arms_follow_the_coupled_knee(legs_exact):
+def test_knee_moment_arms_follow_the_coupled_knee(legs):
     """The dependent knee coordinates (translations, patella) sit on MuJoCo's equality polynomials, and the moment
     arm about knee_flex is -dL/dq along that coupled motion (finite difference of the muscle lengths)."""
-    m, d = legs_exact.model, legs_exact.data
-    k = legs_exact.joint_names.index("knee_flex_r")
+    m, d = legs.model, legs.data
+    k = legs.joint_names.index("knee_flex_r")
     for deg in (10.0, 60.0, 100.0):
-        q = _q(legs_exact, knee_flex_r=deg)
-        R = legs_exact.moment_arms(q) / legs_exact.length_scale
-        legs_exact._geometry_one(q, None)
+        q = _q(legs, knee_flex_r=deg)
+        R = legs.moment_arms(q) / legs.length_scale
+        legs._geometry_one(q, None)
         mujoco.mj_forward(m, d)
         eq = d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY
         assert eq.sum() == m.neq and np.abs(d.efc_pos[eq]).max() < 1e-12
@@ -121,15 +114,14 @@ def test_knee_moment_arms_follow_the_coupled_knee(legs_exact):
         def lengths(x, q0=q):
             qq = q0.copy()
             qq[k] = x
-            legs_exact._geometry_one(qq, None)
-            return d.ten_length[legs_exact._tendon].copy()
+            legs._geometry_one(qq, None)
+            return d.ten_length[legs._tendon].copy()
 
         h = 1e-6
         fd = -(lengths(q[k] + h) - lengths(q[k] - h)) / (2 * h)
         np.testing.assert_allclose(R[:, k], fd, atol=1e-7)
-        vl = legs_exact.myo_muscles.index("vaslat_r")
-        sel = (legs_exact._jrow == vl) & (legs_exact._jcol == k)
-        raw = -d.ten_J[legs_exact._jsel][sel]  # knee_angle_r alone, no coupling
+        vl = legs.myo_muscles.index("vaslat_r")
+        raw = -d.ten_J[legs._jsel][(legs._jrow == vl) & (legs._jcol == k)]  # knee_angle_r alone, no coupling
         assert abs(R[vl, k] - raw[0]) > 0.005  # the coupling changes the vastus moment arm by > 5 mm
 
 
@@ -163,22 +155,22 @@ def test_shoulder_mapping_reproduces_the_humerus_orientation(arm):
             np.testing.assert_allclose(R[:, j], -(lengths(q + e) - lengths(q - e)) / 2e-6, atol=1e-6)
 
 
-def test_forces_are_mujocos_muscle_curves(legs_exact):
+def test_forces_are_mujocos_muscle_curves(legs):
     """Max active force = F0 x scale x FL x FV of MuJoCo's muscle model with the model's parameters; shortening
     (concentric) lowers it, lengthening raises it."""
-    m = legs_exact.model
-    k = legs_exact.joint_names.index("knee_flex_r")
-    q = _q(legs_exact, knee_flex_r=60)
-    vl = legs_exact.myo_muscles.index("vaslat_r")
-    iso = legs_exact.geometry(q)
-    L = legs_exact.data.ten_length[legs_exact._tendon[vl]]
+    m = legs.model
+    k = legs.joint_names.index("knee_flex_r")
+    q = _q(legs, knee_flex_r=60)
+    vl = legs.myo_muscles.index("vaslat_r")
+    iso = legs.geometry(q)
+    L = legs.data.ten_length[legs._tendon[vl]]
     gain = mujoco.mju_muscleGain(L, 0.0, m.actuator_lengthrange[vl], m.actuator_acc0[vl], m.actuator_gainprm[vl, :9])
-    assert iso.max_force[vl] == pytest.approx(-gain * legs_exact.force_scale, rel=1e-12)
+    assert iso.max_force[vl] == pytest.approx(-gain * legs.force_scale, rel=1e-12)
     qd = np.zeros(8)
     qd[k] = -2.0  # knee extending: the vasti shorten
-    conc = legs_exact.geometry(q, qd).max_force[vl]
+    conc = legs.geometry(q, qd).max_force[vl]
     qd[k] = 2.0
-    ecc = legs_exact.geometry(q, qd).max_force[vl]
+    ecc = legs.geometry(q, qd).max_force[vl]
     assert conc < iso.max_force[vl] < ecc
 
 
@@ -425,13 +417,13 @@ def test_single_legs_and_no_passive():
                                atol=1e-9)
 
 
-def test_hip_mapping_reproduces_the_femur_orientation(legs_exact):
+def test_hip_mapping_reproduces_the_femur_orientation(legs):
     """srl_gym's hip flex-abd hinges -> MyoLeg's hip_flexion, -hip_adduction (same rotation order): the femur takes
     the srl_gym thigh's orientation (MuJoCo world of MyoLeg: x left, y backward, z up), to the model's own axis
     tilts (< 0.003)."""
-    m, d = legs_exact.model, legs_exact.data
+    m, d = legs.model, legs.data
     Q = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # srl_gym (forward, left, up) -> MyoLeg world
-    d.qpos[:] = legs_exact._qpos
+    d.qpos[:] = legs._qpos
     mujoco.mj_kinematics(m, d)
     femur = {s: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "femur" + s) for s in ("_r", "_l")}
     R0 = {s: d.xmat[b].reshape(3, 3).copy() for s, b in femur.items()}
@@ -440,7 +432,7 @@ def test_hip_mapping_reproduces_the_femur_orientation(legs_exact):
         q = np.zeros(8)
         q[[0, 4]] = rng.uniform(-0.4, 1.8, 2)
         q[[1, 5]] = rng.uniform(-0.4, 0.7, 2)
-        legs_exact._geometry_one(q, None)
+        legs._geometry_one(q, None)
         for s, k in (("_r", 0), ("_l", 4)):
             a1, a2 = HUMAN.joints["hip_flex" + s].axis, HUMAN.joints["hip_abd" + s].axis
             Rs = np.array(_mul3(_rot3(tuple(a1), q[k]), _rot3(tuple(a2), q[k + 1])))
