@@ -173,8 +173,8 @@ def _line_max(lam, d, z, w, b, rho) -> float:
     lo, hi = np.maximum(np.minimum(t0, t1), 0.0), np.maximum(t0, t1)  # where muscle i is inside the band, t >= 0
     inside = hi > lo
     lo, hi, w2 = lo[inside], hi[inside], (wi * wi)[inside]
-    c1 = rho * (d @ d)
-    s0 = d @ (b - rho * lam) - np.minimum(np.maximum(zi, 0.0), 1.0) @ wi  # D' at t = 0
+    c1 = rho * d.dot(d)
+    s0 = d.dot(b - rho * lam) - np.minimum(np.maximum(zi, 0.0), 1.0).dot(wi)  # D' at t = 0
     events = np.concatenate([lo, hi])
     order = np.argsort(events, kind="stable")
     te = events[order]
@@ -216,7 +216,7 @@ def _ridge(n: int, rho: float) -> np.ndarray:
 def _dual_at(lam, b, z, a, rho):
     """D(lam) from z = M^T lam and a = clip(z, 0, 1): sum psi(z) = a.(z - a/2) (0 below 0, z^2/2 inside, z - 1/2
     above 1)."""
-    return lam @ b - a @ (z - 0.5 * a) - 0.5 * rho * (lam @ lam)
+    return lam.dot(b) - a.dot(z - 0.5 * a) - 0.5 * rho * lam.dot(lam)
 
 
 def _newton(M: np.ndarray, b: np.ndarray, lam: np.ndarray, rho: float, max_iter: int):
@@ -225,15 +225,15 @@ def _newton(M: np.ndarray, b: np.ndarray, lam: np.ndarray, rho: float, max_iter:
     otherwise an exact line search along the step. Returns (lam, z, Hf, converged), Hf = M_free M_free^T of the
     final active set."""
     ridge = _ridge(len(b), rho)
-    z = lam @ M
+    z = lam.dot(M)
     on, sat = z >= 0.0, z > 1.0
     a = np.minimum(np.maximum(z, 0.0), 1.0)
     d_lam = None
     for _ in range(max_iter):
         Mf = M[:, on ^ sat]
-        Hf = Mf @ Mf.T
-        step = _spd_solve(Hf + ridge, b - M @ a - rho * lam)
-        zc = z + step @ M
+        Hf = Mf.dot(Mf.T)
+        step = _spd_solve(Hf + ridge, b - M.dot(a) - rho * lam)
+        zc = z + step.dot(M)
         onc, satc = zc >= 0.0, zc > 1.0
         if not ((onc ^ on).any() or (satc ^ sat).any()):
             return lam + step, zc, Hf, True
@@ -249,7 +249,7 @@ def _newton(M: np.ndarray, b: np.ndarray, lam: np.ndarray, rho: float, max_iter:
         if not t > 0.0:
             return lam, z, None, False
         lam = lam + t * step
-        z = lam @ M
+        z = lam.dot(M)
         on, sat = z >= 0.0, z > 1.0
         a = np.minimum(np.maximum(z, 0.0), 1.0)
         d_lam = None
@@ -275,9 +275,9 @@ def solve_box_qp(M: np.ndarray, b: np.ndarray, lam: np.ndarray, rho: float = RID
         for r in (*CONTINUATION, rho):
             lam, z, Hf, ok = _newton(M, b, lam, r, 50)
     if ok and rho * np.abs(lam).max() <= FEASIBLE_RIDGE_RESIDUAL:  # feasible: one exact solve on the active set
-        _, lam_e, info = _dposv(Hf, b - M @ (z > 1.0))
+        _, lam_e, info = _dposv(Hf, b - M.dot(z > 1.0))
         if info == 0:  # lam_e M is the ridge optimum's z to ~rho |lam|: clipping it keeps the active set
-            return np.minimum(np.maximum(lam_e @ M, 0.0), 1.0), np.zeros_like(b), lam
+            return np.minimum(np.maximum(lam_e.dot(M), 0.0), 1.0), np.zeros_like(b), lam
     a, s, _ = _polish(M, b, z)
     if not ok:
         s = b - M @ a
@@ -373,6 +373,13 @@ class MusculoskeletalEMG:
         self._dep_coef = np.array(coef).reshape(-1, 5)
         self._dep_q0 = m.qpos0[self._dep_qadr]
         self._ind_q0 = m.qpos0[self._ind_qadr]
+        # the geometry's hot path: the polynomial's columns, q_dep0 + c0, and 2 c2, 3 c3 of its derivative
+        cf = self._dep_coef
+        self._n_dep = len(self._dep_k)
+        self._dep_x0 = self._ind_q0[self._dep_k]
+        self._dep_base = self._dep_q0 + cf[:, 0]
+        self._dep_c = tuple(cf[:, i].copy() for i in range(1, 5))
+        self._dep_2c2, self._dep_3c3 = 2 * cf[:, 2], 3 * cf[:, 3]
         dep_dof = m.jnt_dofadr[dep_j] if len(dep_j) else np.zeros(0, int)
         used = np.concatenate([ind_dof, dep_dof])
         col = {int(d): i for i, d in enumerate(used)}
@@ -380,6 +387,7 @@ class MusculoskeletalEMG:
         self._C = np.zeros((len(used), len(ind)))
         self._C[np.arange(len(ind)), np.arange(len(ind))] = 1.0
         self._dep_rows = len(ind) + np.arange(len(dep_dof))
+        self._dep_flat = self._dep_rows * len(ind) + self._dep_k  # flat positions of dq_dep/dq_ind in C
 
         # ---- muscles: tendon rows of the sparse tendon Jacobian that touch the used dofs
         if not np.all(m.actuator_trntype == mujoco.mjtTrn.mjTRN_TENDON):
@@ -397,6 +405,7 @@ class MusculoskeletalEMG:
         self._jrow = np.array([t2u[int(rows[k])] for k in sel], dtype=int)
         self._jcol = np.array([col[int(m.ten_J_colind[k])] for k in sel], dtype=int)
         self._Jc = np.zeros((m.nu, len(used)))
+        self._jflat = self._jrow * len(used) + self._jcol  # flat positions in Jc (np.put is the cheap scatter)
         prm = m.actuator_gainprm[:, :9].copy()
         if np.any(prm[:, 2] <= 0):
             raise ConfigError(f"myo-sim model {spec.model!r}: every muscle needs an explicit force (gainprm[2] > 0)")
@@ -531,24 +540,24 @@ class MusculoskeletalEMG:
         qpos[:] = self._qpos
         qpos[self._ind_qadr] = qi
         C = self._C
-        if len(self._dep_k):
-            x = qi[self._dep_k] - self._ind_q0[self._dep_k]
-            c = self._dep_coef
-            qpos[self._dep_qadr] = self._dep_q0 + c[:, 0] + x * (c[:, 1] + x * (c[:, 2] + x * (c[:, 3] + x * c[:, 4])))
-            C[self._dep_rows, self._dep_k] = c[:, 1] + x * (2 * c[:, 2] + x * (3 * c[:, 3] + x * 4 * c[:, 4]))
+        if self._n_dep:  # q_dep = q_dep0 + poly(x), and its derivative into C (Horner; columns precomputed)
+            x = qi.take(self._dep_k) - self._dep_x0
+            c1, c2, c3, c4 = self._dep_c
+            qpos[self._dep_qadr] = self._dep_base + x * (c1 + x * (c2 + x * (c3 + x * c4)))
+            C.flat[self._dep_flat] = c1 + x * (self._dep_2c2 + x * (self._dep_3c3 + x * 4 * c4))
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
         mujoco.mj_tendon(m, d)
         Jc = self._Jc
-        Jc[self._jrow, self._jcol] = d.ten_J[self._jsel]
-        G = (Jc @ C) * self._signs_filled  # dL/dq_srl for the one-to-one coordinates (chain rule through C)
+        Jc.flat[self._jflat] = d.ten_J.take(self._jsel)
+        G = Jc.dot(C) * self._signs_filled  # dL/dq_srl for the one-to-one coordinates (chain rule through C)
         if blocks:
             mujoco.mj_jacBody(m, d, None, self._jacr, self._humerus)
-            A = self._jacr[:, self._jac_used] @ C[:, self._sh_cols]  # humerus angular velocity per coordinate
+            A = self._jacr.take(self._jac_used, axis=1).dot(C[:, :3])  # humerus angular velocity per coordinate
             for k, E in blocks:
-                G[:, k : k + 3] = G[:, k : k + 3] @ _solve3(A, E)
-        d.actuator_length[:] = d.ten_length[self._tendon]
-        d.actuator_velocity[:] = 0.0 if qd is None else G @ qd
+                G[:, k : k + 3] = G[:, k : k + 3].dot(_solve3(A, E))
+        d.actuator_length[:] = d.ten_length.take(self._tendon)
+        d.actuator_velocity[:] = 0.0 if qd is None else G.dot(qd)
         # MuJoCo's own muscle curves (actearly off: the force uses act): force = -F0 (FL FV act + FP)
         d.act[:] = 0.0
         mujoco.mj_fwdActuation(m, d)
@@ -602,7 +611,7 @@ class MusculoskeletalEMG:
         tau_passive [N m]."""
         rT = r.T
         M = (rT * self._inv_sigma_col) * (flv * self._ka)  # length scale, forces and 1 / sigma folded in
-        tp = rT @ (fp * self._kp) if self.passive else np.zeros(len(tau))
+        tp = rT.dot(fp * self._kp) if self.passive else np.zeros(len(tau))
         return M, (tau - tp) * self._inv_sigma, tp
 
     def solve(self, tau, q, qd=None) -> MuscleSolution:
@@ -620,7 +629,7 @@ class MusculoskeletalEMG:
             r, flv, fp = self._cache["geom"]
             Mn, bn, tp = self._system(r, flv, fp, tau)
             a, s, self._lam = solve_box_qp(Mn, bn, self._lam)
-            return MuscleSolution(a, self.group_matrix @ a, s * self._sigma, tp)
+            return MuscleSolution(a, self.group_matrix.dot(a), s * self._sigma, tp)
         T, Q = tau.reshape(-1, J), q.reshape(-1, J)
         Qd = None if qd is None else qd.reshape(-1, J)
         n, N = len(T), len(self.myo_muscles)
@@ -679,8 +688,13 @@ class MusculoskeletalProxy:
         for lb in limbs:
             part = self.parts[lb]
             own = [i for i, j in enumerate(self.joint_names) if j in part.joint_names]
-            self._maps.append((part, np.array(own), np.array([part.joint_names.index(self.joint_names[i])
-                                                              for i in own])))
+            theirs = np.array([part.joint_names.index(self.joint_names[i]) for i in own])
+            n = len(part.joint_names)
+            direct = len(own) == n and np.array_equal(theirs, np.arange(n))  # the part's joints, in its order
+            self._maps.append((part, np.array(own), theirs, direct))
+        # one part whose joints are exactly the caller's, in order: torques, angles and reserves pass through
+        self._identity = len(self._maps) == 1 and self._maps[0][3] and len(self.joint_names) == len(
+            self._maps[0][0].joint_names)
         self.muscle_names = tuple(n for lb in limbs for n in self.parts[lb].muscle_names)
 
     def activations(self, tau, q=None, qd=None) -> tuple[np.ndarray, np.ndarray]:
@@ -699,11 +713,13 @@ class MusculoskeletalProxy:
             qd = np.asarray(qd, dtype=float)
             if qd.shape != tau.shape:
                 raise ValueError(f"qd must have the shape of tau {tau.shape}, got {qd.shape}")
+        if self._identity:
+            return self._maps[0][0].activations(tau, q, qd)
         groups, reserve = [], np.zeros(tau.shape)
         lead = tau.shape[:-1]
-        for part, own, theirs in self._maps:
+        for part, own, theirs, direct in self._maps:
             n = len(part.joint_names)
-            if len(own) == n and np.array_equal(theirs, np.arange(n)):
+            if direct:
                 t, qq, qv = tau[..., own], q[..., own], None if qd is None else qd[..., own]
             else:
                 t, qq = np.zeros(lead + (n,)), np.zeros(lead + (n,))
