@@ -194,7 +194,7 @@ class EMGProxy:
         hit = self._solve_active_set(tau, tol)
         if hit is None:
             lam = self._solve_one(tau, self._lam, tol, max_iter)
-            z = lam @ self.M
+            z = lam.dot(self.M)
             self._last_active = (z >= 0).tobytes()
         else:
             lam, z, self._last_active = hit
@@ -251,12 +251,12 @@ class EMGProxy:
             maps = cache.get(key)
             if maps is None:
                 maps = self._active_maps(key)
-            lam = maps[0] @ tau
-            z = lam @ M
+            lam = maps[0].dot(tau)
+            z = lam.dot(M)
             new = (z >= 0).tobytes()
             if new == key:  # round-off guard: the residual within the tolerance (2-norms)
-                g = tau - maps[1] @ lam
-                if g @ g > tol * tol * max(float(tau @ tau), 1.0):
+                g = tau - maps[1].dot(lam)
+                if g.dot(g) > tol * tol * max(float(tau.dot(tau)), 1.0):
                     return None
                 return lam, z, key
             key = new
@@ -271,19 +271,19 @@ class EMGProxy:
         lam = lam.copy()
         r = self._ridge
         for _ in range(max_iter):
-            z = lam @ M
+            z = lam.dot(M)
             a = np.maximum(z, 0.0)
-            g = tau - MT.T @ a - r * lam
+            g = tau - MT.T.dot(a) - r * lam
             if np.abs(g).max() <= limit:
                 break
-            H = ((z >= 0) @ outer).reshape(J, J) + ridge
+            H = (z >= 0).dot(outer).reshape(J, J) + ridge
             step = np.linalg.solve(H, g)
-            d0 = lam @ tau - 0.5 * (a @ a) - 0.5 * r * (lam @ lam)
+            d0 = lam.dot(tau) - 0.5 * a.dot(a) - 0.5 * r * lam.dot(lam)
             t = 1.0
             while t > 1e-9:
                 cand = lam + t * step
-                ac = np.maximum(cand @ M, 0.0)
-                if cand @ tau - 0.5 * (ac @ ac) - 0.5 * r * (cand @ cand) >= d0 - 1e-12 * abs(d0):
+                ac = np.maximum(cand.dot(M), 0.0)
+                if cand.dot(tau) - 0.5 * ac.dot(ac) - 0.5 * r * cand.dot(cand) >= d0 - 1e-12 * abs(d0):
                     break
                 t *= 0.5
             if t <= 1e-9:

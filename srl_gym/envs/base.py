@@ -98,7 +98,8 @@ def sum_terms(terms: dict[str, float]) -> float:
 def physics_diverged(data: mujoco.MjData, reset_warnings: bool = True) -> bool:
     """MuJoCo's divergence warnings fired or the state is not finite (DESIGN.md decision 5)."""
     number = data.warning.number
-    bad = any(number[i] for i in _WARN_IDX) or not math.isfinite(data.qpos @ data.qpos + data.qvel @ data.qvel)
+    qpos, qvel = data.qpos, data.qvel
+    bad = any(number[i] for i in _WARN_IDX) or not math.isfinite(qpos.dot(qpos) + qvel.dot(qvel))
     if bad and reset_warnings:
         for i in _WARN_IDX:
             number[i] = 0

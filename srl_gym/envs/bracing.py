@@ -274,8 +274,8 @@ class BracingEnv(SRLEnv):
             return optimal_srl_torques(J_H, J_R, F, self.tau_max)
         if J_R is self.J_R and self._tau_map is not None:  # the braced chain's map, formed once per contact
             c0, A = self._tau_map
-            return tau_r, c0 - A @ tau_r
-        return tau_r, J_H.T @ (F - np.linalg.solve(J_R.T, tau_r))
+            return tau_r, c0 - A.dot(tau_r)
+        return tau_r, J_H.T.dot(F - np.linalg.solve(J_R.T, tau_r))
 
     # ------------------------------------------------------------------------------ gym API
     def _reset_task(self, options: dict) -> dict:
@@ -295,7 +295,7 @@ class BracingEnv(SRLEnv):
         self._optimal = None
         self._eta = None
         self.tau_r = np.zeros(3)
-        self.tau_h = self._J_H.T @ self._F_ext
+        self.tau_h = self._J_H.T.dot(self._F_ext)
         hip = self._hip
         self._cand_obs = np.column_stack([np.nan_to_num(self.candidates - hip, nan=0.0),
                                           np.isfinite(self.candidates[:, 0]).astype(float)]).ravel()
@@ -339,8 +339,8 @@ class BracingEnv(SRLEnv):
     def _get_rew(self, a: np.ndarray) -> tuple[float, dict[str, float]]:
         act = self._act
         terms = {
-            "reward_human": -self.w["human"] * float(self.tau_h @ self.tau_h) / self.torque_scale,
-            "reward_robot": -self.w["robot"] * float(self.tau_r @ self.tau_r) / self.torque_scale,
+            "reward_human": -self.w["human"] * float(self.tau_h.dot(self.tau_h)) / self.torque_scale,
+            "reward_robot": -self.w["robot"] * float(self.tau_r.dot(self.tau_r)) / self.torque_scale,
             "reward_emg": -self.w["emg"] * float(act.sum()) / len(act),
         }
         if self.contact is not None and self._eta is None:
@@ -360,7 +360,7 @@ class BracingEnv(SRLEnv):
         return self._to_anatomical(self.pm.human_only(posture))
 
     def _get_info(self) -> dict:
-        return {"tau_h": self.tau_h.copy(), "tau_r": self.tau_r.copy(), "tau_h_sq": float(self.tau_h @ self.tau_h),
+        return {"tau_h": self.tau_h.copy(), "tau_r": self.tau_r.copy(), "tau_h_sq": float(self.tau_h.dot(self.tau_h)),
                 "contact": None if self.contact is None else self.contact.copy(), "eta": self._eta}
 
     def episode_metrics(self, infos: list[dict]) -> dict:

@@ -97,7 +97,7 @@ class PhaseEstimator:
     def __call__(self, angles: np.ndarray, velocities: np.ndarray) -> float:
         """The nearest grid point: argmin ||g - x||^2 = argmin (||g||^2 / 2 - g . x), one product with the grid."""
         x = np.concatenate([angles, velocities]) * self._w
-        return float(self.p[np.argmin(self._half_sq - self.grid @ x)])
+        return float(self.p[np.argmin(self._half_sq - self.grid.dot(x))])
 
 
 def wrap_phase(d) -> np.ndarray:
@@ -481,7 +481,7 @@ class GaitFollowEnv(SRLEnv):
         if not self.with_srl:
             return float("nan")
         q = self.physics.srl.q
-        return float(self._replay_p[np.argmin(self._replay_half_sq - self._replay_grid @ q)])
+        return float(self._replay_p[np.argmin(self._replay_half_sq - self._replay_grid.dot(q))])
 
     # ---------------------------------------------------------------------------- the scripted human
     def _human_torque(self, contacts: dict, srl_force: float, mass: float, lag_s: float = 0.0,
@@ -533,7 +533,7 @@ class GaitFollowEnv(SRLEnv):
             # the support point rolls from the heel to the forefoot over stance (heel, ankle, forefoot rockers)
             roll = min(max(((ph % 1.0) - on) / (off - on), 0.0), 1.0)
             local = np.array([-leg.heel + roll * ROLL_END * leg.foot, 0.0, -leg.ankle_height])
-            point = d.xpos[body] + d.xmat[body].reshape(3, 3) @ local
+            point = d.xpos[body] + d.xmat[body].reshape(3, 3).dot(local)
             # the push acts along the line from the support point to the hip (as a leg's ground reaction does,
             # roughly): vertical component F share, the horizontal one taken by the harness
             lx, lz = float(hip[0] - point[0]), float(hip[2] - point[2])

@@ -222,11 +222,11 @@ class StanceLegs:
         sr, sl = self.scale
         br, bl = sr * tau_hang[0], sl * tau_hang[1]
         A2 = A.reshape(-1, 6)
-        H = A2.T @ A2
+        H = A2.T.dot(A2)
         eps = 1e-3 * float(np.trace(H)) / 12.0
         H[self._diag] += 2.0 * eps
-        rhs = ar.T @ br - al.T @ (bl - al @ W) + eps * W
+        rhs = ar.T.dot(br) - al.T.dot(bl - al.dot(W)) + eps * W
         mujoco.mju_cholFactor(H, 0.0)
         F = self._F
         mujoco.mju_cholSolve(F, H, rhs)
-        return [(br - ar @ F) / sr, (bl - al @ (W - F)) / sl]
+        return [(br - ar.dot(F)) / sr, (bl - al.dot(W - F)) / sl]

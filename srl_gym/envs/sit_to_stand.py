@@ -315,7 +315,7 @@ class SitToStandEnv(SRLEnv):
         ee = self.structure.end_effectors[self.structure.mode("lower").end_effector]
         target_w = np.array([c, 0.0, ee.contact_offset])
         pos, R = self.physics.pelvis_pose()
-        local = R.T @ (target_w - pos)
+        local = R.T.dot(target_w - pos)
         local[1] = self.structure.mount_position(self.human)[1]
         for branch in (-1, 1):
             q = srl_lower_ik(self.design, self.structure, self.human, local, branch=branch)[0]

@@ -459,7 +459,7 @@ class WELiBotAssistEnv(SRLEnv):
         k = min(self.k, len(self.ref.q_arm) - 1)
         e = self.ref.q_arm[k] - d.qpos[p.human.qadr]
         ed = self.ref.qd_arm[k] - d.qvel[p.human.vadr]
-        tau = self.human_effort * self.ref.tau_ff[k] + self._Kh @ e + self._Dh @ ed
+        tau = self.human_effort * self.ref.tau_ff[k] + self._Kh.dot(e) + self._Dh.dot(ed)
         return clip(tau, self._arm_lim[:, 0], self._arm_lim[:, 1])
 
     def _control(self, a: np.ndarray) -> None:
@@ -491,7 +491,7 @@ class WELiBotAssistEnv(SRLEnv):
         u = self.actuation.torque_fraction()
         terms = {"reward_tracking": -self.w["tracking"] * min(err / self.tracking_scale, 10.0),
                  "reward_emg": -self.w["emg"] * float(act.sum()),
-                 "reward_ctrl": -self.w["ctrl"] * float(u @ u)}
+                 "reward_ctrl": -self.w["ctrl"] * float(u.dot(u))}
         rms, rms_ref = self._recent.append(np.stack([act, act_ref]))  # eq. 45 online: trailing window
         if self.k * self.dt <= self.ref.duration + 1e-9:  # MAV over the motion: changes only while it lasts
             self._sq_err.append(err**2)
