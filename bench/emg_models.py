@@ -13,7 +13,8 @@ step does), and prints per call:
 Each figure is the best of ``--repeats`` passes over the trajectory in CPU time of the benchmark process.
 
 Then, per env that offers ``emg_model="musculoskeletal"`` (SitToStand, GaitFollow, WELiBotAssist), in the same run:
-the env step time with random actions under each model and their ratio (issue 18's target: <= 1.3), and the scripted
+the env step time with random actions under each model and their ratio (issue 18's target: <= 1.3; ``--rounds``
+alternating rounds, the median round printed, every round's ratio below it), and the scripted
 controller's % change vs unassisted of the papers' muscles under each model (``--episodes`` seeded episodes).
 """
 
@@ -140,7 +141,7 @@ def scripted_change(env_id: str, model: str, episodes: int) -> dict:
     return rep.get("emg_change_pct", {})
 
 
-def bench_envs(steps: int, episodes: int) -> None:
+def bench_envs(steps: int, episodes: int, rounds: int = 3) -> None:
     import os
 
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -149,7 +150,10 @@ def bench_envs(steps: int, episodes: int) -> None:
     print(f"\n{'env':26s} {'torque_share':>13s} {'musculoskel.':>13s} {'ratio':>6s}   scripted controller, "
           f"% vs unassisted ({episodes} episodes): torque_share / musculoskeletal")
     for env_id, muscles in ENV_MUSCLES.items():
-        ts, ms = env_step_us(env_id, "torque_share", steps), env_step_us(env_id, "musculoskeletal", steps)
+        pairs = [(env_step_us(env_id, "torque_share", steps), env_step_us(env_id, "musculoskeletal", steps))
+                 for _ in range(rounds)]  # alternating, so a slow spell of the machine hits both models
+        ratios = sorted(m / t for t, m in pairs)
+        ts, ms = pairs[int(np.argsort([m / t for t, m in pairs])[len(pairs) // 2])]  # the median round
         ch = {m: scripted_change(env_id, m, episodes) for m in ("torque_share", "musculoskeletal")}
 
         def fmt(v):
@@ -158,6 +162,8 @@ def bench_envs(steps: int, episodes: int) -> None:
         cells = ", ".join(f"{k} {fmt(ch['torque_share'].get(k))} / {fmt(ch['musculoskeletal'].get(k))}"
                           for k in muscles)
         print(f"{env_id:26s} {ts:10.0f} us {ms:10.0f} us {ms / ts:6.2f}   {cells}")
+        print(f"{'':26s} ratio per round ({rounds} alternating rounds): "
+              f"{', '.join(f'{r:.2f}' for r in ratios)}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -168,13 +174,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--env-steps", type=int, default=600, help="random-action steps per env and model")
     ap.add_argument("--episodes", type=int, default=3, help="scripted-controller episodes per env and model")
     ap.add_argument("--no-envs", action="store_true", help="only the per-solve rows")
+    ap.add_argument("--rounds", type=int, default=3, help="alternating torque-share / musculoskeletal env timings")
     args = ap.parse_args(argv)
     human = make_human()
     print(f"{'limb':10s} {'model':16s} {'per call [us]':>14s}   notes (CPU time per call, best of {args.repeats})")
     for label, joints in LIMBS.items():
         bench_limb(human, label, joints, args.steps, args.repeats, args.load)
     if not args.no_envs:
-        bench_envs(args.env_steps, args.episodes)
+        bench_envs(args.env_steps, args.episodes, args.rounds)
     return 0
 
 
