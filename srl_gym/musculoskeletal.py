@@ -117,7 +117,9 @@ def _rot3(axis: tuple[float, float, float], angle: float) -> list[list[float]]:
 
 
 def _mul3(A: list[list[float]], B: list[list[float]]) -> list[list[float]]:
-    return [[A[i][0] * B[0][j] + A[i][1] * B[1][j] + A[i][2] * B[2][j] for j in range(3)] for i in range(3)]
+    (b00, b01, b02), (b10, b11, b12), (b20, b21, b22) = B
+    return [[a0 * b00 + a1 * b10 + a2 * b20, a0 * b01 + a1 * b11 + a2 * b21, a0 * b02 + a1 * b12 + a2 * b22]
+            for a0, a1, a2 in A]
 
 
 def _mv3(A: list[list[float]], v) -> tuple[float, float, float]:
@@ -134,7 +136,7 @@ def _solve3(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     det = a * co[0][0] + b * co[1][0] + c * co[2][0]
     if abs(det) < 1e-300:
         raise np.linalg.LinAlgError("singular 3x3 matrix")
-    return (np.array(co) / det) @ B
+    return (np.array(co) / det).dot(B)
 
 
 # ------------------------------------------------------------------------------------------ QP
@@ -268,7 +270,7 @@ def solve_box_qp(M: np.ndarray, b: np.ndarray, lam: np.ndarray, rho: float = RID
     restarts from lam = 0 on a ridge continuation (1e-2 ... RIDGE, each stage from the previous one's lam). Should
     even that end off an active set (never seen in the tests), whatever M a misses of b goes to the reserve, so
     M a + s = b holds in every case."""
-    lam = np.array(lam, dtype=float)
+    lam = np.asarray(lam, dtype=float)  # never written in place
     lam, z, Hf, ok = _newton(M, b, lam, rho, max_iter)
     if not ok:
         lam = np.zeros_like(b)
@@ -405,7 +407,7 @@ class MusculoskeletalEMG:
         self._jrow = np.array([t2u[int(rows[k])] for k in sel], dtype=int)
         self._jcol = np.array([col[int(m.ten_J_colind[k])] for k in sel], dtype=int)
         self._Jc = np.zeros((m.nu, len(used)))
-        self._jflat = self._jrow * len(used) + self._jcol  # flat positions in Jc (np.put is the cheap scatter)
+        self._jflat = self._jrow * len(used) + self._jcol  # flat positions in Jc
         prm = m.actuator_gainprm[:, :9].copy()
         if np.any(prm[:, 2] <= 0):
             raise ConfigError(f"myo-sim model {spec.model!r}: every muscle needs an explicit force (gainprm[2] > 0)")
@@ -514,7 +516,7 @@ class MusculoskeletalEMG:
         cp, sp = math.cos(p), math.sin(p)
         phi = math.atan2(cp * Rb[0][2] - sp * Rb[2][2], cp * Rb[0][0] - sp * Rb[2][0])  # row 0 of Ry(p)^T Rb
         E = np.array([a1, e1, e2]).T
-        return [p, e, phi + p], self._Q @ E
+        return [p, e, phi + p], self._Q.dot(E)
 
     def _myo_coordinates(self, q: np.ndarray) -> tuple[np.ndarray, list]:
         qi = self._signs_filled * q
@@ -544,12 +546,12 @@ class MusculoskeletalEMG:
             x = qi.take(self._dep_k) - self._dep_x0
             c1, c2, c3, c4 = self._dep_c
             qpos[self._dep_qadr] = self._dep_base + x * (c1 + x * (c2 + x * (c3 + x * c4)))
-            C.flat[self._dep_flat] = c1 + x * (self._dep_2c2 + x * (self._dep_3c3 + x * 4 * c4))
+            C.reshape(-1)[self._dep_flat] = c1 + x * (self._dep_2c2 + x * (self._dep_3c3 + x * 4 * c4))
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
         mujoco.mj_tendon(m, d)
         Jc = self._Jc
-        Jc.flat[self._jflat] = d.ten_J.take(self._jsel)
+        Jc.reshape(-1)[self._jflat] = d.ten_J.take(self._jsel)  # a 1-D view's scatter (ndarray.flat's is slow)
         G = Jc.dot(C) * self._signs_filled  # dL/dq_srl for the one-to-one coordinates (chain rule through C)
         if blocks:
             mujoco.mj_jacBody(m, d, None, self._jacr, self._humerus)
