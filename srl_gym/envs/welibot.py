@@ -96,6 +96,7 @@ class RunningMAV:
         self._n = 0
         self._done = np.zeros(width)  # sum of the RMS values whose window is complete
         self._n_done = 0
+        self._open_len = (2.0 * self.half - np.arange(self.half))[:, None]  # their lengths 2h ... h + 1 then
 
     def __len__(self) -> int:
         return self._n
@@ -117,7 +118,11 @@ class RunningMAV:
             lo = np.maximum(i - h, 0)
             self._done = self._done + np.sqrt((c[i + h + 1] - c[lo]) / (i + h + 1 - lo)[:, None]).sum(axis=0)
             self._n_done = n - h
-        i = np.arange(self._n_done, n)  # the open windows, truncated at the record's end
+        i0 = self._n_done
+        if h > 0 and i0 >= h and n - i0 == h:  # steady state: the open windows start at i0 - h ... n - h - 1
+            open_ = np.sqrt(np.maximum(c[n] - c[i0 - h : n - h], 0.0) / self._open_len).sum(axis=0)
+            return (self._done + open_) / n
+        i = np.arange(i0, n)  # the open windows, truncated at the record's end
         lo = np.maximum(i - h, 0)
         open_ = np.sqrt(np.maximum(c[n] - c[lo], 0.0) / (n - lo)[:, None]).sum(axis=0)
         return (self._done + open_) / n
