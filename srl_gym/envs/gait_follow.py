@@ -546,6 +546,12 @@ class GaitFollowEnv(SRLEnv):
     #: steps of the episode's reference tabulated at a time (`_reference_now`)
     REFERENCE_BLOCK = 512
 
+    def reference_now(self) -> tuple:
+        """The scripted human's reference at this step (no lag): (right phase, left phase, q_ref, qd_ref, qdd_ref
+        (6,) [rad, rad/s, rad/s^2] in the legs' joint order, pelvis (z, zd, zdd) [m, m/s, m/s^2]), from the
+        episode's table (the values of ``ref.state`` at ``clock_phase``); read-only arrays shared with the table."""
+        return self._reference_now()
+
     def _reference_now(self) -> tuple:
         """The scripted human's reference at this step without lag: (phase right, phase left, q, qd, qdd (6,) and the
         pelvis's (z, zd, zdd)), read from a table of the episode's clock phases that is extended

@@ -219,8 +219,7 @@ class GaitTask(TaskAdapter):
     def human_obs(self) -> np.ndarray:
         e = self.core
         h = e.physics.human
-        pr, pl = e.clock_phase("right"), e.clock_phase("left")
-        q_ref, qd_ref, _ = (x.ravel() for x in e.ref.state(np.array([pr, pl])))
+        pr, _, q_ref, qd_ref, _, _ = e.reference_now()  # the reference at the clock phases, tabulated
         return np.concatenate([h.q, h.qd, q_ref, qd_ref, e.physics.pelvis_height(),
                                [np.sin(2 * np.pi * pr), np.cos(2 * np.pi * pr)],
                                [e.contacts["srl"] / e.body_weight]]).astype(np.float64)
