@@ -10,7 +10,7 @@ from srl_gym.envs.actuation import SRLActuation
 from srl_gym.envs.base import EMGPair, SRLEnv, check_number, sum_terms
 from srl_gym.envs.physics import JointGroup, Physics
 from srl_gym.envs.sit_to_stand import LowerLimbFoot
-from srl_gym.fastmath import clip
+from srl_gym.fastmath import clip, norm
 from srl_gym.human import SIDE_SUFFIX, SIDES, make_human
 from srl_gym.human_motion import FourierSeries, GaitLeg, gait_reference, stacked_values
 from srl_gym.kinematics import srl_chain, srl_lower_ik
@@ -685,7 +685,7 @@ class GaitFollowEnv(SRLEnv):
             target_stance = follow_contact if self.offset == 0.0 else bool(self.ref.in_stance(tp))
             self._overlap_n += 1
             self._overlap_hits += int(srl_contact == target_stance)
-            track_err = float(np.linalg.norm(self.srl_foot_relative() - self.replay_foot(tp)))
+            track_err = norm(self.srl_foot_relative() - self.replay_foot(tp))
             phase_err = float(wrap_phase(self.srl_phase() - tp))
             overlap = self._overlap_hits / self._overlap_n
             terms = {"reward_track": -self.w["track"] * track_err / self.track_scale,

@@ -9,7 +9,7 @@ from srl_gym.design import DESIGN_LB, DESIGN_UB, SRLDesign
 from srl_gym.envs.actuation import SRLActuation
 from srl_gym.envs.base import EMGPair, SRLEnv, check_number, sum_terms
 from srl_gym.envs.physics import JointGroup, Physics, StanceLegs, inverse_dynamics
-from srl_gym.fastmath import clip
+from srl_gym.fastmath import clip, norm
 from srl_gym.human import LEG_JOINTS, SIDE_SUFFIX, SIDES, Human, HumanConfig, make_human
 from srl_gym.kinematics import joint_positions, point_jacobian, srl_chain
 from srl_gym.models import make_scene
@@ -472,7 +472,7 @@ class GraspReachEnv(SRLEnv):
         return np.concatenate(parts).astype(np.float64)
 
     def _get_rew(self, a: np.ndarray) -> tuple[float, dict[str, float]]:
-        dist = float(np.linalg.norm(self.tip_to_object()))
+        dist = norm(self.tip_to_object())
         touch = self.touching()
         lift = float(self.data.xpos[self.physics.obj_body[self.target]][2] - self.start_height)
         if touch and lift >= self.lift_height:
@@ -505,7 +505,7 @@ class GraspReachEnv(SRLEnv):
         if not hasattr(self, "target"):
             return {}
         return {"is_success": bool(self._success), "object": self.target, "placement": self.region,
-                "distance": float(np.linalg.norm(self.tip_to_object())), "held_s": float(self._held)}
+                "distance": norm(self.tip_to_object()), "held_s": float(self._held)}
 
     def episode_metrics(self, infos: list[dict]) -> dict:
         out = super().episode_metrics(infos)

@@ -14,7 +14,7 @@ import numpy as np
 
 from srl_gym.envs.base import check_number, sum_terms
 from srl_gym.envs.grasp_reach import GraspReachEnv
-from srl_gym.fastmath import clip
+from srl_gym.fastmath import clip, norm
 from srl_gym.models.scene import TABLE_TOP_FRACTION
 
 
@@ -190,8 +190,8 @@ class HandoverEnv(GraspReachEnv):
         if self._held >= self.hold_time - 1e-9:
             self._success = True
         before = 0.0 if in_hand else 1.0
-        dist = float(np.linalg.norm(self.tip_to_object()))
-        d_hand = float(np.linalg.norm(obj - self.hand_position()))
+        dist = norm(self.tip_to_object())
+        d_hand = norm(obj - self.hand_position())
         w, wh = self.w, self.w_handover
         terms = {
             "reward_reach": before * w["reach"] * (1.0 - float(np.tanh(dist / self.reach_scale))),

@@ -13,7 +13,7 @@ from srl_gym.devices.welibot import WELiBot, WELiBotParams
 from srl_gym.envs.actuation import SRLActuation
 from srl_gym.envs.base import EMGPair, SRLEnv, check_number, sum_terms
 from srl_gym.envs.physics import JointGroup, Physics, inverse_dynamics
-from srl_gym.fastmath import clip
+from srl_gym.fastmath import clip, norm
 from srl_gym.human import SIDE_SUFFIX, Human, make_human
 from srl_gym.models.welibot import (
     ACTIVE,
@@ -489,7 +489,7 @@ class WELiBotAssistEnv(SRLEnv):
         p = self.physics
         pos = p.cuff_position()
         p_ref, _ = self.reference_at(self.k)
-        err = float(np.linalg.norm(pos - p_ref))
+        err = norm(pos - p_ref)
         act = self._act
         tau_u = p.unassisted_torque()
         posture = (self._emg_q, self._emg_qd) if self.emg.needs_posture else ()
