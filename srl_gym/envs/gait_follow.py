@@ -563,6 +563,8 @@ class GaitFollowEnv(SRLEnv):
             base = self._p0 + ks * self.dt / self.ref.stride_time
             pr, pl = np.mod(base, 1.0), np.mod(base + 0.5, 1.0)
             q, qd, qdd = self.ref.state(np.stack([pr, pl], 1).ravel())  # (2 n, 3), right then left per step
+            for x in (q, qd, qdd):  # the rows handed out (`reference_now`) are views: read-only
+                x.flags.writeable = False
             T = self.ref.stride_time
             pel = self.ref.pelvis
             z, zd, zdd = pel(pr), pel(pr, 1) / T, pel(pr, 2) / T**2

@@ -213,3 +213,23 @@ def test_assistance_table_lists_designs_no_srl_and_the_paper(capsys):
     assert [r.split("|")[1].strip() for r in rows[1:]] == ["no SRL", "huo2025_baseline", "huo2025_optimal"]
     assert "CoP ml_sd_mm" in rows[0] and "huo2025_optimal vs huo2025_baseline" in out and "-12.7" in out
     assert evaluate.main(["--env", "srl_gym/GaitFollow-v0", "--assistance", "huo2025_optimal"]) == 2
+
+
+def test_reference_now_is_the_reference_at_the_clock_phases_and_read_only():
+    """GaitFollowEnv.reference_now() (the human observation of the gait task reads it) equals the Fourier reference
+    evaluated at the legs' clock phases, and its arrays cannot be written (they are views of the episode's table)."""
+    import gymnasium as gym
+    import numpy as np
+
+    env = gym.make("srl_gym/GaitFollow-v0")
+    env.reset(seed=2)
+    e = env.unwrapped
+    for _ in range(40):
+        pr, pl, q, qd, qdd, pelvis = e.reference_now()
+        assert pr == e.clock_phase("right") and pl == e.clock_phase("left")
+        q_ref, qd_ref, qdd_ref = (x.ravel() for x in e.ref.state(np.array([pr, pl])))
+        np.testing.assert_allclose(q, q_ref, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(qd, qd_ref, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(qdd, qdd_ref, rtol=0, atol=1e-9)
+        assert not q.flags.writeable and not qd.flags.writeable
+        env.step(env.action_space.sample())
