@@ -91,6 +91,25 @@ class SitToStandPhysics(Physics):
         self.model.eq_data[self.brace, 3:6] = self.data.site_xpos[self.foot_site]
         self.data.eq_active[self.brace] = 1
 
+    def release_foot(self) -> None:
+        """Unpin the SRL foot (the brace off; the foot is free to lift)."""
+        self.data.eq_active[self.brace] = 0
+
+    def brace_force(self) -> tuple[float, float]:
+        """(x, z) force [N] the floor applies to the pinned SRL foot through the brace in the last physics step
+        (world frame; z > 0 pushes the foot up, z < 0 pulls it down); (0, 0) when unbraced. MuJoCo lists the
+        equality rows first among the constraints; the pin's three rows are world x, y, z of the force on the
+        foot's body."""
+        d = self.data
+        if not d.eq_active[self.brace]:
+            return 0.0, 0.0
+        ne = int(d.ne)
+        rows = np.flatnonzero(d.efc_id[:ne] == self.brace)
+        if len(rows) != 3:
+            return 0.0, 0.0
+        f = d.efc_force[rows]
+        return float(f[0]), float(f[2])
+
     def grf_total(self) -> float:
         """Vertical ground reaction on the human's feet [N] (world -> shin, after ``mj_rnePostConstraint``)."""
         mujoco.mj_rnePostConstraint(self.model, self.data)
@@ -131,7 +150,11 @@ class SitToStandEnv(SRLEnv):
     The first step *selects the contact* (bracing contact selection): ``action[0]`` in [-1, 1] sets the
     horizontal offset c of the SRL foot from the human's feet in ``contact_range`` (default [-0.5, 0.5] m);
     the leg is placed there by inverse kinematics and its foot pinned to the floor (a base plate; a weld
-    would lock the chain, see `srl_gym.models.sts`). An unreachable c leaves the SRL unbraced. Every later
+    would lock the chain, see `srl_gym.models.sts`). An unreachable c leaves the SRL unbraced. As in Huo §IV-E the
+    foot is rigidly fixed to the plate, so the pin pulls as well as pushes (a leg that runs out of reach as the human
+    rises holds the pelvis down: ``info["brace_force"]`` shows it); with ``brace_release_bw`` set, the foot only
+    rests on the plate and lifts off once the pin would pull it down by more than that many body weights, unbraced
+    for the rest of the episode (``info["brace_released"]``). Every later
     step, ``action[1:3]`` drive q2, q3 in the ``action_mode`` (`srl_gym.envs.actuation`): torques as fractions of the
     motors' peak torques (``"torque"``, default), joint set points in the joint ranges (``"joint_pd"``) or moves of
     the foot's goal in the pelvis frame's (x, z) (``"ee_delta"``); the motors never exceed their peak torques.
@@ -144,7 +167,7 @@ class SitToStandEnv(SRLEnv):
     | 6-8 | their reference angles now | rad |
     | 9-10 | SRL q2, q3 (0 without the SRL) | rad |
     | 11-12 | their velocities | rad/s |
-    | 13 | 1 once the SRL foot is pinned (braced) | - |
+    | 13 | 1 while the SRL foot is pinned (braced) | - |
     | 14 | chosen contact offset c (0 before the choice) | m |
     | 15 | time / the reference's end time | - |
     | 16-17 | hip (x, z) | m |
@@ -169,7 +192,9 @@ class SitToStandEnv(SRLEnv):
     in ``episode_metrics``; with the default ``unassisted_emg="episode"`` the record ``unassisted_state`` instead,
     the torques computed from it in ``episode_metrics``; ``"step"`` adds ``emg_unassisted``), ``grf`` (vertical
     ground reaction of the feet, per leg [N]; the sagittal model halves the total), ``grf_peak`` per leg so far (of
-    the 50 ms low-passed force), ``contact_c``, ``braced``, ``standing``, ``is_success`` (standing at this step),
+    the 50 ms low-passed force), ``contact_c``, ``braced``, ``brace_force`` (the (x, z) force [N] the floor puts on
+    the pinned foot; z < 0 pulls), ``brace_released`` (the foot lifted off under tension this episode),
+    ``standing``, ``is_success`` (standing at this step),
     ``tau_h`` (lumped human torques), ``tau_r``, ``srl_power``.
     With ``emg_model="musculoskeletal"`` (`srl_gym.musculoskeletal`: static optimisation over MyoSuite's muscle
     geometry at the human's current angles, velocities for the force-velocity curve) ``emg`` holds that model's
@@ -185,6 +210,7 @@ class SitToStandEnv(SRLEnv):
     | ``chair_height`` | 0.43 | seat height [m], [0.2, 0.8] |
     | ``duration`` | 2.5 | reference rise time [s], [0.5, 10] |
     | ``contact_range`` | (-0.5, 0.5) | range of the contact offset c [m] |
+    | ``brace_release_bw`` | ``None`` (fixed, Huo §IV-E) | pull [BW] at which a resting foot lifts off, [0, 10] |
     | ``emg_weight``, ``power_weight``, ``success_weight`` | 5, 0.05, 1 | reward weights (see Version history) |
     | ``power_scale`` | 100 | SRL power normaliser [W] |
     | ``human_bandwidth_hz`` | 3 | the human's tracking bandwidth |
@@ -204,6 +230,8 @@ class SitToStandEnv(SRLEnv):
       The speed release (issue 17) computes the unassisted reference only when asked: by default ``info`` carries
       ``unassisted_state`` and ``episode_metrics`` computes the torques and activations from it (same values);
       ``unassisted_emg="torque"`` keeps the per-step ``tau_unassisted`` of before.
+      2026-12-23: ``info["brace_force"]`` (the pin's force on the foot) and the option ``brace_release_bw`` (a foot
+      resting on the plate, lifting off under tension); the default keeps the rigid fixation and every trajectory.
     """
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 100}
@@ -220,13 +248,15 @@ class SitToStandEnv(SRLEnv):
                  camera_name: str = "side", robot: str = "srl_huo2025", with_srl: bool = True,
                  action_mode: str = "torque", pd_bandwidth_hz: float = 4.0, pd_damping_ratio: float = 1.0,
                  ee_step: float = 0.02, unassisted_emg: str = "episode",
-                 emg_model: str = "torque_share"):
+                 emg_model: str = "torque_share", brace_release_bw: float | None = None):
         eid = self.env_id
         self._check_common(render_mode=render_mode, frame_skip=frame_skip, width=width, height=height,
                            camera_name=camera_name, action_mode=action_mode, unassisted_emg=unassisted_emg,
                            strength=strength, emg_model=emg_model)
         check_number(eid, "duration", duration, 0.5, 10.0)
         self.chair_height = check_number(eid, "chair_height", chair_height, 0.2, 0.8)
+        self.brace_release_bw = (None if brace_release_bw is None
+                                 else check_number(eid, "brace_release_bw", brace_release_bw, 0.0, 10.0))
         try:
             lo, hi = (float(v) for v in contact_range)
         except (TypeError, ValueError):
@@ -352,6 +382,8 @@ class SitToStandEnv(SRLEnv):
         self.k = 0
         self.contact_c = None
         self.braced = False
+        self.brace_released = False
+        self._brace_f = (0.0, 0.0)
         self._grf_f = None  # the filtered force per foot [N] and its largest value so far
         self._grf_max = 0.0
         return {"chair_height": self.chair_height, "seat_off_time": self.ref.seat_off_time}
@@ -427,6 +459,14 @@ class SitToStandEnv(SRLEnv):
 
     def _after_step(self) -> None:
         self.k += 1
+        if self.braced:  # a foot resting on its plate (brace_release_bw set) lifts off under tension
+            self._brace_f = f = self.physics.brace_force()
+            if self.brace_release_bw is not None and f[1] < -self.brace_release_bw * self.body_weight:
+                self.physics.release_foot()
+                self.braced = False
+                self.brace_released = True
+        else:
+            self._brace_f = (0.0, 0.0)
 
     def _effort_torque(self) -> np.ndarray:
         return self._leg_vector(self._legs_now)
@@ -469,7 +509,8 @@ class SitToStandEnv(SRLEnv):
             self._grf_max = self._grf_f
         legs = self._legs_now
         return {"grf": {"right": g, "left": g}, "grf_peak": {"right": self._grf_max, "left": self._grf_max},
-                "contact_c": self.contact_c, "braced": self.braced, "standing": self.standing,
+                "contact_c": self.contact_c, "braced": self.braced, "brace_force": np.array(self._brace_f),
+                "brace_released": self.brace_released, "standing": self.standing,
                 "is_success": self.standing, "tau_h": legs["right"] + legs["left"],
                 "tau_r": p.srl.torque if self.with_srl else np.zeros(0), "srl_power": self.power}
 

@@ -107,3 +107,34 @@ def test_assistance_report_and_evaluate_cli_compare_with_no_srl(capsys):
     assert cli["emg_change_vs_no_device_pct"] == d["emg_change_vs_no_device_pct"]  # same numbers both ways
     with pytest.raises(evaluate.ConfigError, match="no no-device variant"):
         evaluate.assistance_report("srl_gym/Bracing-v0")
+
+
+def test_the_fixed_foot_can_hold_the_human_down_and_a_resting_foot_lifts_off():
+    """Huo §IV-E fixes the SRL foot rigidly to its plate: on the bi-level study's worst design ([0.1, 0.164, 0.223,
+    0.1, 0.275], contact c = -0.5 m) the pin pulls the foot down (> 1,000 N at its peak) and holds the human in the
+    chair (vastus +1,460 % in the study); ``info["brace_force"]`` shows it. With
+    brace_release_bw (a foot resting on the plate) the foot lifts off at the first step whose pull exceeds it and the
+    human stands. On Huo's optimum the pin only pushes."""
+    design = [0.1, 0.164, 0.223, 0.1, 0.275]
+    bw = gym.make("srl_gym/SitToStand-v0").unwrapped.body_weight
+
+    def run(design, **kw):
+        env = gym.make("srl_gym/SitToStand-v0", design=design, **kw)
+        obs, _ = env.reset(seed=0)
+        agent = STSSupportAgent(env, contact="statics")
+        fz = []
+        while True:
+            obs, _, term, trunc, info = env.step(agent.predict(obs)[0])
+            fz.append(info["brace_force"][1])
+            if term or trunc:
+                return info, np.array(fz)
+
+    info, fz = run(design)
+    assert info["braced"] and not info["brace_released"] and not info["is_success"] and fz.min() < -1000.0
+    info, fz = run(design, brace_release_bw=0.02)
+    assert info["brace_released"] and not info["braced"] and info["is_success"]
+    assert (fz < -0.02 * bw).sum() == 1  # the one step whose pull tripped the release; then the foot is free
+    info, fz = run("huo2025_optimal")
+    assert info["braced"] and fz.max() > 50.0 and fz.min() >= -0.02 * bw
+    with pytest.raises(ValueError, match=r"brace_release_bw must be in \[0, 10\]"):
+        gym.make("srl_gym/SitToStand-v0", brace_release_bw=-1.0)
