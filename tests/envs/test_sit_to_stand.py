@@ -112,9 +112,11 @@ def test_assistance_report_and_evaluate_cli_compare_with_no_srl(capsys):
 def test_the_fixed_foot_can_hold_the_human_down_and_a_resting_foot_lifts_off():
     """Huo §IV-E fixes the SRL foot rigidly to its plate: on the bi-level study's worst design ([0.1, 0.164, 0.223,
     0.1, 0.275], contact c = -0.5 m) the pin pulls the foot down (> 1,000 N at its peak) and holds the human in the
-    chair (vastus +1,460 % in the study); ``info["brace_force"]`` shows it. With
-    brace_release_bw (a foot resting on the plate) the foot lifts off at the first step whose pull exceeds it and the
-    human stands. On Huo's optimum the pin only pushes."""
+    chair (vastus +1,460 % in the study); ``info["brace_force"]`` shows it. With brace_release_bw=0.1 (a foot resting
+    on the plate) the foot lifts off at the first step whose pull exceeds 0.1 body weights, as the legs take the load
+    before seat-off (the pin's activation transient, ~0.07 body weights on the first braced step, stays below it),
+    and the human stands. On
+    Huo's optimum the pin only pushes."""
     design = [0.1, 0.164, 0.223, 0.1, 0.275]
     bw = gym.make("srl_gym/SitToStand-v0").unwrapped.body_weight
 
@@ -122,19 +124,21 @@ def test_the_fixed_foot_can_hold_the_human_down_and_a_resting_foot_lifts_off():
         env = gym.make("srl_gym/SitToStand-v0", design=design, **kw)
         obs, _ = env.reset(seed=0)
         agent = STSSupportAgent(env, contact="statics")
-        fz = []
+        fz, released_at = [], None
         while True:
             obs, _, term, trunc, info = env.step(agent.predict(obs)[0])
             fz.append(info["brace_force"][1])
+            if info["brace_released"] and released_at is None:
+                released_at = env.unwrapped.k * env.unwrapped.dt
             if term or trunc:
-                return info, np.array(fz)
+                return info, np.array(fz), released_at
 
-    info, fz = run(design)
+    info, fz, _ = run(design)
     assert info["braced"] and not info["brace_released"] and not info["is_success"] and fz.min() < -1000.0
-    info, fz = run(design, brace_release_bw=0.02)
-    assert info["brace_released"] and not info["braced"] and info["is_success"]
-    assert (fz < -0.02 * bw).sum() == 1  # the one step whose pull tripped the release; then the foot is free
-    info, fz = run("huo2025_optimal")
-    assert info["braced"] and fz.max() > 50.0 and fz.min() >= -0.02 * bw
+    info, fz, released_at = run(design, brace_release_bw=0.1)
+    assert info["brace_released"] and not info["braced"] and info["is_success"] and released_at > 0.5
+    assert (fz < -0.1 * bw).sum() == 1  # the one step whose pull tripped the release; then the foot is free
+    info, fz, _ = run("huo2025_optimal")
+    assert info["braced"] and fz.max() > 50.0 and fz.min() >= -0.1 * bw
     with pytest.raises(ValueError, match=r"brace_release_bw must be in \[0, 10\]"):
         gym.make("srl_gym/SitToStand-v0", brace_release_bw=-1.0)
