@@ -152,8 +152,9 @@ def bench_envs(steps: int, episodes: int, rounds: int = 3) -> None:
     for env_id, muscles in ENV_MUSCLES.items():
         pairs = [(env_step_us(env_id, "torque_share", steps), env_step_us(env_id, "musculoskeletal", steps))
                  for _ in range(rounds)]  # alternating, so a slow spell of the machine hits both models
-        ratios = sorted(m / t for t, m in pairs)
-        ts, ms = pairs[int(np.argsort([m / t for t, m in pairs])[len(pairs) // 2])]  # the median round
+        pairs.sort(key=lambda tm: tm[1] / tm[0])
+        ratios = [m / t for t, m in pairs]
+        ts, ms = pairs[len(pairs) // 2]  # the median round
         ch = {m: scripted_change(env_id, m, episodes) for m in ("torque_share", "musculoskeletal")}
 
         def fmt(v):

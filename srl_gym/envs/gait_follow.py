@@ -496,7 +496,7 @@ class GaitFollowEnv(SRLEnv):
         m, d, ix, jac = p.model, p.data, p.ix, p._jac
         g = p.gravity
         if lag_s == 0.0:
-            pr, pl, q_ref, qd_ref, qdd_ref, (z_ref, zd_ref, zdd_ref) = self._reference_now()
+            pr, pl, q_ref, qd_ref, qdd_ref, (z_ref, zd_ref, zdd_ref) = self.reference_now()
         else:
             shift = lag_s / self.ref.stride_time
             pr, pl = self.clock_phase("right") - shift, self.clock_phase("left") - shift
@@ -543,19 +543,15 @@ class GaitFollowEnv(SRLEnv):
             tau[3 * k:3 * k + 3] -= jac[0, cols] * (fk * (lx / max(lz, 0.2))) + jac[2, cols] * fk
         return tau
 
-    #: steps of the episode's reference tabulated at a time (`_reference_now`)
+    #: steps of the episode's reference tabulated at a time (`reference_now`)
     REFERENCE_BLOCK = 512
 
     def reference_now(self) -> tuple:
         """The scripted human's reference at this step (no lag): (right phase, left phase, q_ref, qd_ref, qdd_ref
-        (6,) [rad, rad/s, rad/s^2] in the legs' joint order, pelvis (z, zd, zdd) [m, m/s, m/s^2]), from the
-        episode's table (the values of ``ref.state`` at ``clock_phase``); read-only arrays shared with the table."""
-        return self._reference_now()
-
-    def _reference_now(self) -> tuple:
-        """The scripted human's reference at this step without lag: (phase right, phase left, q, qd, qdd (6,) and the
-        pelvis's (z, zd, zdd)), read from a table of the episode's clock phases that is extended
-        ``REFERENCE_BLOCK`` steps at a time (the clock phase advances by dt / stride time per step)."""
+        (6,) [rad, rad/s, rad/s^2] in the legs' joint order, pelvis (z, zd, zdd) [m, m/s, m/s^2]), i.e. ``ref.state``
+        at ``clock_phase``, read from a table of the episode's clock phases that is extended ``REFERENCE_BLOCK``
+        steps at a time (the clock phase advances by dt / stride time per step); its arrays are read-only views of
+        the table."""
         k = self.k
         tab = self._ref_table
         if tab is None or k >= tab[0] + len(tab[1]):

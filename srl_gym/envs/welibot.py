@@ -443,7 +443,7 @@ class WELiBotAssistEnv(SRLEnv):
         M0 = M[np.ix_(rh.vadr, rh.vadr)]
         w = self.human_bandwidth
         self._Kh, self._Dh = M0 * w**2, 2.0 * M0 * w
-        self._sq_err = [0.0, 0]  # running sum of squared tracking errors over the motion, and their count
+        self._sq_sum, self._sq_n = 0.0, 0  # running sum of squared tracking errors over the motion, and their count
         self._mav_both = RunningMAV(2 * len(self.emg.muscles), self.dt)  # with the device, then unassisted
         self._recent = TrailingRMS(round(EMG_WINDOW_S / self.dt), (2, len(self.emg.muscles)))
         self._mav = (np.zeros(len(MUSCLES)), np.zeros(len(MUSCLES)))
@@ -500,8 +500,8 @@ class WELiBotAssistEnv(SRLEnv):
                  "reward_ctrl": -self.w["ctrl"] * float(u.dot(u))}
         rms, rms_ref = self._recent.append(np.stack([act, act_ref]))  # eq. 45 online: trailing window
         if self.k * self.dt <= self.ref.duration + 1e-9:  # MAV over the motion: changes only while it lasts
-            self._sq_err[0] += err**2
-            self._sq_err[1] += 1
+            self._sq_sum += err**2
+            self._sq_n += 1
             mav = self._mav_both.append(np.concatenate([act, act_ref]))
             self._mav = mav[:len(act)], mav[len(act):]
         self._step = (pos, p_ref, err, act, act_ref, tau_u, rms, rms_ref)
@@ -512,7 +512,7 @@ class WELiBotAssistEnv(SRLEnv):
             return {}
         pos, p_ref, err, act, act_ref, tau_u, rms, rms_ref = self._step
         mav, mav_ref = self._mav
-        track_rms = math.sqrt(self._sq_err[0] / self._sq_err[1]) if self._sq_err[1] else err
+        track_rms = math.sqrt(self._sq_sum / self._sq_n) if self._sq_n else err
         names = self.emg.muscles
         return {"motion": self.current_motion, "tracking_error": err,
                 "tracking_rms": track_rms, "displacement": pos - self.p_start, "p": pos, "p_ref": p_ref.copy(),
