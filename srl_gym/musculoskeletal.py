@@ -37,8 +37,8 @@ from typing import Literal, NamedTuple
 
 import mujoco
 import numpy as np
-from scipy.linalg.lapack import dposv as _dposv
 
+from srl_gym.box_qp import length_gradient, set_myo_posture, solve_static_optimisation
 from srl_gym.config import from_mapping, load_yaml, resolve_config_path
 from srl_gym.errors import ConfigError
 from srl_gym.human import SIDE_SUFFIX, Human, JointTable
@@ -47,7 +47,6 @@ from srl_gym.models.myo import load_myo_model
 Limb = Literal["legs", "right_leg", "left_leg", "right_arm", "left_arm"]
 LIMBS: tuple[str, ...] = ("legs", "right_leg", "left_leg", "right_arm", "left_arm")
 _MYO_SIDE = {"right": "_r", "left": "_l"}
-RIDGE = 1e-10  # dual ridge in MVC-normalised units: the reserve's quadratic penalty is 1 / RIDGE
 ELEVATION_FLOOR = 1e-3  # rad: humerus elevations below this are lifted to it (Y-X-Y gimbal lock at the hanging arm)
 
 
@@ -139,153 +138,6 @@ def _solve3(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     return (np.array(co) / det).dot(B)
 
 
-# ------------------------------------------------------------------------------------------ QP
-FEASIBLE_RIDGE_RESIDUAL = 1e-8  # max |rho lam| (MVC-normalised) under which the free muscles span every joint
-CONTINUATION = (1e-2, 1e-4, 1e-6, 1e-8)  # ridges walked down to RIDGE when the warm-started Newton stalls
-
-
-def _polish(M: np.ndarray, b: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Exact solution on the active set of the dual point z = M^T lam: saturated muscles (z > 1) at 1, inactive
-    ones (z < 0) at 0, the free ones from their normal equations; the part of the torque their columns cannot span
-    is the reserve s (exactly 0 when they span every joint). Returns (a, s, lam_r), lam_r the free muscles'
-    multipliers (the dual point of the ridge problem is lam_r + s / rho)."""
-    sat = z > 1.0
-    free = ~sat & (z >= 0.0)
-    c = b - M @ sat
-    Mf = M * free
-    mu, V = np.linalg.eigh(Mf @ M.T)
-    keep = mu > 1e-12 * max(float(mu[-1]), 1e-300)
-    Vk = V[:, keep]
-    lam_r = Vk @ ((Vk.T @ c) / mu[keep])
-    s = np.zeros_like(b)
-    if not keep.all():
-        Vn = V[:, ~keep]
-        s = Vn @ (Vn.T @ c)
-    a = np.where(sat, 1.0, np.where(free, np.minimum(np.maximum(lam_r @ M, 0.0), 1.0), 0.0))
-    return a, s, lam_r
-
-
-def _line_max(lam, d, z, w, b, rho) -> float:
-    """Exact maximiser t > 0 of the concave piecewise-quadratic D(lam + t d) (z = M^T lam, w = M^T d). Its
-    derivative is c0 - c1 t - sum_i w_i clip(z_i + t w_i, 0, 1): piecewise linear, muscle i adding slope -w_i^2
-    while z_i + t w_i is inside [0, 1]; walk the sorted kinks to its zero."""
-    nz = w != 0.0
-    zi, wi = z[nz], w[nz]
-    t0, t1 = -zi / wi, (1.0 - zi) / wi
-    lo, hi = np.maximum(np.minimum(t0, t1), 0.0), np.maximum(t0, t1)  # where muscle i is inside the band, t >= 0
-    inside = hi > lo
-    lo, hi, w2 = lo[inside], hi[inside], (wi * wi)[inside]
-    c1 = rho * d.dot(d)
-    s0 = d.dot(b - rho * lam) - np.minimum(np.maximum(zi, 0.0), 1.0).dot(wi)  # D' at t = 0
-    events = np.concatenate([lo, hi])
-    order = np.argsort(events, kind="stable")
-    te = events[order]
-    dslope = np.concatenate([w2, -w2])[order]
-    slope = c1 + np.cumsum(dslope)  # -D'' just after each event
-    prev_slope = np.concatenate([[c1], slope[:-1]])
-    dt = np.diff(np.concatenate([[0.0], te]))
-    val = s0 - np.cumsum(prev_slope * dt)  # D' at each event
-    k = int(np.argmax(val <= 0.0)) if len(val) and val[-1] <= 0.0 else len(val)
-    if k == len(val):  # past the last kink only the ridge curves D
-        t_last, v_last = (te[-1], val[-1]) if len(val) else (0.0, s0)
-        return t_last + v_last / c1 if c1 > 0.0 else max(t_last, 1.0)
-    t_prev, v_prev = (0.0, s0) if k == 0 else (te[k - 1], val[k - 1])
-    sl = prev_slope[k]
-    return t_prev + v_prev / sl if sl > 0.0 else te[k]
-
-
-def _spd_solve(H: np.ndarray, g: np.ndarray) -> np.ndarray:
-    """H^-1 g for a symmetric positive definite H: LAPACK's Cholesky solve (dposv) called directly, a fraction of
-    numpy.linalg.solve's per-call overhead on 8x8 systems; LU if H is not positive definite."""
-    _, x, info = _dposv(H, g)
-    if info != 0:
-        return np.linalg.solve(H, g)
-    return x
-
-
-_RIDGES: dict = {}
-
-
-def _ridge(n: int, rho: float) -> np.ndarray:
-    """rho I (n x n), made once per (n, rho) and only read."""
-    r = _RIDGES.get((n, rho))
-    if r is None:
-        r = _RIDGES[(n, rho)] = rho * np.eye(n)
-        r.flags.writeable = False
-    return r
-
-
-def _dual_at(lam, b, z, a, rho):
-    """D(lam) from z = M^T lam and a = clip(z, 0, 1): sum psi(z) = a.(z - a/2) (0 below 0, z^2/2 inside, z - 1/2
-    above 1)."""
-    return lam.dot(b) - a.dot(z - 0.5 * a) - 0.5 * rho * lam.dot(lam)
-
-
-def _newton(M: np.ndarray, b: np.ndarray, lam: np.ndarray, rho: float, max_iter: int):
-    """Semismooth Newton ascent on the concave dual D(lam) = lam.b - sum psi(M^T lam) - rho/2 |lam|^2 of the ridge
-    problem; a full step that keeps the active set lands on its exact optimum (D is quadratic on each active set),
-    otherwise an exact line search along the step. Returns (lam, z, Hf, converged), Hf = M_free M_free^T of the
-    final active set."""
-    ridge = _ridge(len(b), rho)
-    z = lam.dot(M)
-    on, sat = z >= 0.0, z > 1.0
-    a = np.minimum(np.maximum(z, 0.0), 1.0)
-    d_lam = None
-    for _ in range(max_iter):
-        Mf = M[:, on ^ sat]
-        Hf = Mf.dot(Mf.T)
-        step = _spd_solve(Hf + ridge, b - M.dot(a) - rho * lam)
-        zc = z + step.dot(M)
-        onc, satc = zc >= 0.0, zc > 1.0
-        if not ((onc ^ on).any() or (satc ^ sat).any()):
-            return lam + step, zc, Hf, True
-        cand = lam + step
-        ac = np.minimum(np.maximum(zc, 0.0), 1.0)
-        if d_lam is None:
-            d_lam = _dual_at(lam, b, z, a, rho)
-        d_cand = _dual_at(cand, b, zc, ac, rho)
-        if d_cand >= d_lam:  # the unit step ascends: take it
-            lam, z, a, on, sat, d_lam = cand, zc, ac, onc, satc, d_cand
-            continue
-        t = _line_max(lam, step, z, zc - z, b, rho)
-        if not t > 0.0:
-            return lam, z, None, False
-        lam = lam + t * step
-        z = lam.dot(M)
-        on, sat = z >= 0.0, z > 1.0
-        a = np.minimum(np.maximum(z, 0.0), 1.0)
-        d_lam = None
-    return lam, z, None, False
-
-
-def solve_box_qp(M: np.ndarray, b: np.ndarray, lam: np.ndarray, rho: float = RIDGE,
-                 max_iter: int = 12) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """min 1/2 |a|^2 + 1/(2 rho) |s|^2  s.t.  M a + s = b, 0 <= a <= 1, for one sample (M: (J, N)) from the dual
-    point lam. Returns (a, s, lam), lam being the warm start of the next call.
-
-    As rho -> 0 this is the lexicographic problem (smallest reserve, then min sum a^2). When the muscles produce b
-    (|rho lam| <= FEASIBLE_RIDGE_RESIDUAL) one solve without the ridge on the active set found gives the exact
-    solution and s = 0; otherwise the exact active-set polish splits b into what the free muscles span and the
-    reserve. Should the warm-started Newton not settle within ``max_iter`` iterations, it
-    restarts from lam = 0 on a ridge continuation (1e-2 ... RIDGE, each stage from the previous one's lam). Should
-    even that end off an active set (never seen in the tests), whatever M a misses of b goes to the reserve, so
-    M a + s = b holds in every case."""
-    lam = np.asarray(lam, dtype=float)  # never written in place
-    lam, z, Hf, ok = _newton(M, b, lam, rho, max_iter)
-    if not ok:
-        lam = np.zeros_like(b)
-        for r in (*CONTINUATION, rho):
-            lam, z, Hf, ok = _newton(M, b, lam, r, 50)
-    if ok and rho * np.abs(lam).max() <= FEASIBLE_RIDGE_RESIDUAL:  # feasible: one exact solve on the active set
-        _, lam_e, info = _dposv(Hf, b - M.dot(z > 1.0))
-        if info == 0:  # lam_e M is the ridge optimum's z to ~rho |lam|: clipping it keeps the active set
-            return np.minimum(np.maximum(lam_e.dot(M), 0.0), 1.0), np.zeros_like(b), lam
-    a, s, _ = _polish(M, b, z)
-    if not ok:
-        s = b - M @ a
-    return a, s, lam
-
-
 # ------------------------------------------------------------------------------------------ model
 class MusculoskeletalEMG:
     """Muscle activations of one limb of a :class:`Human` by static optimisation over MyoSuite geometry.
@@ -343,8 +195,9 @@ class MusculoskeletalEMG:
             return j
 
         ind_j = np.array([jid(c) for c in ind])
-        self._ind_qadr = m.jnt_qposadr[ind_j]
+        self._ind_qadr = m.jnt_qposadr[ind_j].astype(np.int64)
         self._ind_range = m.jnt_range[ind_j].copy()
+        self._ind_lo, self._ind_hi = self._ind_range[:, 0].copy(), self._ind_range[:, 1].copy()
         ind_dof = m.jnt_dofadr[ind_j]
 
         # ---- locked coordinates and the reference posture
@@ -370,7 +223,7 @@ class MusculoskeletalEMG:
             dep_k.append(pos[j2])
             coef.append(m.eq_data[e, :5].copy())
         dep_j = np.array(dep_j, dtype=int)
-        self._dep_qadr = m.jnt_qposadr[dep_j] if len(dep_j) else np.zeros(0, int)
+        self._dep_qadr = (m.jnt_qposadr[dep_j] if len(dep_j) else np.zeros(0)).astype(np.int64)
         self._dep_k = np.array(dep_k, dtype=int)
         self._dep_coef = np.array(coef).reshape(-1, 5)
         self._dep_q0 = m.qpos0[self._dep_qadr]
@@ -406,8 +259,6 @@ class MusculoskeletalEMG:
         self._jsel = np.array(sel, dtype=int)
         self._jrow = np.array([t2u[int(rows[k])] for k in sel], dtype=int)
         self._jcol = np.array([col[int(m.ten_J_colind[k])] for k in sel], dtype=int)
-        self._Jc = np.zeros((m.nu, len(used)))
-        self._jflat = self._jrow * len(used) + self._jcol  # flat positions in Jc
         prm = m.actuator_gainprm[:, :9].copy()
         if np.any(prm[:, 2] <= 0):
             raise ConfigError(f"myo-sim model {spec.model!r}: every muscle needs an explicit force (gainprm[2] > 0)")
@@ -481,7 +332,6 @@ class MusculoskeletalEMG:
 
         self._sigma = np.array([float(max(human.joints[j].mvc)) for j in self.joint_names])
         self._inv_sigma = 1.0 / self._sigma
-        self._inv_sigma_col = self._inv_sigma[:, None]
         self._ka = self._f_active * self.length_scale  # [N m / m]: moment arm (unscaled) -> torque per activation
         self._kp = self._f_passive * self.length_scale
         self._lam = np.zeros(len(self.joint_names))
@@ -531,28 +381,23 @@ class MusculoskeletalEMG:
                         break
                 qi[k : k + 3] = ang
                 blocks.append((k, E))
-        return np.minimum(np.maximum(qi, lo), hi), blocks
+        return qi, blocks  # clamped to the ranges by `set_myo_posture`
 
     def _geometry_one(self, q: np.ndarray, qd: np.ndarray | None):
         """Unscaled moment arms (n_muscles, n_joints) [m] and FL*FV, FP (multiples of F0) of one posture; leaves
         the posture's muscle lengths in ``self.data``."""
         m, d = self.model, self.data
         qi, blocks = self._myo_coordinates(q)
-        qpos = d.qpos
-        qpos[:] = self._qpos
-        qpos[self._ind_qadr] = qi
         C = self._C
-        if self._n_dep:  # q_dep = q_dep0 + poly(x), and its derivative into C (Horner; columns precomputed)
-            x = qi.take(self._dep_k) - self._dep_x0
-            c1, c2, c3, c4 = self._dep_c
-            qpos[self._dep_qadr] = self._dep_base + x * (c1 + x * (c2 + x * (c3 + x * c4)))
-            C.reshape(-1)[self._dep_flat] = c1 + x * (self._dep_2c2 + x * (self._dep_3c3 + x * 4 * c4))
+        # qpos of the posture (q_dep = q_dep0 + poly(x), its derivative into C; `srl_gym.box_qp`, compiled)
+        set_myo_posture(qi, self._ind_lo, self._ind_hi, self._qpos, self._ind_qadr, self._dep_qadr, self._dep_k,
+                        self._dep_x0, self._dep_base, *self._dep_c, self._dep_2c2, self._dep_3c3, self._dep_flat,
+                        d.qpos, C)
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
         mujoco.mj_tendon(m, d)
-        Jc = self._Jc
-        Jc.reshape(-1)[self._jflat] = d.ten_J.take(self._jsel)  # a 1-D view's scatter (ndarray.flat's is slow)
-        G = Jc.dot(C) * self._signs_filled  # dL/dq_srl for the one-to-one coordinates (chain rule through C)
+        # dL/dq_srl for the one-to-one coordinates (the sparse tendon Jacobian through the chain rule C)
+        G = length_gradient(d.ten_J, self._jsel, self._jrow, self._jcol, C, self._signs_filled, m.nu)
         if blocks:
             mujoco.mj_jacBody(m, d, None, self._jacr, self._humerus)
             A = self._jacr.take(self._jac_used, axis=1).dot(C[:, :3])  # humerus angular velocity per coordinate
@@ -608,13 +453,12 @@ class MusculoskeletalEMG:
         return self.geometry(q).moment_arms
 
     # ------------------------------------------------------------------------------ solve
-    def _system(self, r: np.ndarray, flv: np.ndarray, fp: np.ndarray, tau: np.ndarray):
-        """The normalised problem: M = R^T diag(F_max) / sigma (J, N), b = (tau - tau_passive) / sigma, and
-        tau_passive [N m]."""
-        rT = r.T
-        M = (rT * self._inv_sigma_col) * (flv * self._ka)  # length scale, forces and 1 / sigma folded in
-        tp = rT.dot(fp * self._kp) if self.passive else np.zeros(len(tau))
-        return M, (tau - tp) * self._inv_sigma, tp
+    def _solve_one(self, r: np.ndarray, flv: np.ndarray, fp: np.ndarray, tau: np.ndarray, lam: np.ndarray):
+        """One sample's static optimisation from the unscaled geometry (`srl_gym.box_qp`, compiled): the normalised
+        problem M = R^T diag(F_max) / sigma, b = (tau - tau_passive) / sigma and its box QP from the warm start
+        ``lam``. Returns (muscles, groups, reserve [N m], passive torque [N m], next warm start)."""
+        return solve_static_optimisation(r, flv, fp, tau, self._sigma, self._inv_sigma, self._ka, self._kp,
+                                         self.passive, self.group_matrix, lam)
 
     def solve(self, tau, q, qd=None) -> MuscleSolution:
         """Static optimisation for torques tau (..., n_joints) [N m] at angles q [rad] (velocities qd [rad/s],
@@ -629,21 +473,20 @@ class MusculoskeletalEMG:
                 self._cache["key"], self._cache["geom"] = None, self._geometry_one(q, qd)
                 self._cache["key"] = key
             r, flv, fp = self._cache["geom"]
-            Mn, bn, tp = self._system(r, flv, fp, tau)
-            a, s, self._lam = solve_box_qp(Mn, bn, self._lam)
-            return MuscleSolution(a, self.group_matrix.dot(a), s * self._sigma, tp)
+            a, groups, reserve, tp, self._lam = self._solve_one(r, flv, fp, tau, self._lam)
+            return MuscleSolution(a, groups, reserve, tp)
         T, Q = tau.reshape(-1, J), q.reshape(-1, J)
         Qd = None if qd is None else qd.reshape(-1, J)
         n, N = len(T), len(self.myo_muscles)
         A, S, tps = np.empty((n, N)), np.empty((n, J)), np.empty((n, J))
+        Gr = np.empty((n, len(self.muscle_names)))
         lam = np.zeros(J)  # a batch warm-starts along its rows from zero: independent of earlier calls
         for i in range(n):
             r, flv, fp = self._geometry_one(Q[i], None if Qd is None else Qd[i])
-            Mn, bn, tps[i] = self._system(r, flv, fp, T[i])
-            A[i], S[i], lam = solve_box_qp(Mn, bn, lam)
+            A[i], Gr[i], S[i], tps[i], lam = self._solve_one(r, flv, fp, T[i], lam)
         lead = tau.shape[:-1]
-        return MuscleSolution(A.reshape(lead + (N,)), (A @ self.group_matrix.T).reshape(lead + (-1,)),
-                              (S * self._sigma).reshape(lead + (J,)), tps.reshape(lead + (J,)))
+        return MuscleSolution(A.reshape(lead + (N,)), Gr.reshape(lead + (-1,)), S.reshape(lead + (J,)),
+                              tps.reshape(lead + (J,)))
 
     def activations(self, tau, q, qd=None) -> tuple[np.ndarray, np.ndarray]:
         """(group activations (..., n_groups) in [0, 1], reserve torques (..., n_joints) [N m])."""

@@ -474,7 +474,8 @@ class SitToStandEnv(SRLEnv):
     def _effort_posture(self) -> tuple[np.ndarray, np.ndarray]:
         """Both legs at the lumped ankle, knee, hip angles (the sagittal model's legs move together)."""
         h = self.physics.human
-        return np.tile(h.q, 2), np.tile(h.qd, 2)
+        q, qd = h.q, h.qd
+        return np.concatenate((q, q)), np.concatenate((qd, qd))
 
     def _leg_vector(self, legs: dict) -> np.ndarray:
         return np.concatenate([legs["right"], legs["left"]])
