@@ -361,20 +361,100 @@ def set_myo_posture(qi, lo, hi, base_qpos, ind_qadr, dep_qadr, dep_k, dep_x0, de
 
 
 @njit(cache=True)
-def length_gradient(ten_J, jsel, jrow, jcol, C, signs, nu):
+def length_gradient(ten_J, jsel, jrow, jcol, C, ccol, signs, nu):
     """G = dL/dq (nu muscles, n_coordinates): the muscles' rows of MuJoCo's sparse tendon Jacobian (its entries
     ``jsel``, at muscle rows ``jrow`` and used-dof columns ``jcol``) times the chain-rule matrix C (used dofs x
-    independent coordinates), column j times ``signs[j]``."""
-    n_used, n_ind = C.shape
-    G = np.zeros((nu, n_ind))
+    independent coordinates; row c has its one nonzero in column ``ccol[c]``: 1 for an independent coordinate,
+    the polynomial's derivative for a coupled one), column j times ``signs[j]``."""
+    G = np.zeros((nu, C.shape[1]))
     for k in range(len(jsel)):
-        v = ten_J[jsel[k]]
-        i, c = jrow[k], jcol[k]
-        for j in range(n_ind):
-            cj = C[c, j]
-            if cj != 0.0:
-                G[i, j] += v * cj
+        c = jcol[k]
+        j = ccol[c]
+        G[jrow[k], j] += ten_J[jsel[k]] * C[c, j]
     for i in range(nu):
-        for j in range(n_ind):
+        for j in range(C.shape[1]):
             G[i, j] *= signs[j]
     return G
+
+
+@njit(cache=True)
+def _rot3(x, y, z, angle):
+    """Rotation matrix about the unit axis (x, y, z) by ``angle`` [rad] (Rodrigues)."""
+    c, s = np.cos(angle), np.sin(angle)
+    C = 1.0 - c
+    R = np.empty((3, 3))
+    R[0, 0], R[0, 1], R[0, 2] = c + x * x * C, x * y * C - z * s, x * z * C + y * s
+    R[1, 0], R[1, 1], R[1, 2] = y * x * C + z * s, c + y * y * C, y * z * C - x * s
+    R[2, 0], R[2, 1], R[2, 2] = z * x * C - y * s, z * y * C + x * s, c + z * z * C
+    return R
+
+
+@njit(cache=True)
+def shoulder_coordinates(qs, axes, perm, perm_sign, plane0, floor, Q, lo, hi):
+    """srl_gym's shoulder (flex, abd, rot) hinges ``qs`` [rad] about the rows of ``axes`` -> MyoArm's (plane of
+    elevation, elevation, axial rotation) by the Y-X-Y decomposition of the humerus orientation R = R1 R2 R3,
+    expressed in MyoArm's basis (Rb = P R P^T, P the signed permutation ``perm``, ``perm_sign``); below an
+    elevation of ``floor`` [rad] the plane is undefined and ``plane0`` (pure flexion) is taken. The axial rotation
+    is moved by 2 pi into [lo, hi] where that lands in the range. Returns (angles (3,), E (3, 3)): E's columns are
+    the hinges' current axes in the MyoArm world (``Q`` maps srl_gym's torso frame into it)."""
+    R1 = _rot3(axes[0, 0], axes[0, 1], axes[0, 2], qs[0])
+    R12 = R1 @ _rot3(axes[1, 0], axes[1, 1], axes[1, 2], qs[1])
+    R = R12 @ _rot3(axes[2, 0], axes[2, 1], axes[2, 2], qs[2])
+    Rb = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            Rb[i, j] = perm_sign[i] * perm_sign[j] * R[perm[i], perm[j]]
+    v = Rb[1, 1]
+    e = np.arccos(-1.0 if v < -1.0 else (1.0 if v > 1.0 else v))
+    if np.sin(e) < floor:  # hanging arm: the plane of elevation is undefined; take the flexion plane
+        p = plane0
+        if e < floor:
+            e = floor
+    else:
+        p = np.arctan2(Rb[0, 1], Rb[2, 1])
+    cp, sp = np.cos(p), np.sin(p)
+    phi = np.arctan2(cp * Rb[0, 2] - sp * Rb[2, 2], cp * Rb[0, 0] - sp * Rb[2, 0])  # row 0 of Ry(p)^T Rb
+    ang = np.empty(3)
+    ang[0], ang[1] = p, e
+    rot = phi + p
+    for cand in (rot, rot - 2.0 * np.pi, rot + 2.0 * np.pi):  # the axial rotation into its range, if it can be
+        if lo <= cand <= hi:
+            rot = cand
+            break
+    ang[2] = rot
+    E = np.empty((3, 3))  # columns: axis 1, R1 axis 2, R12 axis 3 (the hinges' current axes, srl_gym torso frame)
+    for i in range(3):
+        E[i, 0] = axes[0, i]
+        E[i, 1] = R1[i, 0] * axes[1, 0] + R1[i, 1] * axes[1, 1] + R1[i, 2] * axes[1, 2]
+        E[i, 2] = R12[i, 0] * axes[2, 0] + R12[i, 1] * axes[2, 1] + R12[i, 2] * axes[2, 2]
+    return ang, Q @ E
+
+
+@njit(cache=True)
+def rotate_shoulder_block(G, jacr, used, C, E, k):
+    """Columns k..k+2 of the length gradient G, from MyoArm's three shoulder coordinates to srl_gym's hinges:
+    G_k <- G_k A^-1 E with A (3 x 3) the humerus angular velocity per MyoArm coordinate (``jacr`` at the ``used``
+    dofs, through the chain rule C) and E the hinges' axes; False if A is singular (G untouched)."""
+    A = np.zeros((3, 3))
+    for r in range(3):
+        for c in range(len(used)):
+            jv = jacr[r, used[c]]
+            if jv != 0.0:
+                for j in range(3):
+                    A[r, j] += jv * C[c, j]
+    a, b, c_ = A[0, 0], A[0, 1], A[0, 2]
+    d, e, f = A[1, 0], A[1, 1], A[1, 2]
+    g, h, i = A[2, 0], A[2, 1], A[2, 2]
+    co = np.empty((3, 3))  # the adjugate
+    co[0, 0], co[0, 1], co[0, 2] = e * i - f * h, c_ * h - b * i, b * f - c_ * e
+    co[1, 0], co[1, 1], co[1, 2] = f * g - d * i, a * i - c_ * g, c_ * d - a * f
+    co[2, 0], co[2, 1], co[2, 2] = d * h - e * g, b * g - a * h, a * e - b * d
+    det = a * co[0, 0] + b * co[1, 0] + c_ * co[2, 0]
+    if abs(det) < 1e-300:
+        return False
+    X = (co / det) @ E
+    for m in range(G.shape[0]):
+        g0, g1, g2 = G[m, k], G[m, k + 1], G[m, k + 2]
+        for j in range(3):
+            G[m, k + j] = g0 * X[0, j] + g1 * X[1, j] + g2 * X[2, j]
+    return True

@@ -38,7 +38,13 @@ from typing import Literal, NamedTuple
 import mujoco
 import numpy as np
 
-from srl_gym.box_qp import length_gradient, set_myo_posture, solve_static_optimisation
+from srl_gym.box_qp import (
+    length_gradient,
+    rotate_shoulder_block,
+    set_myo_posture,
+    shoulder_coordinates,
+    solve_static_optimisation,
+)
 from srl_gym.config import from_mapping, load_yaml, resolve_config_path
 from srl_gym.errors import ConfigError
 from srl_gym.human import SIDE_SUFFIX, Human, JointTable
@@ -106,38 +112,6 @@ class MuscleSolution(NamedTuple):
 
 
 # ------------------------------------------------------------------------------------------ helpers
-def _rot3(axis: tuple[float, float, float], angle: float) -> list[list[float]]:
-    x, y, z = axis
-    c, s = math.cos(angle), math.sin(angle)
-    C = 1.0 - c
-    return [[c + x * x * C, x * y * C - z * s, x * z * C + y * s],
-            [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
-            [z * x * C - y * s, z * y * C + x * s, c + z * z * C]]
-
-
-def _mul3(A: list[list[float]], B: list[list[float]]) -> list[list[float]]:
-    (b00, b01, b02), (b10, b11, b12), (b20, b21, b22) = B
-    return [[a0 * b00 + a1 * b10 + a2 * b20, a0 * b01 + a1 * b11 + a2 * b21, a0 * b02 + a1 * b12 + a2 * b22]
-            for a0, a1, a2 in A]
-
-
-def _mv3(A: list[list[float]], v) -> tuple[float, float, float]:
-    return (A[0][0] * v[0] + A[0][1] * v[1] + A[0][2] * v[2], A[1][0] * v[0] + A[1][1] * v[1] + A[1][2] * v[2],
-            A[2][0] * v[0] + A[2][1] * v[1] + A[2][2] * v[2])
-
-
-def _solve3(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """A^-1 B for a 3x3 A (adjugate; a singular A raises)."""
-    (a, b, c), (d, e, f), (g, h, i) = A.tolist()
-    co = [[e * i - f * h, c * h - b * i, b * f - c * e],
-          [f * g - d * i, a * i - c * g, c * d - a * f],
-          [d * h - e * g, b * g - a * h, a * e - b * d]]
-    det = a * co[0][0] + b * co[1][0] + c * co[2][0]
-    if abs(det) < 1e-300:
-        raise np.linalg.LinAlgError("singular 3x3 matrix")
-    return (np.array(co) / det).dot(B)
-
-
 # ------------------------------------------------------------------------------------------ model
 class MusculoskeletalEMG:
     """Muscle activations of one limb of a :class:`Human` by static optimisation over MyoSuite geometry.
@@ -241,6 +215,7 @@ class MusculoskeletalEMG:
         self._n_used = len(used)
         self._C = np.zeros((len(used), len(ind)))
         self._C[np.arange(len(ind)), np.arange(len(ind))] = 1.0
+        self._ccol = np.concatenate([np.arange(len(ind)), self._dep_k]).astype(np.int64)  # C's nonzero per row
         self._dep_rows = len(ind) + np.arange(len(dep_dof))
         self._dep_flat = self._dep_rows * len(ind) + self._dep_k  # flat positions of dq_dep/dq_ind in C
 
@@ -313,8 +288,8 @@ class MusculoskeletalEMG:
             self._sh_cols = np.arange(3)
             cs = myo_sides[0][1]
             self._humerus = int(m.jnt_bodyid[jid(spec.shoulder[2] + cs)])
-            self._sh_axes_t = tuple(tuple(float(v) for v in human.joints[n + "_r"].axis)  # right-side axes serve
-                                    for n in ("shoulder_flex", "shoulder_abd", "shoulder_rot"))  # either arm
+            self._sh_axes = np.array([human.joints[n + "_r"].axis  # the right side's hinge axes serve either arm
+                                      for n in ("shoulder_flex", "shoulder_abd", "shoulder_rot")], dtype=float)
             u1 = d.xaxis[jid(spec.shoulder[0] + cs)].copy()  # plane-of-elevation axis = thorax vertical
             u2 = d.xaxis[jid(spec.shoulder[1] + cs)].copy()  # elevation axis at plane 0 (points backwards)
             u1 /= np.linalg.norm(u1)
@@ -322,11 +297,11 @@ class MusculoskeletalEMG:
             u2 /= np.linalg.norm(u2)
             self._B = np.column_stack([u2, u1, np.cross(u2, u1)])  # Y-X-Y basis of the MyoArm shoulder
             P = np.array([[-1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]])  # srl (fwd, left, up) -> basis
-            self._perm = [int(np.flatnonzero(row)[0]) for row in P]
-            self._perm_sign = [float(row[k]) for row, k in zip(P, self._perm)]
+            self._perm = np.array([int(np.flatnonzero(row)[0]) for row in P], dtype=np.int64)
+            self._perm_sign = np.array([float(row[k]) for row, k in zip(P, self._perm)])
             self._Q = self._B @ P  # srl torso frame -> MuJoCo world of the MyoArm model
             self._jacr = np.zeros((3, m.nv))
-            self._jac_used = used
+            self._jac_used = np.asarray(used, dtype=np.int64)
             self._plane0 = 0.0
             self._plane0 = float(self._shoulder(np.array([0.5, 0.0, 0.0]))[0][0])  # plane of pure flexion
 
@@ -346,40 +321,22 @@ class MusculoskeletalEMG:
         return other
 
     # ------------------------------------------------------------------------------ geometry
-    def _shoulder(self, qs: np.ndarray) -> tuple[list[float], np.ndarray]:
+    def _shoulder(self, qs: np.ndarray, k: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """srl_gym (flex, abd, rot) -> MyoArm (plane of elevation, elevation, axial rotation) by the Y-X-Y
-        decomposition of the humerus orientation, and the hinges' current axes in the MyoArm world (columns).
-        Plain floats: numpy's per-call overhead dominates 3x3 algebra."""
-        a1, a2, a3 = self._sh_axes_t
-        R1 = _rot3(a1, float(qs[0]))
-        R12 = _mul3(R1, _rot3(a2, float(qs[1])))
-        R = _mul3(R12, _rot3(a3, float(qs[2])))
-        e1, e2 = _mv3(R1, a2), _mv3(R12, a3)
-        p_, sg = self._perm, self._perm_sign  # Rb = P R P^T with P a signed permutation
-        Rb = [[sg[i] * sg[j] * R[p_[i]][p_[j]] for j in range(3)] for i in range(3)]
-        e = math.acos(min(max(Rb[1][1], -1.0), 1.0))
-        if math.sin(e) < ELEVATION_FLOOR:  # hanging arm: the plane is undefined; take the flexion plane
-            p = self._plane0
-            e = max(e, ELEVATION_FLOOR)
-        else:
-            p = math.atan2(Rb[0][1], Rb[2][1])
-        cp, sp = math.cos(p), math.sin(p)
-        phi = math.atan2(cp * Rb[0][2] - sp * Rb[2][2], cp * Rb[0][0] - sp * Rb[2][0])  # row 0 of Ry(p)^T Rb
-        E = np.array([a1, e1, e2]).T
-        return [p, e, phi + p], self._Q.dot(E)
+        decomposition of the humerus orientation (the axial rotation moved by 2 pi into coordinate k + 2's range),
+        and the hinges' current axes in the MyoArm world (columns); `srl_gym.box_qp.shoulder_coordinates`."""
+        lo, hi = self._ind_range[k + 2]
+        return shoulder_coordinates(qs, self._sh_axes, self._perm, self._perm_sign, self._plane0, ELEVATION_FLOOR,
+                                    self._Q, lo, hi)
 
     def _myo_coordinates(self, q: np.ndarray) -> tuple[np.ndarray, list]:
+        """The MyoSuite independent coordinates of srl_gym angles q (before clamping to their ranges) and, per arm,
+        (column, hinge axes) of the shoulder block."""
         qi = self._signs_filled * q
         blocks = []
-        lo, hi = self._ind_range[:, 0], self._ind_range[:, 1]
         if self._arm:
             for k in range(0, len(q), 5):
-                ang, E = self._shoulder(q[k : k + 3])
-                for cand in (ang[2], ang[2] - 2 * math.pi, ang[2] + 2 * math.pi):  # axial rotation into the range
-                    if lo[k + 2] <= cand <= hi[k + 2]:
-                        ang[2] = cand
-                        break
-                qi[k : k + 3] = ang
+                qi[k : k + 3], E = self._shoulder(q[k : k + 3], k)
                 blocks.append((k, E))
         return qi, blocks  # clamped to the ranges by `set_myo_posture`
 
@@ -397,12 +354,12 @@ class MusculoskeletalEMG:
         mujoco.mj_comPos(m, d)
         mujoco.mj_tendon(m, d)
         # dL/dq_srl for the one-to-one coordinates (the sparse tendon Jacobian through the chain rule C)
-        G = length_gradient(d.ten_J, self._jsel, self._jrow, self._jcol, C, self._signs_filled, m.nu)
-        if blocks:
+        G = length_gradient(d.ten_J, self._jsel, self._jrow, self._jcol, C, self._ccol, self._signs_filled, m.nu)
+        if blocks:  # the shoulder's columns: MyoArm's coordinates -> srl_gym's hinges (humerus angular velocity)
             mujoco.mj_jacBody(m, d, None, self._jacr, self._humerus)
-            A = self._jacr.take(self._jac_used, axis=1).dot(C[:, :3])  # humerus angular velocity per coordinate
             for k, E in blocks:
-                G[:, k : k + 3] = G[:, k : k + 3].dot(_solve3(A, E))
+                if not rotate_shoulder_block(G, self._jacr, self._jac_used, C, E, k):
+                    raise np.linalg.LinAlgError(f"{self.limb}: singular humerus Jacobian at q = {q.tolist()}")
         d.actuator_length[:] = d.ten_length.take(self._tendon)
         d.actuator_velocity[:] = 0.0 if qd is None else G.dot(qd)
         # MuJoCo's own muscle curves (actearly off: the force uses act): force = -F0 (FL FV act + FP)
@@ -541,6 +498,15 @@ class MusculoskeletalProxy:
         self._identity = len(self._maps) == 1 and self._maps[0][3] and len(self.joint_names) == len(
             self._maps[0][0].joint_names)
         self.muscle_names = tuple(n for lb in limbs for n in self.parts[lb].muscle_names)
+        # one part covering every caller joint (e.g. both legs' hip, knee and ankle of a sagittal human): a sample
+        # is gathered into the part's joint order in two array calls, the part's joints the caller lacks at 0
+        self._one_part = None
+        if len(self._maps) == 1 and not self._identity:
+            part, own, theirs, _ = self._maps[0]
+            n = len(part.joint_names)
+            src, keep = np.zeros(n, dtype=np.int64), np.zeros(n)
+            src[theirs], keep[theirs] = own, 1.0
+            self._one_part = (part, src, keep, theirs[np.argsort(own)])
 
     def activations(self, tau, q=None, qd=None) -> tuple[np.ndarray, np.ndarray]:
         J = len(self.joint_names)
@@ -560,6 +526,11 @@ class MusculoskeletalProxy:
                 raise ValueError(f"qd must have the shape of tau {tau.shape}, got {qd.shape}")
         if self._identity:
             return self._maps[0][0].activations(tau, q, qd)
+        if self._one_part is not None and tau.ndim == 1:
+            part, src, keep, back = self._one_part
+            a, r = part.activations(tau.take(src) * keep, q.take(src) * keep,
+                                    None if qd is None else qd.take(src) * keep)
+            return a, r.take(back)
         groups, reserve = [], np.zeros(tau.shape)
         lead = tau.shape[:-1]
         for part, own, theirs, direct in self._maps:

@@ -4,10 +4,11 @@ optimisation's consistency and reserves, scaling, determinism, bad input, and th
 import mujoco
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from srl_gym.emg import EMGProxy, make_emg_proxy
 from srl_gym.human import make_human
-from srl_gym.musculoskeletal import MusculoskeletalEMG, _mul3, _rot3
+from srl_gym.musculoskeletal import MusculoskeletalEMG
 
 HUMAN = make_human()
 LEG_JOINTS = ("hip_flex_r", "hip_abd_r", "knee_flex_r", "ankle_flex_r",
@@ -23,6 +24,11 @@ def legs():
 @pytest.fixture(scope="module")
 def arm():
     return MusculoskeletalEMG(HUMAN, "right_arm")
+
+
+def _rot(axis, angle: float) -> np.ndarray:
+    """Rotation about the unit ``axis`` by ``angle`` [rad] (scipy's rotation vector: an independent reference)."""
+    return Rotation.from_rotvec(np.asarray(axis, dtype=float) * angle).as_matrix()
 
 
 def _q(emg, **deg):
@@ -133,7 +139,7 @@ def test_shoulder_mapping_reproduces_the_humerus_orientation(arm):
     mujoco.mj_kinematics(m, d)
     R0 = d.xmat[arm._humerus].reshape(3, 3).copy()
     rng = np.random.default_rng(3)
-    a1, a2, a3 = arm._sh_axes_t
+    a1, a2, a3 = arm._sh_axes
     for _ in range(5):
         q = np.array([rng.uniform(0.3, 1.5), rng.uniform(0.2, 1.2), rng.uniform(-0.5, 0.5),
                       rng.uniform(0.2, 2.0), rng.uniform(-0.5, 0.5)])
@@ -142,7 +148,7 @@ def test_shoulder_mapping_reproduces_the_humerus_orientation(arm):
         assert np.all((qi > lo) & (qi < hi))  # inside the model's ranges: nothing clamped
         R = arm.moment_arms(q) / arm.length_scale
         Rw = d.xmat[arm._humerus].reshape(3, 3) @ R0.T
-        Rs = np.array(_mul3(_mul3(_rot3(a1, q[0]), _rot3(a2, q[1])), _rot3(a3, q[2])))
+        Rs = _rot(a1, q[0]) @ _rot(a2, q[1]) @ _rot(a3, q[2])
         np.testing.assert_allclose(Rw, arm._Q @ Rs @ arm._Q.T, atol=1e-4)
 
         def lengths(x):
@@ -435,6 +441,6 @@ def test_hip_mapping_reproduces_the_femur_orientation(legs):
         legs._geometry_one(q, None)
         for s, k in (("_r", 0), ("_l", 4)):
             a1, a2 = HUMAN.joints["hip_flex" + s].axis, HUMAN.joints["hip_abd" + s].axis
-            Rs = np.array(_mul3(_rot3(tuple(a1), q[k]), _rot3(tuple(a2), q[k + 1])))
+            Rs = _rot(a1, q[k]) @ _rot(a2, q[k + 1])
             Rw = d.xmat[femur[s]].reshape(3, 3) @ R0[s].T
             assert np.abs(Rw - Q @ Rs @ Q.T).max() < 3e-3
