@@ -458,3 +458,63 @@ def rotate_shoulder_block(G, jacr, used, C, E, k):
         for j in range(3):
             G[m, k + j] = g0 * X[0, j] + g1 * X[1, j] + g2 * X[2, j]
     return True
+
+
+MJ_MINVAL = 1e-15  # MuJoCo's mjMINVAL (the floor of its divisions)
+
+
+@njit(cache=True)
+def muscle_force_multiples(G, qd, ten_length, tendon, prm, bprm, lr0, L0, L0b):
+    """Each muscle's maximal active force FL(l) FV(v) and passive force FP(l) as multiples of F0 (row 0, row 1 of
+    the (2, N) result): MuJoCo's muscle model (``mju_muscleGain`` / ``mju_muscleBias`` of mujoco 4.0.1, checked
+    against them in the tests) at the tendon lengths ``ten_length[tendon]`` and the velocities G qd (G = dL/dq;
+    qd = 0 for the isometric force), with each muscle's ``gainprm`` row ``prm`` (its optimal fibre length ``L0``)
+    for the active force and its ``biasprm`` row ``bprm`` (``L0b``) for the passive force, ``lr0`` the start of
+    its length range; the passive force is a multiple of the gain's F0 (MyoArm's supraspinatus has a bias F0 of
+    its own)."""
+    N = len(tendon)
+    out = np.empty((2, N))
+    for i in range(N):
+        vel = 0.0
+        for j in range(G.shape[1]):
+            vel += G[i, j] * qd[j]
+        lmin, lmax, vmax, fvmax = prm[i, 4], prm[i, 5], prm[i, 6], prm[i, 8]
+        L = prm[i, 0] + (ten_length[tendon[i]] - lr0[i]) / max(MJ_MINVAL, L0[i])
+        V = vel / max(MJ_MINVAL, L0[i] * vmax)
+        a, b = 0.5 * (lmin + 1.0), 0.5 * (1.0 + lmax)
+        if L < lmin or L > lmax:  # force-length: two half-parabolas each side of the optimum (1 at L = 1)
+            FL = 0.0
+        elif L <= a:
+            x = (L - lmin) / max(MJ_MINVAL, a - lmin)
+            FL = 0.5 * x * x
+        elif L <= 1.0:
+            x = (1.0 - L) / max(MJ_MINVAL, 1.0 - a)
+            FL = 1.0 - 0.5 * x * x
+        elif L <= b:
+            x = (L - 1.0) / max(MJ_MINVAL, b - 1.0)
+            FL = 1.0 - 0.5 * x * x
+        else:
+            x = (lmax - L) / max(MJ_MINVAL, lmax - b)
+            FL = 0.5 * x * x
+        y = fvmax - 1.0  # force-velocity: 0 at V <= -1, 1 at V = 0, fvmax when lengthening fast
+        if V <= -1.0:
+            FV = 0.0
+        elif V <= 0.0:
+            FV = (V + 1.0) * (V + 1.0)
+        elif V <= y:
+            FV = fvmax - (y - V) * (y - V) / max(MJ_MINVAL, y)
+        else:
+            FV = fvmax
+        out[0, i] = FL * FV
+        Lb = bprm[i, 0] + (ten_length[tendon[i]] - lr0[i]) / max(MJ_MINVAL, L0b[i])
+        bb = 0.5 * (1.0 + bprm[i, 5])
+        k = bprm[i, 7] * (bprm[i, 2] / prm[i, 2])
+        if Lb <= 1.0:  # passive: half-quadratic to (1 + lmax) / 2, linear beyond
+            out[1, i] = 0.0
+        elif Lb <= bb:
+            x = (Lb - 1.0) / max(MJ_MINVAL, bb - 1.0)
+            out[1, i] = k * 0.5 * x * x
+        else:
+            x = (Lb - bb) / max(MJ_MINVAL, bb - 1.0)
+            out[1, i] = k * (0.5 + x)
+    return out

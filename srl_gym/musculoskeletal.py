@@ -40,6 +40,7 @@ import numpy as np
 
 from srl_gym.box_qp import (
     length_gradient,
+    muscle_force_multiples,
     rotate_shoulder_block,
     set_myo_posture,
     shoulder_coordinates,
@@ -223,11 +224,16 @@ class MusculoskeletalEMG:
         if not np.all(m.actuator_trntype == mujoco.mjtTrn.mjTRN_TENDON):
             raise ConfigError(f"myo-sim model {spec.model!r}: every actuator must be a tendon muscle")
         self.myo_muscles = tuple(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, u) for u in range(m.nu))
-        self._tendon = m.actuator_trnid[:, 0].copy()
+        self._tendon = m.actuator_trnid[:, 0].astype(np.int64)
         if not np.all(m.actuator_gear[:, 0] == 1.0):
             raise ConfigError(f"myo-sim model {spec.model!r}: muscle gears other than 1 are not supported")
         if np.any(m.actuator_actearly) or np.any(m.actuator_forcelimited):
             raise ConfigError(f"myo-sim model {spec.model!r}: force-limited or act-early muscles are not supported")
+        if not (np.all(m.actuator_gaintype == mujoco.mjtGain.mjGAIN_MUSCLE)
+                and np.all(m.actuator_biastype == mujoco.mjtBias.mjBIAS_MUSCLE)
+                and np.all(m.actuator_biasprm[:, 2] > 0)):
+            raise ConfigError(f"myo-sim model {spec.model!r}: every actuator must be a MuJoCo muscle (muscle gain "
+                              "and bias, explicit forces)")
         t2u = {int(t): u for u, t in enumerate(self._tendon)}
         rows = np.repeat(np.arange(m.ntendon), m.ten_J_rownnz)
         sel = [k for k in range(m.nJten) if int(m.ten_J_colind[k]) in col and int(rows[k]) in t2u]
@@ -241,8 +247,10 @@ class MusculoskeletalEMG:
         lr = m.actuator_lengthrange
         self._L0 = (lr[:, 1] - lr[:, 0]) / np.maximum(prm[:, 1] - prm[:, 0], 1e-15)  # optimal fibre length
         self._lr0 = lr[:, 0].copy()
+        self._bprm = m.actuator_biasprm[:, :9].copy()  # the passive curve's parameters (MuJoCo's muscle bias)
+        self._L0b = (lr[:, 1] - lr[:, 0]) / np.maximum(self._bprm[:, 1] - self._bprm[:, 0], 1e-15)
         self.f0 = prm[:, 2].copy()  # [N] the model's maximal isometric forces
-        self._neg_inv_f0 = -1.0 / self.f0
+        self._zero_qd = np.zeros(len(ind))
 
         # ---- scaling to the human
         d = self.data
@@ -360,19 +368,14 @@ class MusculoskeletalEMG:
             for k, E in blocks:
                 if not rotate_shoulder_block(G, self._jacr, self._jac_used, C, E, k):
                     raise np.linalg.LinAlgError(f"{self.limb}: singular humerus Jacobian at q = {q.tolist()}")
-        d.actuator_length[:] = d.ten_length.take(self._tendon)
-        d.actuator_velocity[:] = 0.0 if qd is None else G.dot(qd)
-        # MuJoCo's own muscle curves (actearly off: the force uses act): force = -F0 (FL FV act + FP)
-        d.act[:] = 0.0
-        mujoco.mj_fwdActuation(m, d)
-        fp = d.actuator_force * self._neg_inv_f0
-        d.act[:] = 1.0
-        mujoco.mj_fwdActuation(m, d)
-        return -G, d.actuator_force * self._neg_inv_f0 - fp, fp
+        # MuJoCo's muscle curves at these lengths and velocities (`srl_gym.box_qp.muscle_force_multiples`)
+        f = muscle_force_multiples(G, self._zero_qd if qd is None else qd, d.ten_length, self._tendon, self._prm,
+                                   self._bprm, self._lr0, self._L0, self._L0b)
+        return -G, f[0], f[1]
 
     def _fibre_length(self) -> np.ndarray:
         """Normalised fibre lengths l / l_opt of the posture last set by :meth:`_geometry_one` (rigid tendon)."""
-        return self._prm[:, 0] + (self.data.actuator_length - self._lr0) / self._L0
+        return self._prm[:, 0] + (self.data.ten_length[self._tendon] - self._lr0) / self._L0
 
     def _check(self, name: str, x, shape=None) -> np.ndarray:
         x = np.asarray(x, dtype=float)
@@ -425,13 +428,7 @@ class MusculoskeletalEMG:
         qd = None if qd is None else self._check("qd", qd, tau.shape)
         J = len(self.joint_names)
         if tau.ndim == 1:
-            key = q.tobytes() + (b"" if qd is None else qd.tobytes())
-            if self._cache.get("key") != key:
-                self._cache["key"], self._cache["geom"] = None, self._geometry_one(q, qd)
-                self._cache["key"] = key
-            r, flv, fp = self._cache["geom"]
-            a, groups, reserve, tp, self._lam = self._solve_one(r, flv, fp, tau, self._lam)
-            return MuscleSolution(a, groups, reserve, tp)
+            return MuscleSolution(*self._sample(tau, q, qd))
         T, Q = tau.reshape(-1, J), q.reshape(-1, J)
         Qd = None if qd is None else qd.reshape(-1, J)
         n, N = len(T), len(self.myo_muscles)
@@ -445,10 +442,30 @@ class MusculoskeletalEMG:
         return MuscleSolution(A.reshape(lead + (N,)), Gr.reshape(lead + (-1,)), S.reshape(lead + (J,)),
                               tps.reshape(lead + (J,)))
 
+    def _sample(self, tau: np.ndarray, q: np.ndarray, qd: np.ndarray | None):
+        """One sample, warm-started: (muscles, groups, reserve, passive torque). The posture's geometry is cached
+        (shared with twins: the unassisted solve of the same step reuses it)."""
+        key = q.tobytes() if qd is None else q.tobytes() + qd.tobytes()
+        cache = self._cache
+        if cache.get("key") != key:
+            cache["key"], cache["geom"] = None, self._geometry_one(q, qd)
+            cache["key"] = key
+        r, flv, fp = cache["geom"]
+        a, groups, reserve, tp, self._lam = self._solve_one(r, flv, fp, tau, self._lam)
+        return a, groups, reserve, tp
+
     def activations(self, tau, q, qd=None) -> tuple[np.ndarray, np.ndarray]:
         """(group activations (..., n_groups) in [0, 1], reserve torques (..., n_joints) [N m])."""
         sol = self.solve(tau, q, qd)
         return sol.groups, sol.reserve
+
+    def step_activations(self, tau: np.ndarray, q: np.ndarray, qd: np.ndarray | None = None):
+        """:meth:`activations` of one finite sample of float arrays of the right length (the env step's path: no
+        shape checks; a non-finite value still raises)."""
+        if not math.isfinite(float(tau.sum() + q.sum()) + (0.0 if qd is None else float(qd.sum()))):
+            raise ValueError(f"{self.limb}: joint torques, angles or velocities contain NaN or inf")
+        _, groups, reserve, _ = self._sample(tau, q, qd)
+        return groups, reserve
 
     def reset(self) -> None:
         """Forget the warm start (start of an episode)."""
@@ -548,6 +565,18 @@ class MusculoskeletalProxy:
             groups.append(a)
             reserve[..., own] = r[..., theirs]
         return (groups[0] if len(groups) == 1 else np.concatenate(groups, axis=-1)), reserve
+
+    def step_activations(self, tau: np.ndarray, q: np.ndarray, qd: np.ndarray | None = None):
+        """:meth:`activations` of one finite sample of float arrays in the caller's joint order (the env step's
+        path: no shape checks)."""
+        if self._identity:
+            return self._maps[0][0].step_activations(tau, q, qd)
+        if self._one_part is not None:
+            part, src, keep, back = self._one_part
+            a, r = part.step_activations(tau.take(src) * keep, q.take(src) * keep,
+                                         None if qd is None else qd.take(src) * keep)
+            return a, r.take(back)
+        return self.activations(tau, q, qd)
 
     def reset(self) -> None:
         for part in self.parts.values():

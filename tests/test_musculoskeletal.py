@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from srl_gym.box_qp import muscle_force_multiples
 from srl_gym.emg import EMGProxy, make_emg_proxy
 from srl_gym.human import make_human
 from srl_gym.musculoskeletal import MusculoskeletalEMG
@@ -178,6 +179,35 @@ def test_forces_are_mujocos_muscle_curves(legs):
     qd[k] = 2.0
     ecc = legs.geometry(q, qd).max_force[vl]
     assert conc < iso.max_force[vl] < ecc
+
+
+@pytest.mark.parametrize("limb", ["legs", "right_arm"])
+def test_muscle_curves_equal_mujocos_own_functions(limb, legs, arm):
+    """The compiled force-length-velocity and passive curves equal mujoco.mju_muscleGain / mju_muscleBias (the
+    functions mj_fwdActuation evaluates) at every muscle over lengths across and beyond the active range and
+    velocities from fast shortening to fast lengthening (MyoArm's supraspinatus has passive parameters of its
+    own)."""
+    emg = legs if limb == "legs" else arm
+    m = emg.model
+    rng = np.random.default_rng(5)
+    N, J = m.nu, len(emg.joint_names)
+    for _ in range(20):
+        lens = m.actuator_lengthrange[:, 0] + rng.uniform(-0.3, 1.3, N) * np.ptp(m.actuator_lengthrange, axis=1)
+        G = rng.normal(0.0, 0.05, (N, J))
+        qd = rng.uniform(-8.0, 8.0, J)
+        ten = np.zeros(m.ntendon)
+        ten[emg._tendon] = lens
+        f = muscle_force_multiples(G, qd, ten, emg._tendon, emg._prm, emg._bprm, emg._lr0, emg._L0, emg._L0b)
+        vel = G @ qd
+        for i in range(N):
+            f0 = m.actuator_gainprm[i, 2]
+            gain = mujoco.mju_muscleGain(lens[i], vel[i], m.actuator_lengthrange[i], m.actuator_acc0[i],
+                                         m.actuator_gainprm[i, :9])
+            bias = mujoco.mju_muscleBias(lens[i], m.actuator_lengthrange[i], m.actuator_acc0[i],
+                                         m.actuator_biasprm[i, :9])
+            assert f[0, i] == pytest.approx(-gain / f0, rel=1e-12, abs=1e-14)
+            assert f[1, i] == pytest.approx(-bias / f0, rel=1e-12, abs=1e-14)
+    assert (f[0] == 0).any() and (f[0] > 0).any() and (f[1] > 0).any()  # every branch was visited
 
 
 # --------------------------------------------------------------------------------------- posture dependence

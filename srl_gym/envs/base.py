@@ -173,7 +173,7 @@ class EMGPair:
         """Activations of ``muscles`` for the human's torques ``tau`` on ``joints`` [N m] (warm-started); ``q``,
         ``qd`` [rad, rad/s] of the same joints for the musculoskeletal model."""
         if self.model == "musculoskeletal":
-            a, self.last_reserve = self.assisted.activations(tau, q, qd)
+            a, self.last_reserve = self.assisted.step_activations(tau, q, qd)
             return a[self._mus]
         return self.assisted.step_activations(self._vector(tau))[self._mus]
 
@@ -181,7 +181,7 @@ class EMGPair:
                                qd: np.ndarray | None = None) -> np.ndarray:
         """The same for the unassisted torques (its own warm start)."""
         if self.model == "musculoskeletal":
-            return self.unassisted.activations(tau, q, qd)[0][self._mus]
+            return self.unassisted.step_activations(tau, q, qd)[0][self._mus]
         return self.unassisted.step_activations(self._vector(tau))[self._mus]
 
     def batch(self, T: np.ndarray, Q: np.ndarray | None = None, QD: np.ndarray | None = None) -> np.ndarray:
