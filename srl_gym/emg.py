@@ -27,6 +27,7 @@ import os
 import numpy as np
 
 from srl_gym.config import load_yaml, resolve_config_path
+from srl_gym.emg_kernels import torque_share_step
 from srl_gym.errors import ConfigError
 from srl_gym.fastmath import clip
 from srl_gym.human import SIDE_SUFFIX, SIDES, TRUNK_JOINTS, Human
@@ -45,53 +46,6 @@ def muscle_component(M: np.ndarray, joints: np.ndarray) -> tuple[np.ndarray, np.
         if grown == J:
             return np.array(sorted(J)), mus
         J = grown
-
-
-class _HessianBlocks:
-    """The joint components of a muscle map M (joints coupled through a muscle): the dual Hessian
-    M_S M_S^T + rho I is block diagonal over them for every active set S. ``assemble`` builds (H_S^-1, H_S) from
-    per-component blocks cached by the component's active set (a component has few muscles, so few sets)."""
-
-    def __init__(self, M: np.ndarray, components: list[tuple[np.ndarray, np.ndarray]]):
-        J = len(M)
-        self.J = J
-        self.components = components
-        # muscles reordered component by component: a component's active set is one slice of the reordered key
-        self.order = np.concatenate([mus for _, mus in components])
-        bounds = np.cumsum([0] + [len(mus) for _, mus in components])
-        self.slices = [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
-        self.flat = np.concatenate([(rows[:, None] * J + rows[None, :]).ravel() for rows, _ in components])
-        self.caches: list[dict[bytes, tuple[np.ndarray, np.ndarray]]] = [{} for _ in components]
-
-    def assemble(self, S: np.ndarray, M: np.ndarray, ridge: float) -> tuple[np.ndarray, np.ndarray]:
-        keys = S[self.order].tobytes()
-        inv_parts, h_parts = [], []
-        for (rows, mus), sl, cache in zip(self.components, self.slices, self.caches):
-            k = keys[sl]
-            block = cache.get(k)
-            if block is None:
-                if len(cache) > 4096:
-                    cache.clear()
-                Ms = M[np.ix_(rows, mus[S[mus]])]
-                H = Ms @ Ms.T + ridge * np.eye(len(rows))
-                block = cache[k] = (np.linalg.inv(H).ravel(), H.ravel())
-            inv_parts.append(block[0])
-            h_parts.append(block[1])
-        Hinv, H = np.zeros(self.J * self.J), np.zeros(self.J * self.J)
-        Hinv[self.flat] = np.concatenate(inv_parts)
-        H[self.flat] = np.concatenate(h_parts)
-        return Hinv.reshape(self.J, self.J), H.reshape(self.J, self.J)
-
-
-def _hessian_blocks(M: np.ndarray) -> _HessianBlocks | None:
-    """`_HessianBlocks` of M, or None when its joints form one component (the whole inverse is then the block)."""
-    left = set(range(len(M)))
-    components = []
-    while left:
-        rows, mus = muscle_component(M, np.array([min(left)]))
-        components.append((rows, mus))
-        left -= set(rows.tolist())
-    return _HessianBlocks(M, components) if len(components) > 1 else None
 
 
 class EMGProxy:
@@ -149,13 +103,11 @@ class EMGProxy:
             self.joint_names = tuple(self.joint_names[i] for i in rows)
             self.muscle_names = tuple(self.muscle_names[m] for m in mus)
             self.M = self.M[np.ix_(rows, mus)]
+        self.M = np.ascontiguousarray(self.M)
         self._lam = np.zeros(len(self.joint_names))
-        self._active_cache: dict[bytes, np.ndarray] = {}
-        self._last_active: bytes | None = None
+        self._active = np.zeros(self.M.shape[1], dtype=bool)  # the last solve's active set {M^T lam >= 0}
+        self._has_active = False  # False until the first single solve after a reset (a cold start)
         self._outer = np.einsum("jm,km->mjk", self.M, self.M).reshape(self.M.shape[1], -1)
-        self._ridge_eye = self._ridge * np.eye(len(self.M))
-        self._mean_diag = float(np.einsum("jm,jm->", self.M, self.M)) / len(self.M)
-        self._blocks = _hessian_blocks(self.M)
 
     def index(self, name: str) -> int:
         return self.muscle_names.index(name)
@@ -164,7 +116,7 @@ class EMGProxy:
         """Forget the warm start (call at an episode start: the next single solve starts cold, so a reseeded episode
         repeats bit for bit)."""
         self._lam = np.zeros(len(self.joint_names))
-        self._last_active = None
+        self._has_active = False
 
     def torque_vector(self, torques: dict[str, float]) -> np.ndarray:
         """The proxy's joint-torque vector with ``torques`` (joint name -> N m) filled in and zero elsewhere."""
@@ -189,16 +141,11 @@ class EMGProxy:
         return clip(self._single(tau, tol, max_iter), 0.0, 1.0)
 
     def _single(self, tau: np.ndarray, tol: float, max_iter: int) -> np.ndarray:
-        """M^T lam of one torque vector, warm-started: the active-set step, else the safeguarded Newton iteration;
-        the warm start and the active set are kept for the next call."""
-        hit = self._solve_active_set(tau, tol)
-        if hit is None:
-            lam = self._solve_one(tau, self._lam, tol, max_iter)
-            z = lam.dot(self.M)
-            self._last_active = (z >= 0).tobytes()
-        else:
-            lam, z, self._last_active = hit
-        self._lam = lam
+        """M^T lam of one torque vector, warm-started from the previous single solve's dual point and active set
+        (`srl_gym.emg_kernels.torque_share_step`: active-set steps, else the safeguarded Newton iteration); the
+        new dual point and active set are kept for the next call."""
+        z = torque_share_step(self.M, tau, self._lam, self._active, self._has_active, self._ridge, tol, max_iter)
+        self._has_active = True
         return z
 
     def _unclipped(self, tau: np.ndarray, tol: float = 1e-8, max_iter: int = 50) -> np.ndarray:
@@ -217,79 +164,6 @@ class EMGProxy:
         lam = self._solve(T, np.zeros_like(T), tol, max_iter)
         a = np.maximum(lam @ self.M, 0.0)
         return a.reshape(tau.shape[:-1] + (len(self.muscle_names),))
-
-    def _active_maps(self, key: bytes) -> tuple[np.ndarray, np.ndarray]:
-        """(H_S^-1, H_S) with H_S = M_S M_S^T + rho I for the active set S coded by ``key`` (cached): within S the
-        dual maximiser is the linear map lam = H_S^-1 tau, and H_S checks its residual. H_S is block diagonal over
-        the joint components the muscles couple (`_hessian_blocks`); each block's inverse is cached by that
-        component's own active set, so a new whole-body set costs an assembly, not a (J x J) inverse."""
-        maps = self._active_cache.get(key)
-        if maps is None:
-            S = np.frombuffer(key, dtype=bool)
-            if self._blocks is None:
-                Ms = self.M[:, S]
-                H = Ms @ Ms.T + self._ridge_eye
-                maps = (np.linalg.inv(H), H)
-            else:
-                maps = self._blocks.assemble(S, self.M, self._ridge)
-            if len(self._active_cache) > 4096:
-                self._active_cache.clear()
-            self._active_cache[key] = maps
-        return maps
-
-    def _solve_active_set(self, tau: np.ndarray, tol: float, iters: int = 6) -> tuple | None:
-        """Primal-dual active-set steps from the previous step's active set: within an active set S the dual is
-        quadratic and its maximiser is lam = (M_S M_S^T + rho I)^-1 tau (the inverse cached per S);
-        S <- {M^T lam >= 0} until it repeats (full semismooth-Newton steps; typically one or two between env steps).
-        Returns (lam, M^T lam, the set's key), or None after ``iters`` steps without a fixed point or when the
-        torque residual exceeds the tolerance (the safeguarded Newton iteration takes over), or on a cold start."""
-        key = self._last_active
-        if key is None:
-            return None
-        M, cache = self.M, self._active_cache
-        for _ in range(iters):
-            maps = cache.get(key)
-            if maps is None:
-                maps = self._active_maps(key)
-            lam = maps[0].dot(tau)
-            z = lam.dot(M)
-            new = (z >= 0).tobytes()
-            if new == key:  # round-off guard: the residual within the tolerance (2-norms)
-                g = tau - maps[1].dot(lam)
-                if g.dot(g) > tol * tol * max(float(tau.dot(tau)), 1.0):
-                    return None
-                return lam, z, key
-            key = new
-        return None
-
-    def _solve_one(self, tau: np.ndarray, lam: np.ndarray, tol: float, max_iter: int) -> np.ndarray:
-        """The same iteration as :meth:`_solve` for one torque vector, with as few array operations as
-        possible (it runs every env step)."""
-        M, MT, outer, J = self.M, self.M.T, self._outer, len(self.M)
-        ridge = self._ridge_eye
-        limit = tol * max(float(np.abs(tau).max()), 1.0)
-        lam = lam.copy()
-        r = self._ridge
-        for _ in range(max_iter):
-            z = lam.dot(M)
-            a = np.maximum(z, 0.0)
-            g = tau - MT.T.dot(a) - r * lam
-            if np.abs(g).max() <= limit:
-                break
-            H = (z >= 0).dot(outer).reshape(J, J) + ridge
-            step = np.linalg.solve(H, g)
-            d0 = lam.dot(tau) - 0.5 * a.dot(a) - 0.5 * r * lam.dot(lam)
-            t = 1.0
-            while t > 1e-9:
-                cand = lam + t * step
-                ac = np.maximum(cand.dot(M), 0.0)
-                if cand.dot(tau) - 0.5 * ac.dot(ac) - 0.5 * r * cand.dot(cand) >= d0 - 1e-12 * abs(d0):
-                    break
-                t *= 0.5
-            if t <= 1e-9:
-                break
-            lam = cand
-        return lam
 
     def _solve(self, T: np.ndarray, lam: np.ndarray, tol: float, max_iter: int) -> np.ndarray:
         """Semismooth Newton ascent on the dual with backtracking, batched over the rows of T that have
@@ -333,24 +207,12 @@ class EMGProxy:
     @staticmethod
     def activations_many(proxies: list[EMGProxy], T: np.ndarray, tol: float = 1e-8, max_iter: int = 50) -> np.ndarray:
         """Warm-started activations of several proxies of the same muscle table (one per env copy; row i of ``T`` is
-        proxy i's torques): each first tries its own active-set step, the rest share one batched Newton solve from
-        their own warm starts. Equal to calling ``proxies[i].activations(T[i])`` one by one, to the tolerance."""
+        proxy i's torques), each from its own warm start: equal to calling ``proxies[i].activations(T[i])`` one by
+        one (the compiled single solve is cheaper per copy than a batched numpy iteration)."""
         T = np.asarray(T, float)
-        lam = np.empty_like(T)
-        misses = []
+        Z = np.empty((len(proxies), proxies[0].M.shape[1]))
         for i, (p, tau) in enumerate(zip(proxies, T)):
-            hit = p._solve_active_set(tau, tol)
-            if hit is None:
-                misses.append(i)
-            else:
-                lam[i] = hit[0]
-        if misses:
-            lam0 = np.array([proxies[i]._lam for i in misses])
-            lam[misses] = proxies[0]._solve(T[misses], lam0, tol, max_iter)
-        Z = lam @ proxies[0].M
-        for p, li, zi in zip(proxies, lam, Z):
-            p._last_active = (zi >= 0).tobytes()
-            p._lam = li
+            Z[i] = p._single(np.ascontiguousarray(tau), tol, max_iter)
         return np.minimum(np.maximum(Z, 0.0), 1.0)
 
     def as_dict(self, a: np.ndarray) -> dict[str, float]:

@@ -85,19 +85,24 @@ def test_bad_muscle_table(tmp_path):
         EMGProxy(HUMAN, tmp_path / "bad.yaml")
 
 
-def test_active_set_maps_assembled_per_joint_component_equal_the_whole_body_inverse(emg):
-    """The warm-started step path inverts the dual Hessian M_S M_S^T + rho I of an active set S block by block over
-    the joint components the muscles couple; the assembled maps must be the whole-body ones, and a warm-started
-    sequence of single solves must give the batched solver's activations."""
-    assert emg._blocks is not None and len(emg._blocks.components) > 1  # the whole body has separate components
+def test_warm_started_single_solves_equal_the_batched_solver_and_satisfy_kkt(emg):
+    """The env step's path (one torque vector per call, warm-started from the previous call's dual point and active
+    set: the compiled active-set step, else Newton) gives the batched solver's activations on a smooth torque
+    series and on jumps between unrelated torques, each the KKT point of min sum a^2 s.t. M a = tau, a >= 0
+    (a = max(0, M^T lam), M a = tau to the ridge); a reset makes the sequence repeat bit for bit."""
     rng = np.random.default_rng(3)
-    for _ in range(50):
-        S = rng.random(emg.M.shape[1]) > 0.4
-        Hinv, H = EMGProxy(HUMAN)._active_maps(S.tobytes())
-        Ms = emg.M[:, S]
-        H_direct = Ms @ Ms.T + emg._ridge * np.eye(len(emg.M))
-        np.testing.assert_allclose(H, H_direct, rtol=0, atol=1e-12 * np.abs(H_direct).max())
-        np.testing.assert_allclose(Hinv, np.linalg.inv(H_direct), rtol=1e-6, atol=1e-9 * np.abs(Hinv).max())
+    fresh = EMGProxy(HUMAN)
+    cap = np.array([min(HUMAN.joints[j].torque_limits) for j in emg.joint_names])
+    for T in (np.cumsum(rng.normal(0.0, 0.05, size=(40, len(cap))), axis=0) * cap,
+              rng.uniform(-0.3, 0.3, size=(20, len(cap))) * cap):
+        fresh.reset()
+        raw = np.array([fresh._single(t, 1e-8, 50) for t in T])
+        np.testing.assert_allclose(np.minimum(np.maximum(raw, 0.0), 1.0), emg.activations(T), atol=1e-6)
+        a = np.maximum(raw, 0.0)
+        np.testing.assert_allclose(a @ emg.M.T, T, atol=1e-3)  # the ridge's residual is below 1e-3 N m
+        fresh.reset()
+        again = np.array([fresh._single(t, 1e-8, 50) for t in T])
+        assert np.array_equal(raw, again)
     fresh = EMGProxy(HUMAN)
     cap = np.array([min(HUMAN.joints[j].torque_limits) for j in emg.joint_names])
     T = np.cumsum(rng.normal(0.0, 0.05, size=(60, len(cap))), axis=0) * cap  # a smooth torque series
