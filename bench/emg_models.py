@@ -14,7 +14,9 @@ Each figure is the best of ``--repeats`` passes over the trajectory in CPU time 
 
 Then, per env that offers ``emg_model="musculoskeletal"`` (SitToStand, GaitFollow, WELiBotAssist), in the same run:
 the env step time with random actions under each model and their ratio (issue 18's target: <= 1.3; ``--rounds``
-alternating rounds, the median round printed, every round's ratio below it), and the scripted
+alternating rounds, the median round printed, every round's ratio below it), where the time goes (the EMG step
+under each model, MuJoCo's geometry calls on the musculoskeletal model inside it, and the ratio those calls alone
+would give over a torque-share step: the floor of any implementation on MuJoCo's exact muscle paths), and the scripted
 controller's % change vs unassisted of the papers' muscles under each model (``--episodes`` seeded episodes).
 """
 
@@ -103,24 +105,64 @@ ENV_MUSCLES = {"srl_gym/SitToStand-v0": ("vastus_lateralis_r",),
                "srl_gym/WELiBotAssist-v0": ("biceps_brachii_r", "anterior_deltoid_r", "infraspinatus_r")}
 
 
-def env_step_us(env_id: str, model: str, steps: int) -> float:
-    """Wall time per env step [us] with random actions (after a 50-step warm-up)."""
+GEOMETRY_CALLS = ("mj_kinematics", "mj_comPos", "mj_tendon", "mj_jacBody")
+
+
+def env_step_us(env_id: str, model: str, steps: int) -> tuple[float, float, float]:
+    """Wall time per env step [us] with random actions (after a 50-step warm-up), and of it the time inside the
+    env's EMG step (``EMGPair.activations``) and inside MuJoCo's geometry calls on the musculoskeletal model
+    (`GEOMETRY_CALLS`: the floor of that model's step, whatever the Python around them costs) [us per step]. The
+    timers wrap the calls only in the second pass, so the first pass's figure is untimed."""
     import gymnasium as gym
+    import mujoco
 
     env = gym.make(env_id, emg_model=model)
-    env.reset(seed=0)
-    env.action_space.seed(0)
+    pair = env.unwrapped.emg
+    myo = {id(p.model) for p in getattr(pair.assisted, "parts", {}).values()}
     acts = [env.action_space.sample() for _ in range(steps + 50)]
-    for a in acts[:50]:
-        *_, term, trunc, _ = env.step(a)
-        if term or trunc:
-            env.reset()
-    t0 = time.perf_counter()
-    for a in acts[50:]:
-        *_, term, trunc, _ = env.step(a)
-        if term or trunc:
-            env.reset()
-    return (time.perf_counter() - t0) / steps * 1e6
+
+    def run(timed: bool) -> float:
+        env.reset(seed=0)
+        for a in acts[:50]:
+            *_, term, trunc, _ = env.step(a)
+            if term or trunc:
+                env.reset()
+        t0 = time.perf_counter()
+        for a in acts[50:]:
+            *_, term, trunc, _ = env.step(a)
+            if term or trunc:
+                env.reset()
+        return (time.perf_counter() - t0) / steps * 1e6
+
+    step = run(False)
+    spent = {"emg": 0.0, "geometry": 0.0}
+    solve, saved = pair.activations, {n: getattr(mujoco, n) for n in GEOMETRY_CALLS}
+
+    def timed_solve(*args):
+        t0 = time.perf_counter()
+        out = solve(*args)
+        spent["emg"] += time.perf_counter() - t0
+        return out
+
+    def timed_call(fn):
+        def call(m, d, *args):
+            t0 = time.perf_counter()
+            out = fn(m, d, *args)
+            if id(m) in myo:
+                spent["geometry"] += time.perf_counter() - t0
+            return out
+        return call
+
+    pair.activations = timed_solve
+    for n, fn in saved.items():
+        setattr(mujoco, n, timed_call(fn))
+    try:
+        run(True)
+    finally:
+        del pair.activations
+        for n, fn in saved.items():
+            setattr(mujoco, n, fn)
+    return step, spent["emg"] / steps * 1e6, spent["geometry"] / steps * 1e6
 
 
 def scripted_change(env_id: str, model: str, episodes: int) -> dict:
@@ -152,9 +194,9 @@ def bench_envs(steps: int, episodes: int, rounds: int = 3) -> None:
     for env_id, muscles in ENV_MUSCLES.items():
         pairs = [(env_step_us(env_id, "torque_share", steps), env_step_us(env_id, "musculoskeletal", steps))
                  for _ in range(rounds)]  # alternating, so a slow spell of the machine hits both models
-        pairs.sort(key=lambda tm: tm[1] / tm[0])
-        ratios = [m / t for t, m in pairs]
-        ts, ms = pairs[len(pairs) // 2]  # the median round
+        pairs.sort(key=lambda tm: tm[1][0] / tm[0][0])
+        ratios = [m[0] / t[0] for t, m in pairs]
+        (ts, ts_emg, _), (ms, ms_emg, ms_geom) = pairs[len(pairs) // 2]  # the median round
         ch = {m: scripted_change(env_id, m, episodes) for m in ("torque_share", "musculoskeletal")}
 
         def fmt(v):
@@ -165,6 +207,11 @@ def bench_envs(steps: int, episodes: int, rounds: int = 3) -> None:
         print(f"{env_id:26s} {ts:10.0f} us {ms:10.0f} us {ms / ts:6.2f}   {cells}")
         print(f"{'':26s} ratio per round ({rounds} alternating rounds): "
               f"{', '.join(f'{r:.2f}' for r in ratios)}")
+        # where the budget goes (median round, timed pass): the step without its EMG solve is the same for both
+        floor = (ts - ts_emg + ms_geom) / ts
+        print(f"{'':26s} EMG step torque_share {ts_emg:.0f} us, musculoskeletal {ms_emg:.0f} us, of which MuJoCo's "
+              f"geometry calls {ms_geom:.0f} us; the 1.3 budget allows a musculoskeletal EMG step of "
+              f"{ts_emg + 0.3 * ts:.0f} us; MuJoCo's calls alone give {floor:.2f}")
 
 
 def main(argv: list[str] | None = None) -> int:

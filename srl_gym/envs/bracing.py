@@ -303,11 +303,19 @@ class BracingEnv(SRLEnv):
 
     def _get_obs(self) -> np.ndarray:
         p = self.physics
-        q, v = p.human.q, p.human.qd
-        # shoulder, elbow, wrist as the observation has always listed the SRL joints
-        sq, sv = p.srl.q[::-1], p.srl.qd[::-1]
-        chosen = np.zeros(2) if self.contact is None else self.contact - self._hip
-        return np.concatenate([q, v, sq, sv, [float(self.contact is not None)], chosen, self._cand_obs])
+        d, h, s = p.data, p.human, p.srl
+        o = self._obs_buf  # filled in place, returned as a copy
+        o[0:3] = d.qpos[h.qsl]
+        o[3:6] = d.qvel[h.vsl]
+        o[6:9] = d.qpos[s.qsl][::-1]  # shoulder, elbow, wrist as the observation has always listed the SRL joints
+        o[9:12] = d.qvel[s.vsl][::-1]
+        if self.contact is None:
+            o[12:15] = 0.0
+        else:
+            o[12] = 1.0
+            o[13:15] = self.contact - self._hip
+        o[15:] = self._cand_obs
+        return o.copy()
 
     def candidate_index(self, a0: float) -> int:
         """The candidate ``action[0]`` picks: round((a0 + 1) / 2 (K - 1)), moved to the nearest valid one."""
@@ -333,7 +341,8 @@ class BracingEnv(SRLEnv):
         # static analysis); the SRL applies tau_R through the welded, closed chain. tau_H is the static
         # torque the worker needs given tau_R (eq. 12), at the braced configuration.
         kp, kd = self.hold
-        d.ctrl[p.human.act] = kp * (self._crouch - p.human.q) - kd * p.human.qd + p.human.bias
+        h = p.human
+        d.ctrl[h.act] = kp * (self._crouch - d.qpos[h.qsl]) - kd * d.qvel[h.vsl] + d.qfrc_bias[h.vsl]
         d.ctrl[p.srl.act] = self.tau_r  # wrist, elbow, shoulder
 
     def _get_rew(self, a: np.ndarray) -> tuple[float, dict[str, float]]:
