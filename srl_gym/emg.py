@@ -134,8 +134,10 @@ class EMGProxy:
         return np.minimum(self._unclipped(tau, tol, max_iter), 1.0)
 
     def step_activations(self, tau: np.ndarray, tol: float = 1e-8, max_iter: int = 50) -> np.ndarray:
-        """:meth:`activations` of one finite torque vector of the right length (the env step's path: no shape
-        checks; a non-finite torque still raises)."""
+        """:meth:`activations` of one finite 1-D float torque vector (the env step's path: only its length and
+        finiteness are checked)."""
+        if len(tau) != len(self.M):  # the compiled solve reads len(M) torques: a shorter vector must not pass
+            raise ValueError(f"expected {len(self.M)} joint torques, got {len(tau)}")
         if not math.isfinite(float(tau.sum())):
             raise ValueError("joint torques contain NaN or inf")
         return clip(self._single(tau, tol, max_iter), 0.0, 1.0)

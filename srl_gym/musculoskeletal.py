@@ -460,8 +460,13 @@ class MusculoskeletalEMG:
         return sol.groups, sol.reserve
 
     def step_activations(self, tau: np.ndarray, q: np.ndarray, qd: np.ndarray | None = None):
-        """:meth:`activations` of one finite sample of float arrays of the right length (the env step's path: no
-        shape checks; a non-finite value still raises)."""
+        """:meth:`activations` of one finite sample of 1-D float arrays (the env step's path: only their lengths and
+        finiteness are checked; the compiled kernels read exactly one value per joint)."""
+        J = len(self.joint_names)
+        if len(tau) != J or len(q) != J or (qd is not None and len(qd) != J):
+            raise ValueError(f"{self.limb}: tau, q and qd must have {J} values (the joints "
+                             f"{', '.join(self.joint_names)}), got {len(tau)}, {len(q)}, "
+                             f"{None if qd is None else len(qd)}")
         if not math.isfinite(float(tau.sum() + q.sum()) + (0.0 if qd is None else float(qd.sum()))):
             raise ValueError(f"{self.limb}: joint torques, angles or velocities contain NaN or inf")
         _, groups, reserve, _ = self._sample(tau, q, qd)
@@ -567,8 +572,12 @@ class MusculoskeletalProxy:
         return (groups[0] if len(groups) == 1 else np.concatenate(groups, axis=-1)), reserve
 
     def step_activations(self, tau: np.ndarray, q: np.ndarray, qd: np.ndarray | None = None):
-        """:meth:`activations` of one finite sample of float arrays in the caller's joint order (the env step's
-        path: no shape checks)."""
+        """:meth:`activations` of one finite sample of 1-D float arrays in the caller's joint order (the env step's
+        path: only lengths and finiteness are checked)."""
+        J = len(self.joint_names)
+        if len(tau) != J or len(q) != J or (qd is not None and len(qd) != J):
+            raise ValueError(f"tau, q and qd must have {J} values (the joints {', '.join(self.joint_names)}), got "
+                             f"{len(tau)}, {len(q)}, {None if qd is None else len(qd)}")
         if self._identity:
             return self._maps[0][0].step_activations(tau, q, qd)
         if self._one_part is not None:

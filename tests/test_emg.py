@@ -103,6 +103,9 @@ def test_warm_started_single_solves_equal_the_batched_solver_and_satisfy_kkt(emg
         fresh.reset()
         again = np.array([fresh._single(t, 1e-8, 50) for t in T])
         assert np.array_equal(raw, again)
+    for bad in (np.zeros(len(cap) - 1), np.zeros(len(cap) + 1)):  # the compiled solve must never read past tau
+        with pytest.raises(ValueError, match=f"expected {len(cap)} joint torques, got {len(bad)}"):
+            fresh.step_activations(bad)
     fresh = EMGProxy(HUMAN)
     cap = np.array([min(HUMAN.joints[j].torque_limits) for j in emg.joint_names])
     T = np.cumsum(rng.normal(0.0, 0.05, size=(60, len(cap))), axis=0) * cap  # a smooth torque series

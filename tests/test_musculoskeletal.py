@@ -390,6 +390,16 @@ def test_bad_input_names_the_value(legs):
         legs.activations(np.zeros(8), np.zeros(8), bad)
     with pytest.raises(ValueError, match="limb = 'torso'; allowed: legs, right_leg"):
         MusculoskeletalEMG(HUMAN, "torso")
+    # the env step's path checks only lengths and finiteness, and the lengths strictly (its kernels read J values)
+    with pytest.raises(ValueError, match=r"must have 8 values .* got 7, 8, None"):
+        legs.step_activations(np.zeros(7), np.zeros(8))
+    with pytest.raises(ValueError, match=r"must have 8 values .* got 8, 9, 8"):
+        legs.step_activations(np.zeros(8), np.zeros(9), np.zeros(8))
+    with pytest.raises(ValueError, match="NaN or inf"):
+        legs.step_activations(np.full(8, np.nan), np.zeros(8))
+    proxy = make_emg_proxy(HUMAN, "musculoskeletal", ("hip_flex_r", "knee_flex_r", "ankle_flex_r"))
+    with pytest.raises(ValueError, match=r"must have 3 values .* got 2, 3, None"):
+        proxy.step_activations(np.zeros(2), np.zeros(3))
 
 
 # --------------------------------------------------------------------------------------- the selector
