@@ -53,7 +53,7 @@ def checked_action(env_id: str, space: spaces.Box, action) -> np.ndarray:
     a = np.asarray(action, dtype=np.float64)
     if a.shape != space.shape:
         raise ValueError(f"{env_id}: action must have shape {space.shape}, got {a.shape}")
-    if not np.isfinite(a).all():
+    if not math.isfinite(a.sum()) and not np.isfinite(a).all():  # a finite sum means finite entries
         raise ValueError(f"{env_id}: action contains NaN or inf: {a.tolist()}")
     return a
 

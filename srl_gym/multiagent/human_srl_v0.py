@@ -127,8 +127,13 @@ class HumanSRLParallelEnv(ParallelEnv):
             base = {"physics_diverged": True}
         else:
             terms = self._reward_terms(info, task_reward)
-            base = {k: v for k, v in info.items() if not k.startswith("reward_")}
-            base["task_terms"] = {k: v for k, v in info.items() if k.startswith("reward_")}
+            base, task_terms = {}, {}
+            for k, v in info.items():  # one pass: the core env's reward terms go under "task_terms"
+                if k.startswith("reward_"):
+                    task_terms[k] = v
+                else:
+                    base[k] = v
+            base["task_terms"] = task_terms
         if self.shared_reward and not info.get("physics_diverged"):
             union = {**terms["human"], **terms["srl"]}
             terms = {"human": union, "srl": dict(union)}
