@@ -103,12 +103,12 @@ class SitToStandPhysics(Physics):
         d = self.data
         if not d.eq_active[self.brace]:
             return 0.0, 0.0
-        ne = int(d.ne)
-        rows = np.flatnonzero(d.efc_id[:ne] == self.brace)
-        if len(rows) != 3:
+        ids = d.efc_id[: int(d.ne)].tolist()  # the few equality rows, as a list (cheaper than array ops here)
+        if ids.count(self.brace) != 3:
             return 0.0, 0.0
-        f = d.efc_force[rows]
-        return float(f[0]), float(f[2])
+        k = ids.index(self.brace)  # a connect constraint's three rows are consecutive
+        f = d.efc_force
+        return float(f[k]), float(f[k + 2])
 
     def grf_total(self) -> float:
         """Vertical ground reaction on the human's feet [N] (world -> shin, after ``mj_rnePostConstraint``)."""

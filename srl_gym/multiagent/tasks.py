@@ -113,14 +113,24 @@ class SitToStandTask(TaskAdapter):
         self.upper = right[:, 1] + left[:, 1]
         self.human_action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         self.human_observation_space = spaces.Box(-np.inf, np.inf, shape=(17,), dtype=np.float64)
+        self._human_obs = np.zeros(17)
         self.hip_z0, self.hip_z1 = core.seated_and_standing_hip_height()
 
     def human_obs(self) -> np.ndarray:
         e = self.core
-        h = e.physics.human
+        p = e.physics
+        d, h = p.data, p.human
+        o = self._human_obs  # filled in place (one array call per entry group), returned as a copy
+        o[0:3] = d.qpos[h.qsl]
+        o[3:6] = d.qvel[h.vsl]
         q_ref, qd_ref, _ = e.reference_at(e.k)
-        return np.concatenate([h.q, h.qd, q_ref, qd_ref, [e.k * e.dt / e.ref.end_time],
-                               e.hip_position(), [e.com_x()], [float(e.braced)]]).astype(np.float64)
+        o[6:9] = q_ref
+        o[9:12] = qd_ref
+        o[12] = e.k * e.dt / e.ref.end_time
+        o[13:15] = e.hip_position()
+        o[15] = e.com_x()
+        o[16] = float(e.braced)
+        return o.copy()
 
     def step_kwargs(self, a_human: np.ndarray) -> dict[str, Any]:
         return {"human_torque": torque_from_action(a_human, self.lower, self.upper)}
