@@ -225,14 +225,22 @@ class GaitTask(TaskAdapter):
         self.upper = lim[:, 1].copy()
         self.human_action_space = spaces.Box(-1.0, 1.0, shape=(6,), dtype=np.float32)
         self.human_observation_space = spaces.Box(-np.inf, np.inf, shape=(29,), dtype=np.float64)
+        self._human_obs = np.zeros(29)
 
     def human_obs(self) -> np.ndarray:
         e = self.core
-        h = e.physics.human
+        p = e.physics
+        d, h = p.data, p.human
         pr, _, q_ref, qd_ref, _, _ = e.reference_now()  # the reference at the clock phases, tabulated
-        return np.concatenate([h.q, h.qd, q_ref, qd_ref, e.physics.pelvis_height(),
-                               [np.sin(2 * np.pi * pr), np.cos(2 * np.pi * pr)],
-                               [e.contacts["srl"] / e.body_weight]]).astype(np.float64)
+        o = self._human_obs  # filled in place, returned as a copy
+        o[0:6] = d.qpos[h.qsl]
+        o[6:12] = d.qvel[h.vsl]
+        o[12:18] = q_ref
+        o[18:24] = qd_ref
+        o[24], o[25] = p.pelvis_height()
+        o[26], o[27] = np.sin(2 * np.pi * pr), np.cos(2 * np.pi * pr)
+        o[28] = e.contacts["srl"] / e.body_weight
+        return o.copy()
 
     def step_kwargs(self, a_human: np.ndarray) -> dict[str, Any]:
         return {"human_torque": torque_from_action(a_human, self.lower, self.upper)}
