@@ -393,8 +393,9 @@ def _rot3(x, y, z, angle):
 def shoulder_coordinates(qs, axes, perm, perm_sign, plane0, floor, Q, lo, hi):
     """srl_gym's shoulder (flex, abd, rot) hinges ``qs`` [rad] about the rows of ``axes`` -> MyoArm's (plane of
     elevation, elevation, axial rotation) by the Y-X-Y decomposition of the humerus orientation R = R1 R2 R3,
-    expressed in MyoArm's basis (Rb = P R P^T, P the signed permutation ``perm``, ``perm_sign``); below an
-    elevation of ``floor`` [rad] the plane is undefined and ``plane0`` (pure flexion) is taken. The axial rotation
+    expressed in MyoArm's basis (Rb = P R P^T, P the signed permutation ``perm``, ``perm_sign``); within ``floor``
+    [rad] of an elevation of 0 or pi the plane is undefined: ``plane0`` (pure flexion) is taken and the elevation
+    kept ``floor`` away from the gimbal lock. The axial rotation
     is moved by 2 pi into [lo, hi] where that lands in the range. Returns (angles (3,), E (3, 3)): E's columns are
     the hinges' current axes in the MyoArm world (``Q`` maps srl_gym's torso frame into it)."""
     R1 = _rot3(axes[0, 0], axes[0, 1], axes[0, 2], qs[0])
@@ -406,10 +407,12 @@ def shoulder_coordinates(qs, axes, perm, perm_sign, plane0, floor, Q, lo, hi):
             Rb[i, j] = perm_sign[i] * perm_sign[j] * R[perm[i], perm[j]]
     v = Rb[1, 1]
     e = np.arccos(-1.0 if v < -1.0 else (1.0 if v > 1.0 else v))
-    if np.sin(e) < floor:  # hanging arm: the plane of elevation is undefined; take the flexion plane
+    if np.sin(e) < floor:  # arm hanging or straight up: the plane of elevation is undefined; take the flexion plane
         p = plane0
         if e < floor:
             e = floor
+        elif e > np.pi - floor:  # straight up (flexion or abduction of pi, the ranges' ends): off the gimbal lock
+            e = np.pi - floor
     else:
         p = np.arctan2(Rb[0, 1], Rb[2, 1])
     cp, sp = np.cos(p), np.sin(p)

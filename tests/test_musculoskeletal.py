@@ -162,6 +162,20 @@ def test_shoulder_mapping_reproduces_the_humerus_orientation(arm):
             np.testing.assert_allclose(R[:, j], -(lengths(q + e) - lengths(q - e)) / 2e-6, atol=1e-6)
 
 
+def test_arm_straight_up_keeps_finite_moment_arms(arm):
+    """Shoulder flexion or abduction of pi (the srl_gym ranges' ends) puts the humerus straight up, MyoArm's second
+    Y-X-Y gimbal lock: the elevation is kept 1e-3 rad off it as at the hanging arm, so the moment arms stay those
+    of the neighbouring postures (review finding: 7e8 m there before)."""
+    for j in (0, 1):
+        q = np.array([0.0, 0.0, 0.0, 0.38, 0.11])
+        q[j] = np.pi
+        near = q.copy()
+        near[j] = np.pi - 1e-4
+        R, Rn = arm.moment_arms(q), arm.moment_arms(near)
+        assert np.isfinite(R).all() and np.abs(R).max() < 0.1
+        np.testing.assert_allclose(R, Rn, atol=2e-3)
+
+
 def test_forces_are_mujocos_muscle_curves(legs):
     """Max active force = F0 x scale x FL x FV of MuJoCo's muscle model with the model's parameters; shortening
     (concentric) lowers it, lengthening raises it."""
