@@ -49,7 +49,9 @@ def test_ppo_smoke_run_of_the_srl_against_the_scripted_human_reloads_and_evaluat
     assert main(["--env", "srl_gym/HumanSRL-SitToStand-v0", "--total-timesteps", "5000", "--eval-freq", "100000",
                  "--eval-episodes", "2", "--out", str(out), "--no-progress"]) == 0
     m = json.loads((out / "metrics.json").read_text())
-    assert m["train_steps"] == 5000 and m["episodes"] == 2 and np.isfinite(m["return_mean"])
+    # SB3 trains whole rollouts: the run reports what was asked and what it trained (at least that)
+    assert m["train_steps_requested"] == 5000 and m["train_steps"] >= 5000
+    assert m["episodes"] == 2 and np.isfinite(m["return_mean"])
     again = evaluate_run(out, episodes=2)
     assert again["return_mean"] == pytest.approx(m["return_mean"])
     assert again["design"] is not None
