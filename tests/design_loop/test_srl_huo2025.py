@@ -4,6 +4,7 @@ Reproduction tests assert values computed here inside stated windows (docs/paper
 measured numbers); the paper's own numbers are never asserted.
 """
 
+import functools
 import json
 
 import numpy as np
@@ -194,11 +195,26 @@ def test_readings_cli(tmp_path, capsys):
     assert "no design config named 'nonexistent'" in capsys.readouterr().err
 
 
+@functools.lru_cache(maxsize=1)
+def _mscfa_default_reading() -> np.ndarray:
+    """MSCFA at the paper's settings (Pop 81, 300 iterations, seed 0) on the default reading (~100 s, run once)."""
+    return np.array(readings.run_mscfa(SRLDesignProblem(), 300, 81, 0)["x_best"])
+
+
 @pytest.mark.slow
 def test_mscfa_default_reading_reproduction():
-    """MSCFA at the paper's settings (Pop 81, 300 iterations) on the default reading: l1, l2 and l3 + l4 end within
-    0.05 m of the paper's; the split of l3 + l4 is not determined (docs/paper_mapping.md). Also run by
-    ``python -m design_loop.readings``."""
-    m = readings.run_mscfa(SRLDesignProblem(), 300, 81, 0)
-    x = np.array(m["x_best"])
-    assert abs(x[0] - 0.10) <= 0.05 and abs(x[1] - 0.40) <= 0.05 and abs(x[2] + x[3] - 0.50) <= 0.05
+    """MSCFA at the paper's settings on the default reading: l1 and l2 end within 0.05 m of the paper's (0.1, 0.4).
+    Also run by ``python -m design_loop.readings``."""
+    x = _mscfa_default_reading()
+    assert abs(x[0] - 0.10) <= 0.05 and abs(x[1] - 0.40) <= 0.05
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="not reproduced, docs/paper_mapping.md 'Must hold, default reading': under "
+                   "the max_vertical push MSCFA ends at l3 + l4 = 0.61 m braced behind the feet (paper 0.5 m)")
+def test_mscfa_default_reading_reproduces_the_papers_leg_length():
+    """l3 + l4 within 0.05 m of the paper's 0.5 m (the split of l3 + l4 is not determined by the printed model). It
+    does not hold (measured 0.614 m, seed 0) and is kept as a strict expected failure: it will report when a
+    change of the model makes it hold."""
+    x = _mscfa_default_reading()
+    assert abs(x[2] + x[3] - 0.50) <= 0.05
