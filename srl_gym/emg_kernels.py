@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from srl_gym.box_qp import _cholesky_solve
+from srl_gym.box_qp import _cholesky_solve, _mt_dot
 
 ACTIVE_SET_STEPS = 6  # active-set steps before the Newton iteration takes over
 
@@ -72,13 +72,10 @@ def torque_share_step(M, tau, lam, active, has_active, ridge, tol, max_iter):
             H = _active_hessian(M, S, ridge)
             if not _cholesky_solve(H, tau, x):
                 break
+            _mt_dot(x, M, z)
             same = True
             for i in range(N):
-                t = 0.0
-                for j in range(J):
-                    t += x[j] * M[j, i]
-                z[i] = t
-                if (t >= 0.0) != S[i]:
+                if (z[i] >= 0.0) != S[i]:
                     same = False
             if same:  # round-off guard: the residual within the tolerance (2-norms)
                 gg = 0.0
@@ -105,12 +102,9 @@ def torque_share_step(M, tau, lam, active, has_active, ridge, tol, max_iter):
     on = np.empty(N, dtype=np.bool_)
     zc = np.empty(N)
     for _ in range(max_iter):
+        _mt_dot(lm, M, z)
         for i in range(N):
-            t = 0.0
-            for j in range(J):
-                t += lm[j] * M[j, i]
-            z[i] = t
-            on[i] = t >= 0.0
+            on[i] = z[i] >= 0.0
         gmax = 0.0
         for j in range(J):
             t = tau[j] - ridge * lm[j]
@@ -132,22 +126,15 @@ def torque_share_step(M, tau, lam, active, has_active, ridge, tol, max_iter):
         while t > 1e-9:
             for j in range(J):
                 cand[j] = lm[j] + t * step[j]
-            for i in range(N):
-                s = 0.0
-                for j in range(J):
-                    s += cand[j] * M[j, i]
-                zc[i] = s
+            _mt_dot(cand, M, zc)
             if _dual(cand, tau, zc, ridge) >= d0 - 1e-12 * abs(d0):
                 break
             t *= 0.5
         if t <= 1e-9:
             break
         lm[:] = cand
+    _mt_dot(lm, M, z)
     for i in range(N):
-        t = 0.0
-        for j in range(J):
-            t += lm[j] * M[j, i]
-        z[i] = t
-        active[i] = t >= 0.0
+        active[i] = z[i] >= 0.0
     lam[:] = lm
     return z
