@@ -205,7 +205,6 @@ class MusculoskeletalEMG:
         self._ind_q0 = m.qpos0[self._ind_qadr]
         # the geometry's hot path: the polynomial's columns, q_dep0 + c0, and 2 c2, 3 c3 of its derivative
         cf = self._dep_coef
-        self._n_dep = len(self._dep_k)
         self._dep_x0 = self._ind_q0[self._dep_k]
         self._dep_base = self._dep_q0 + cf[:, 0]
         self._dep_c = tuple(cf[:, i].copy() for i in range(1, 5))
@@ -213,7 +212,6 @@ class MusculoskeletalEMG:
         dep_dof = m.jnt_dofadr[dep_j] if len(dep_j) else np.zeros(0, int)
         used = np.concatenate([ind_dof, dep_dof])
         col = {int(d): i for i, d in enumerate(used)}
-        self._n_used = len(used)
         self._C = np.zeros((len(used), len(ind)))
         self._C[np.arange(len(ind)), np.arange(len(ind))] = 1.0
         self._ccol = np.concatenate([np.arange(len(ind)), self._dep_k]).astype(np.int64)  # C's nonzero per row
