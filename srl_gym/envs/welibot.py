@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
 from srl_gym.devices.welibot import WELiBot, WELiBotParams
+from srl_gym.emg_window import EMGWindows, emg_rms
 from srl_gym.envs.actuation import SRLActuation
 from srl_gym.envs.base import EMGPair, SRLEnv, check_number, sum_terms
 from srl_gym.envs.physics import JointGroup, Physics, inverse_dynamics
@@ -35,7 +35,6 @@ MOTIONS = {
     "combined": ((0.21, 0.25, 0.23), (0.17, 0.29, 0.41)),
 }
 MUSCLES = ("biceps_brachii", "anterior_deltoid", "infraspinatus")  # the paper's EMG sites (§6)
-EMG_WINDOW_S = 0.3  # eq. (45): T = 300 ms
 
 
 def trapezoid_profile(distance: float, t, accel: float = 0.5, v_max: float = 0.3) -> tuple[np.ndarray, np.ndarray,
@@ -71,79 +70,6 @@ def repeatability(displacements) -> float:
     if D.ndim != 2 or D.shape[1] != 3 or len(D) < 2:
         raise ValueError(f"repeatability needs >= 2 displacements of shape (n, 3), got {D.shape}")
     return float(np.sqrt((D.std(axis=0, ddof=1) ** 2).sum()))
-
-
-def emg_rms(a, dt: float, window: float = EMG_WINDOW_S) -> np.ndarray:
-    """Moving RMS V(t) = sqrt(1/T int_{-T/2}^{T/2} e^2(t + tau) dtau) of a sampled signal along axis 0, eq. (45)
-    (the window is truncated at the ends of the record)."""
-    a = np.asarray(a, dtype=float)
-    half = max(int(round(0.5 * window / dt)), 0)
-    c = np.concatenate([np.zeros((1,) + a.shape[1:]), np.cumsum(a**2, axis=0)])
-    n = len(a)
-    i = np.arange(n)
-    lo, hi = np.maximum(i - half, 0), np.minimum(i + half + 1, n)
-    shape = (-1,) + (1,) * (a.ndim - 1)
-    return np.sqrt((c[hi] - c[lo]) / (hi - lo).reshape(shape))
-
-
-class RunningMAV:
-    """The mean over a growing record of its moving RMS (``emg_rms(a, dt, window).mean(axis=0)``, eq. 45), updated
-    per sample: only the last ``half`` windows still change when a sample arrives (they are truncated at the record's
-    end), so each update costs O(window), not O(record)."""
-
-    def __init__(self, width: int, dt: float, window: float = EMG_WINDOW_S):
-        self.half = max(int(round(0.5 * window / dt)), 0)
-        self._c = np.zeros((256, width))  # cumulative sums of a^2, row 0 = 0 (grown as needed)
-        self._n = 0
-        self._done = np.zeros(width)  # sum of the RMS values whose window is complete
-        self._n_done = 0
-        self._open_len = (2.0 * self.half - np.arange(self.half))[:, None]  # their lengths 2h ... h + 1 then
-
-    def __len__(self) -> int:
-        return self._n
-
-    def append(self, a: np.ndarray) -> np.ndarray:
-        """Add one sample (width,); returns the mean moving RMS of the record so far."""
-        n = self._n = self._n + 1
-        if n >= len(self._c):
-            self._c = np.concatenate([self._c, np.zeros_like(self._c)])
-        c, h = self._c, self.half
-        c[n] = c[n - 1] + np.square(a)
-        if self._n_done == n - h - 1:  # the usual case: one more window [i - h, i + h] complete
-            i = self._n_done
-            lo = max(i - h, 0)
-            self._done = self._done + np.sqrt((c[i + h + 1] - c[lo]) / (i + h + 1 - lo))
-            self._n_done = n - h
-        elif self._n_done < n - h:  # windows [i - h, i + h] complete once n >= i + h + 1
-            i = np.arange(self._n_done, n - h)
-            lo = np.maximum(i - h, 0)
-            self._done = self._done + np.sqrt((c[i + h + 1] - c[lo]) / (i + h + 1 - lo)[:, None]).sum(axis=0)
-            self._n_done = n - h
-        i0 = self._n_done
-        if h > 0 and i0 >= h and n - i0 == h:  # steady state: the open windows start at i0 - h ... n - h - 1
-            open_ = np.sqrt(np.maximum(c[n] - c[i0 - h : n - h], 0.0) / self._open_len).sum(axis=0)
-            return (self._done + open_) / n
-        i = np.arange(i0, n)  # the open windows, truncated at the record's end
-        lo = np.maximum(i - h, 0)
-        open_ = np.sqrt(np.maximum(c[n] - c[lo], 0.0) / (n - lo)[:, None]).sum(axis=0)
-        return (self._done + open_) / n
-
-
-class TrailingRMS:
-    """RMS of the last ``size`` samples of a signal (the online form of eq. 45's window), from running sums of
-    squares (clamped at 0 against round-off)."""
-
-    def __init__(self, size: int, shape: tuple):
-        self._buf = deque(maxlen=max(int(size), 1))
-        self._sum = np.zeros(shape)
-
-    def append(self, x: np.ndarray) -> np.ndarray:
-        sq = np.square(x)
-        if len(self._buf) == self._buf.maxlen:
-            self._sum = self._sum - self._buf[0]
-        self._buf.append(sq)
-        self._sum = self._sum + sq
-        return np.sqrt(np.maximum(self._sum, 0.0) / len(self._buf))
 
 
 @dataclass
@@ -198,10 +124,22 @@ class WELiBotPhysics(Physics):
         mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, self.site_P, v, 0)
         return v[3:].copy()
 
-    def unassisted_torque(self) -> np.ndarray:
-        """Inverse dynamics of the arm alone along its actual motion (no cuff, no robot) [N m]."""
+    def unassisted_state(self) -> np.ndarray:
+        """What the unassisted reference needs of this step (12,): the arm's joint angles, velocities and
+        accelerations."""
+        h = self.human
+        return np.concatenate([h.q, h.qd, self.data.qacc[h.vadr]])
+
+    def unassisted_torque(self, state: np.ndarray | None = None) -> np.ndarray:
+        """Inverse dynamics of the arm alone along its actual motion (no cuff, no robot), within its strength [N m]:
+        of this step, or of a step recorded by :meth:`unassisted_state`."""
         h, r = self.human, self.ref_human
-        qf = inverse_dynamics(self.arm_model, self.arm_data, r.qadr, r.vadr, h.q, h.qd, self.data.qacc[h.vadr])
+        if state is None:
+            q, qd, qdd = h.q, h.qd, self.data.qacc[h.vadr]
+        else:
+            s = np.asarray(state, float)
+            q, qd, qdd = s[0:4], s[4:8], s[8:12]
+        qf = inverse_dynamics(self.arm_model, self.arm_data, r.qadr, r.vadr, q, qd, qdd)
         return clip(qf[r.vadr], h.torque_limits[:, 0], h.torque_limits[:, 1])
 
 
@@ -244,11 +182,14 @@ class WELiBotAssistEnv(SRLEnv):
     Truncation at the registered limit (250 steps = 2.5 s at the default frame_skip); termination if the
     physics diverges. ``info`` (every step): the reward terms, ``tracking_error`` [m], ``emg`` /
     ``emg_unassisted`` (the three muscles), ``emg_rms`` / ``emg_rms_unassisted`` (eq. 45, trailing 300 ms
-    window online), ``emg_mav`` / ``emg_mav_unassisted`` (mean of V_EMG over the motion so far),
-    ``displacement`` (P - P at the start, eq. 46's input), ``tracking_rms`` over the motion so far and
-    ``is_success`` (tracking RMS < 5 mm and current error < 5 mm), ``tau_unassisted`` (inverse dynamics of the arm
-    alone along its actual motion). The unassisted ``emg_rms`` / ``emg_mav`` need the unassisted activations every
-    step: this env computes them every step whatever ``unassisted_emg`` says.
+    window online), ``emg_mav`` / ``emg_mav_unassisted`` (mean of V_EMG over the motion so far; ``in_motion``
+    says whether this step counts), ``displacement`` (P - P at the start, eq. 46's input), ``tracking_rms`` over the
+    motion so far and ``is_success`` (tracking RMS < 5 mm and current error < 5 mm). The unassisted reference is
+    the inverse dynamics of the arm alone along its actual motion, computed only when asked (``unassisted_emg``):
+    by default ``info`` carries the record ``unassisted_state`` and ``episode_metrics`` computes its torques,
+    activations and ``emg_mav_unassisted`` from it; ``"torque"`` adds ``tau_unassisted`` every step; ``"step"``
+    adds ``emg_unassisted``, ``emg_rms_unassisted`` and ``emg_mav_unassisted`` every step too (one more EMG
+    solve per step).
     With ``emg_model="musculoskeletal"`` (`srl_gym.musculoskeletal`: static optimisation over MyoSuite's muscle
     geometry at the human's current angles, velocities for the force-velocity curve) ``emg`` holds that model's
     muscles of the papers' names; ``emg_q`` / ``emg_qd`` (the angles it was evaluated at) and ``emg_reserve`` (per
@@ -260,6 +201,7 @@ class WELiBotAssistEnv(SRLEnv):
     | ``motion`` | ``"assist"`` | one of the five motions or ``"random"`` (``reset(options={"motion": m})``) |
     | ``human``, ``side`` | healthy male, ``"right"`` | the person and the arm in the cuff |
     | ``emg_model`` | ``"torque_share"`` | EMG proxy: ``"torque_share"`` or ``"musculoskeletal"`` (see Info) |
+    | ``unassisted_emg`` | ``"episode"`` | ``"episode"``, ``"torque"`` or ``"step"`` (see Info) |
     | ``robot`` | Table I | `WELiBotParams` or config name |
     | ``human_effort`` | 0.5 | share of its own inverse-dynamics feed-forward the person produces, [0, 1] |
     | ``human_bandwidth_hz`` | 2 | the person's PD bandwidth |
@@ -277,6 +219,10 @@ class WELiBotAssistEnv(SRLEnv):
     - v0: initial version; the env-layer release kept the trajectories in torque mode. Reward audit (issue #15):
       ``ctrl_weight`` 0.05 -> 0.01, because at 0.05 the return ranked a policy that tracks 5 % better (3.06 vs 3.23 mm
       RMS on 10 validation episodes) with slightly less EMG below the PD agent, for 1.6 more motor-effort penalty.
+      The speed release (issue 17) computes the unassisted reference only when asked, as the other envs do (it was
+      computed every step whatever ``unassisted_emg`` said): by default ``info`` carries ``unassisted_state`` and
+      ``episode_metrics`` gives ``emg_mav_unassisted`` (the same value); ``unassisted_emg="step"`` keeps the per-step
+      ``emg_unassisted`` / ``emg_rms_unassisted`` / ``emg_mav_unassisted`` of before. Trajectories unchanged.
     """
 
     metadata = {"render_modes": ["rgb_array", "depth_array"], "render_fps": 100}
@@ -444,9 +390,9 @@ class WELiBotAssistEnv(SRLEnv):
         w = self.human_bandwidth
         self._Kh, self._Dh = M0 * w**2, 2.0 * M0 * w
         self._sq_sum, self._sq_n = 0.0, 0  # running sum of squared tracking errors over the motion, and their count
-        self._mav_both = RunningMAV(2 * len(self.emg.muscles), self.dt)  # with the device, then unassisted
-        self._recent = TrailingRMS(round(EMG_WINDOW_S / self.dt), (2, len(self.emg.muscles)))
-        self._mav = (np.zeros(len(MUSCLES)), np.zeros(len(MUSCLES)))
+        nm = len(self.emg.muscles)
+        rows = 2 if self.unassisted_emg == "step" else 1  # with the device (then unassisted, where asked per step)
+        self._windows = EMGWindows(rows * nm, self.dt)  # eq. 45 online: trailing RMS, MAV over the motion
         return {"motion": name, "p_start": self.p_start.copy(), "p_end": self.ref.p[-1].copy()}
 
     def _get_obs(self) -> np.ndarray:
@@ -491,40 +437,54 @@ class WELiBotAssistEnv(SRLEnv):
         p_ref, _ = self.reference_at(self.k)
         err = norm(pos - p_ref)
         act = self._act
-        tau_u = p.unassisted_torque()
-        posture = (self._emg_q, self._emg_qd) if self.emg.needs_posture else ()
-        act_ref = self.emg.unassisted_activations(tau_u, *posture)
         u = self.actuation.torque_fraction()
         terms = {"reward_tracking": -self.w["tracking"] * min(err / self.tracking_scale, 10.0),
                  "reward_emg": -self.w["emg"] * float(act.sum()),
                  "reward_ctrl": -self.w["ctrl"] * float(u.dot(u))}
-        rms, rms_ref = self._recent.append(np.stack([act, act_ref]))  # eq. 45 online: trailing window
-        if self.k * self.dt <= self.ref.duration + 1e-9:  # MAV over the motion: changes only while it lasts
+        if self.unassisted_emg == "step":  # the unassisted reference's activations every step (see Info)
+            tau_u = p.unassisted_torque()
+            posture = (self._emg_q, self._emg_qd) if self.emg.needs_posture else ()
+            act_ref = self.emg.unassisted_activations(tau_u, *posture)
+            sample = np.concatenate([act, act_ref])
+        else:
+            tau_u = act_ref = None
+            sample = act
+        in_motion = self.k * self.dt <= self.ref.duration + 1e-9
+        if in_motion:  # the tracking RMS and the MAV cover the motion
             self._sq_sum += err**2
             self._sq_n += 1
-            mav = self._mav_both.append(np.concatenate([act, act_ref]))
-            self._mav = mav[:len(act)], mav[len(act):]
-        self._step = (pos, p_ref, err, act, act_ref, tau_u, rms, rms_ref)
+        rms, mav = self._windows.append(sample, in_motion)
+        self._step = (pos, p_ref, err, act, act_ref, tau_u, rms, mav, in_motion)
         return sum_terms(terms), terms
 
     def _get_info(self) -> dict:
         if not hasattr(self, "_step"):
             return {}
-        pos, p_ref, err, act, act_ref, tau_u, rms, rms_ref = self._step
-        mav, mav_ref = self._mav
+        pos, p_ref, err, act, act_ref, tau_u, rms, mav, in_motion = self._step
         track_rms = math.sqrt(self._sq_sum / self._sq_n) if self._sq_n else err
         names = self.emg.muscles
-        return {"motion": self.current_motion, "tracking_error": err,
-                "tracking_rms": track_rms, "displacement": pos - self.p_start, "p": pos, "p_ref": p_ref.copy(),
-                "tau_r": self.physics.srl.torque, "tau_h": self.physics.human.torque,
-                "emg_rms": dict(zip(names, rms.tolist())),
-                "emg_rms_unassisted": dict(zip(names, rms_ref.tolist())),
-                "emg_mav": dict(zip(names, mav.tolist())),
-                "emg_mav_unassisted": dict(zip(names, mav_ref.tolist())),
-                "is_success": bool(track_rms < 0.005 and err < 0.005)}
+        n = len(names)  # the device's channels (then the unassisted ones with unassisted_emg="step")
+        out = {"motion": self.current_motion, "tracking_error": err,
+               "tracking_rms": track_rms, "displacement": pos - self.p_start, "p": pos, "p_ref": p_ref.copy(),
+               "tau_r": self.physics.srl.torque, "tau_h": self.physics.human.torque, "in_motion": in_motion,
+               "emg_rms": dict(zip(names, rms[:n].tolist())), "emg_mav": dict(zip(names, mav[:n].tolist())),
+               "is_success": bool(track_rms < 0.005 and err < 0.005)}
+        if act_ref is not None:
+            out["emg_rms_unassisted"] = dict(zip(names, rms[n:].tolist()))
+            out["emg_mav_unassisted"] = dict(zip(names, mav[n:].tolist()))
+        return out
+
+    def unassisted_state(self) -> np.ndarray:
+        return self.physics.unassisted_state()
+
+    def unassisted_torque(self, state: np.ndarray | None = None) -> np.ndarray:
+        """The arm's four torques without WELiBot (`WELiBotPhysics.unassisted_torque`) [N m]."""
+        return self.physics.unassisted_torque(state)
 
     def _emg_info(self) -> dict:
-        _, _, _, act, act_ref, tau_u, _, _ = self._step
+        if self.unassisted_emg != "step":
+            return super()._emg_info()
+        _, _, _, act, act_ref, tau_u, _, _, _ = self._step
         out = {"emg": self.emg.as_dict(act), "emg_unassisted": self.emg.as_dict(act_ref), "tau_unassisted": tau_u}
         if self.emg.needs_posture:
             out["emg_q"], out["emg_qd"] = self._emg_q, self._emg_qd
@@ -532,9 +492,18 @@ class WELiBotAssistEnv(SRLEnv):
         return out
 
     def episode_metrics(self, infos: list[dict]) -> dict:
+        """Also ``displacement``, ``tracking_rms`` and ``emg_mav`` of the last step and ``emg_mav_unassisted``: the
+        last step's where it was computed every step (``unassisted_emg="step"``), else eq. 45's mean moving RMS of the
+        episode's unassisted activations over the motion's steps (the same value)."""
         out = super().episode_metrics(infos)
         last = infos[-1] if infos else {}
         for k in ("displacement", "emg_mav", "emg_mav_unassisted", "tracking_rms"):
             if k in last:
                 out[k] = last[k]
+        if "emg_mav_unassisted" not in out and "emg_unassisted_series" in out:
+            motion = [i["in_motion"] for i in infos if "emg" in i]
+            n = sum(motion)  # the motion's steps come first
+            if n:
+                U = out["emg_unassisted_series"][:n]
+                out["emg_mav_unassisted"] = dict(zip(out["emg_mean"], emg_rms(U, self.dt).mean(axis=0).tolist()))
         return out

@@ -13,14 +13,17 @@ from srl_gym.envs.welibot import MOTIONS, emg_rms, motion_duration, repeatabilit
 
 
 def rollout(env, policy, seed, motion, actions=None):
+    """The last step's info with the episode's metrics (``emg_mav_unassisted`` among them)."""
     obs, _ = env.reset(seed=seed, options={"motion": motion})
+    infos = []
     while True:
         a = policy(obs)
         if actions is not None:
             actions.append(a)
         obs, r, term, trunc, info = env.step(a)
+        infos.append(info)
         if term or trunc:
-            return info
+            return {**info, **env.unwrapped.episode_metrics(infos)}
 
 
 def test_trapezoid_profile_matches_the_papers_limits():
@@ -109,24 +112,42 @@ def test_evaluate_cli_prints_emg_change_and_repeatability_per_motion(capsys):
 
 
 @pytest.mark.parametrize("dt", [0.01, 0.005, 0.3])
-def test_running_emg_mav_equals_the_batch_eq45_over_the_record_so_far(dt):
-    """The per-step MAV update (O(window)) equals eq. 45's moving RMS of the whole record, averaged, at every length
-    (also past its buffer's first growth at 256 samples)."""
-    from srl_gym.envs.welibot import RunningMAV, emg_rms
+def test_online_eq45_equals_the_batch_over_the_record_so_far(dt):
+    """The per-sample update (O(window)): its MAV equals eq. 45's moving RMS of the motion's record, averaged, at every
+    length (also past the buffer's first growth at 256 samples) and stays there after the motion; its trailing RMS
+    equals the RMS of the last window's samples."""
+    from srl_gym.emg_window import EMGWindows
 
-    a = np.random.default_rng(0).random((300, 3))
-    mav = RunningMAV(3, dt)
-    for n in range(1, 301):
-        got = mav.append(a[n - 1])
-        if n % 7 == 0 or n in (1, 2, 255, 256, 257, 300):
-            np.testing.assert_allclose(got, emg_rms(a[:n], dt).mean(axis=0), rtol=1e-12, atol=1e-14)
+    a = np.random.default_rng(0).random((400, 3))
+    motion = 300
+    win = EMGWindows(3, dt)
+    size = max(int(round(0.3 / dt)), 1)
+    for n in range(1, 401):
+        rms, mav = win.append(a[n - 1], in_motion=n <= motion)
+        np.testing.assert_allclose(rms, np.sqrt((a[max(n - size, 0):n] ** 2).mean(axis=0)), rtol=1e-12)
+        if n % 7 == 0 or n in (1, 2, 255, 256, 257, 300, 301, 400):
+            np.testing.assert_allclose(mav, emg_rms(a[:min(n, motion)], dt).mean(axis=0), rtol=1e-12, atol=1e-14)
+    assert len(win) == 400 and win.motion_samples == motion
+    with pytest.raises(ValueError, match="motion's samples come first"):
+        win.append(a[0], in_motion=True)
+    with pytest.raises(ValueError, match="3 channels"):
+        win.append(np.zeros(4), in_motion=False)
 
 
-def test_trailing_rms_equals_the_rms_of_the_last_window():
-    from srl_gym.envs.welibot import TrailingRMS
-
-    x = np.random.default_rng(1).random((100, 2, 3))
-    rms = TrailingRMS(30, (2, 3))
-    for n in range(1, 101):
-        got = rms.append(x[n - 1])
-        np.testing.assert_allclose(got, np.sqrt((x[max(n - 30, 0):n] ** 2).mean(axis=0)), rtol=1e-10)
+def test_unassisted_mav_from_the_episode_records_equals_the_per_step_one():
+    """The default unassisted_emg="episode" computes the unassisted MAV (eq. 45 over the motion) in episode_metrics
+    from the steps' records; "step" computes it every step: the same numbers, and the same trajectory."""
+    got = {}
+    for mode in ("episode", "step"):
+        env = gym.make("srl_gym/WELiBotAssist-v0", unassisted_emg=mode)
+        agent = WELiBotPDAgent(env)
+        got[mode] = rollout(env, lambda o, agent=agent: agent.predict(o)[0], 4, "rising")
+    ep, st = got["episode"], got["step"]
+    assert "emg_mav_unassisted" in st and "emg_rms_unassisted" in st and "unassisted_state" not in st
+    assert "emg_rms_unassisted" not in ep and "emg_unassisted" not in ep and "unassisted_state" in ep
+    np.testing.assert_array_equal(ep["p"], st["p"])
+    assert ep["emg_mav"] == st["emg_mav"]
+    ref = np.array(list(st["emg_mav_unassisted"].values()))
+    assert ref.min() > 0.0
+    np.testing.assert_allclose(list(ep["emg_mav_unassisted"].values()), ref, rtol=1e-6, atol=1e-9)
+    assert ep["emg_mav_unassisted"].keys() == st["emg_mav_unassisted"].keys()
