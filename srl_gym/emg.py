@@ -27,7 +27,7 @@ import os
 import numpy as np
 
 from srl_gym.config import load_yaml, resolve_config_path
-from srl_gym.emg_kernels import torque_share_step
+from srl_gym.emg_kernels import torque_share_select, torque_share_step
 from srl_gym.errors import ConfigError
 from srl_gym.fastmath import clip
 from srl_gym.human import SIDE_SUFFIX, SIDES, TRUNK_JOINTS, Human
@@ -141,6 +141,22 @@ class EMGProxy:
         if not math.isfinite(float(tau.sum())):
             raise ValueError("joint torques contain NaN or inf")
         return clip(self._single(tau, tol, max_iter), 0.0, 1.0)
+
+    def step_selected(self, tau: np.ndarray, cols: np.ndarray, full: np.ndarray, mus: np.ndarray,
+                      tol: float = 1e-8, max_iter: int = 50) -> np.ndarray:
+        """:meth:`step_activations` of the joint vector ``full`` with ``tau`` at ``cols`` (int64; ``full``'s other
+        entries zero), restricted to the muscles ``mus`` (int64), in one compiled call
+        (`srl_gym.emg_kernels.torque_share_select`; the same values)."""
+        tau = np.asarray(tau, dtype=np.float64)
+        if tau.shape != (len(cols),):
+            raise ValueError(f"expected {len(cols)} joint torques, got shape {tau.shape}")
+        try:
+            a = torque_share_select(self.M, tau, cols, full, mus, self._lam, self._active, self._has_active,
+                                    self._ridge, tol, max_iter)
+        except ValueError as e:
+            raise ValueError(f"{e}: {np.asarray(tau).tolist()}") from None
+        self._has_active = True
+        return a
 
     def _single(self, tau: np.ndarray, tol: float, max_iter: int) -> np.ndarray:
         """M^T lam of one torque vector, warm-started from the previous single solve's dual point and active set

@@ -138,3 +138,25 @@ def torque_share_step(M, tau, lam, active, has_active, ridge, tol, max_iter):
         active[i] = z[i] >= 0.0
     lam[:] = lm
     return z
+
+
+@njit(cache=True)
+def torque_share_select(M, tau, cols, full, mus, lam, active, has_active, ridge, tol, max_iter):
+    """The env step's solve in one call: the torques ``tau`` of the env's joints written into the proxy's joint
+    vector ``full`` at ``cols`` (its other entries stay zero), :func:`torque_share_step`, and the activations of the
+    muscles ``mus`` clipped to [0, 1]. ValueError for a wrong number of torques or a non-finite one (the solve
+    reads one value per column and numba does no bounds checks)."""
+    if len(tau) != len(cols):
+        raise ValueError("wrong number of joint torques for this EMG proxy")
+    s = 0.0
+    for k in range(len(cols)):
+        s += tau[k]
+        full[cols[k]] = tau[k]
+    if not np.isfinite(s):
+        raise ValueError("joint torques contain NaN or inf")
+    z = torque_share_step(M, full, lam, active, has_active, ridge, tol, max_iter)
+    out = np.empty(len(mus))
+    for k in range(len(mus)):
+        v = z[mus[k]]
+        out[k] = 0.0 if v < 0.0 else (1.0 if v > 1.0 else v)
+    return out

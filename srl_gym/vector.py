@@ -116,7 +116,7 @@ class SRLVectorEnv(VectorEnv):
         self._step_physics()
         for i, env in enumerate(self.envs):
             a = acts[i]
-            if physics_diverged(env.data):
+            if physics_diverged(env.data, counts=env.physics.warning_counts):
                 self._obs[i] = np.nan_to_num(env._get_obs(), nan=0.0, posinf=0.0, neginf=0.0)
                 self._rew[i], self._term[i] = DIVERGENCE_REWARD, True
                 infos[i] = {"physics_diverged": True, "reward_diverged": DIVERGENCE_REWARD}

@@ -111,3 +111,27 @@ def test_warm_started_single_solves_equal_the_batched_solver_and_satisfy_kkt(emg
     T = np.cumsum(rng.normal(0.0, 0.05, size=(60, len(cap))), axis=0) * cap  # a smooth torque series
     seq = np.array([fresh.step_activations(t) for t in T])
     np.testing.assert_allclose(seq, emg.activations(T), atol=1e-6)
+
+
+def test_pair_step_path_equals_the_full_proxy_restricted_and_rejects_bad_torques():
+    """EMGPair's env-step path (the env's joints written into the proxy's vector, the solve and the muscle selection
+    in one compiled call) gives the activations of the full vector's step solve at those muscles, bit for bit, and
+    a short, long or non-finite torque vector is a clear error that leaves the warm start usable."""
+    from srl_gym.envs.base import EMGPair
+
+    joints = ("knee_flex_r", "hip_flex_r", "ankle_flex_r")
+    pair = EMGPair(HUMAN, joints)
+    ref = EMGProxy(HUMAN, joints=joints)
+    cols = [ref.joint_names.index(j) for j in joints]
+    mus = [ref.index(m) for m in pair.muscles]
+    rng = np.random.default_rng(5)
+    full = np.zeros(len(ref.joint_names))
+    for t in np.cumsum(rng.normal(0.0, 5.0, size=(30, len(joints))), axis=0):
+        full[cols] = t
+        assert np.array_equal(pair.activations(t), ref.step_activations(full)[mus])
+    for bad, words in ((np.zeros(2), "expected 3 joint torques"), (np.zeros(4), "expected 3 joint torques"),
+                       (np.array([1.0, np.nan, 0.0]), "NaN or inf")):
+        with pytest.raises(ValueError, match=words):
+            pair.activations(bad)
+    full[cols] = t
+    assert np.array_equal(pair.activations(t), ref.step_activations(full)[mus])

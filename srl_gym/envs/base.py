@@ -95,9 +95,10 @@ def sum_terms(terms: dict[str, float]) -> float:
     return float(total)
 
 
-def physics_diverged(data: mujoco.MjData, reset_warnings: bool = True) -> bool:
-    """MuJoCo's divergence warnings fired or the state is not finite (DESIGN.md decision 5)."""
-    number = data.warning.number
+def physics_diverged(data: mujoco.MjData, reset_warnings: bool = True, counts: np.ndarray | None = None) -> bool:
+    """MuJoCo's divergence warnings fired or the state is not finite (DESIGN.md decision 5); ``counts`` =
+    ``data.warning.number`` read once (a live view, as `Physics.warning_counts` keeps it)."""
+    number = data.warning.number if counts is None else counts
     qpos, qvel = data.qpos, data.qvel
     bad = any(number[i] for i in _WARN_IDX) or not math.isfinite(qpos.dot(qpos) + qvel.dot(qvel))
     if bad and reset_warnings:
@@ -150,11 +151,11 @@ class EMGPair:
         self.assisted = EMGProxy(human, joints=joints)
         self.unassisted = EMGProxy(human, joints=joints)
         p = self.assisted
-        self._cols = np.array([p.joint_names.index(j) for j in joints])
+        self._cols = np.array([p.joint_names.index(j) for j in joints], dtype=np.int64)
         self.muscles = tuple(muscles) if muscles is not None else tuple(
             m for m, col in zip(p.muscle_names, p.M.T) if (col[self._cols] != 0).any())
-        self._mus = np.array([p.index(m) for m in self.muscles])
-        self._full = np.zeros(len(p.joint_names))
+        self._mus = np.array([p.index(m) for m in self.muscles], dtype=np.int64)
+        self._full = np.zeros(len(p.joint_names))  # the proxy's joint vector (the env's joints at _cols, others 0)
 
     @property
     def needs_posture(self) -> bool:
@@ -165,24 +166,20 @@ class EMGPair:
         self.assisted.reset()
         self.unassisted.reset()
 
-    def _vector(self, tau: np.ndarray) -> np.ndarray:
-        self._full[self._cols] = tau
-        return self._full
-
     def activations(self, tau: np.ndarray, q: np.ndarray | None = None, qd: np.ndarray | None = None) -> np.ndarray:
         """Activations of ``muscles`` for the human's torques ``tau`` on ``joints`` [N m] (warm-started); ``q``,
         ``qd`` [rad, rad/s] of the same joints for the musculoskeletal model."""
         if self.model == "musculoskeletal":
             a, self.last_reserve = self.assisted.step_activations(tau, q, qd)
             return a[self._mus]
-        return self.assisted.step_activations(self._vector(tau))[self._mus]
+        return self.assisted.step_selected(tau, self._cols, self._full, self._mus)
 
     def unassisted_activations(self, tau: np.ndarray, q: np.ndarray | None = None,
                                qd: np.ndarray | None = None) -> np.ndarray:
         """The same for the unassisted torques (its own warm start)."""
         if self.model == "musculoskeletal":
             return self.unassisted.step_activations(tau, q, qd)[0][self._mus]
-        return self.unassisted.step_activations(self._vector(tau))[self._mus]
+        return self.unassisted.step_selected(tau, self._cols, self._full, self._mus)
 
     def batch(self, T: np.ndarray, Q: np.ndarray | None = None, QD: np.ndarray | None = None) -> np.ndarray:
         """Activations (n, muscles) of a torque series (n, joints) in one batched solve (no warm start); the
@@ -461,7 +458,7 @@ class SRLEnv(gym.Env):
         self._control(a, **step_kwargs)
         d = self.physics.data
         mujoco.mj_step(self.physics.model, d, nstep=self.frame_skip)
-        if physics_diverged(d):
+        if physics_diverged(d, counts=self.physics.warning_counts):
             obs = np.nan_to_num(self._get_obs(), nan=0.0, posinf=0.0, neginf=0.0)
             return obs, DIVERGENCE_REWARD, True, False, {"physics_diverged": True,
                                                          "reward_diverged": DIVERGENCE_REWARD}

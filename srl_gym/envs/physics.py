@@ -85,6 +85,9 @@ class Physics:
     def __init__(self, model: mujoco.MjModel):
         self.model = model
         self.data = mujoco.MjData(model)
+        #: MuJoCo's warning counters (``data.warning.number``, a live view of ``data``; read once, it is checked after
+        #: every step)
+        self.warning_counts = self.data.warning.number
         self.gravity = float(np.linalg.norm(model.opt.gravity))
         self.mass = float(model.body_mass.sum())
         self._jacp = np.zeros((3, model.nv))

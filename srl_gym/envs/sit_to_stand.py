@@ -8,6 +8,7 @@ import numpy as np
 from srl_gym.design import SRLDesign
 from srl_gym.envs.actuation import SRLActuation
 from srl_gym.envs.base import EMGPair, SRLEnv, check_number, sum_terms
+from srl_gym.envs.human_kernels import computed_torque_pd
 from srl_gym.envs.physics import JointGroup, Physics, inverse_dynamics
 from srl_gym.fastmath import clip
 from srl_gym.human import SIDE_SUFFIX, SIDES, Human, make_human
@@ -62,8 +63,7 @@ class SitToStandPhysics(Physics):
         self.ref_data = mujoco.MjData(ref_model)
         self.ref_human = JointGroup(ref_model, self.ref_data, HUMAN_JOINTS)
         self._jac = np.zeros((3, m.nv))
-        self._acc = np.zeros(m.nv)
-        self._Macc = np.zeros(m.nv)
+        self._M = np.zeros((m.nv, m.nv))
 
     def hip_position(self) -> np.ndarray:
         """The human's hip joint (x, z) [m]."""
@@ -115,13 +115,11 @@ class SitToStandPhysics(Physics):
         mujoco.mj_rnePostConstraint(self.model, self.data)
         return float(self.data.cfrc_int[self.shin][5])
 
-    def inertia_times(self, acc: np.ndarray) -> np.ndarray:
-        """M_hh @ acc: the human block of the joint-space inertia times a human acceleration (``mj_mulM`` on the
-        sparse inertia, the SRL's entries of the acceleration zero)."""
-        v = self.human.vsl
-        self._acc[v] = acc
-        mujoco.mj_mulM(self.model, self.data, self._Macc, self._acc)
-        return self._Macc[v].copy()
+    def inertia(self) -> np.ndarray:
+        """The dense joint-space inertia (nv, nv) of the current step (``mj_fullM``; a buffer, overwritten by the
+        next call)."""
+        mujoco.mj_fullM(self.model, self.data, self._M)
+        return self._M
 
     def unassisted_state(self) -> np.ndarray:
         """The human's joint positions, velocities and accelerations (9,): what the unassisted reference needs."""
@@ -420,16 +418,11 @@ class SitToStandEnv(SRLEnv):
         q_ref, qd_ref, qdd_ref = self.reference_at(k)
         if ref_offset is not None:
             q_ref = q_ref + ref_offset
-        e, ed = q_ref - d.qpos[h.qsl], qd_ref - d.qvel[h.vsl]
         w = self.w_h
-        tau = p.inertia_times(qdd_ref + (w * w) * e + (2.0 * w) * ed) + d.qfrc_bias[h.vsl] - d.qfrc_passive[h.vsl]
         blend = min(max((k * self.dt - self.ref.seat_off_time + 0.2) / 0.2, 0.0), 1.0)
-        if blend < 1.0:  # seated: the knee and ankle only hold the posture
-            ws = w * SEATED_GAIN**0.5
-            hold = np.zeros(3)
-            hold[:2] = (ws * ws) * e[:2] + (2.0 * ws) * ed[:2]
-            tau[:2] = blend * tau[:2] + (1.0 - blend) * p.inertia_times(hold)[:2]
-        return tau
+        # seated (blend < 1): the knee and ankle (the first two joints) only hold the posture, gains x SEATED_GAIN
+        return computed_torque_pd(p.inertia(), h.vsl.start, h.qsl.start, d.qpos, d.qvel, d.qfrc_bias, d.qfrc_passive,
+                                  q_ref, qd_ref, qdd_ref, w, 2, w * SEATED_GAIN**0.5, blend)
 
     def split_legs(self, tau: np.ndarray) -> dict:
         """Lumped torques -> each leg's, within its strength (`split_sides`)."""
