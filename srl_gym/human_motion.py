@@ -176,36 +176,6 @@ def sts_reference(motion: STSMotion, dt: float, duration: float = 2.5, sit_time:
     return STSReference(t, q, qd, qdd, t_off, sit_time + duration)
 
 
-def split_sides(tau: np.ndarray, limits_right: np.ndarray, limits_left: np.ndarray,
-                max_share: float = 0.7) -> tuple[np.ndarray, np.ndarray]:
-    """Share a lumped (both-legs) joint torque between the legs: equally while both can, each leg clipped to
-    its own strength (limits (J, 2) = lower, upper), and the stronger leg taking at most ``max_share`` of the
-    total (a person with a weak leg shifts load to the other one, but only so far: lateral balance limits
-    the asymmetry). Returns (right, left)."""
-    ratio = max_share / (1.0 - max_share)
-    n = len(tau)
-    right, left = np.empty(n), np.empty(n)
-    lr, ll = limits_right.tolist(), limits_left.tolist()
-    for j, t in enumerate(np.asarray(tau, float).tolist()):  # a few joints: scalar arithmetic is the fast path
-        pos = t >= 0.0
-        mag = t if pos else -t
-        cap_r = lr[j][1] if pos else -lr[j][0]
-        cap_l = ll[j][1] if pos else -ll[j][0]
-        half = 0.5 * mag
-        r, lft = min(half, cap_r), min(half, cap_l)
-        # a saturated leg: the other takes the rest, up to its own cap ...
-        r_sat, l_sat = r < half, lft < half
-        if r_sat and not l_sat:
-            lft = min(mag - r, cap_l)
-        elif l_sat and not r_sat:
-            r = min(mag - lft, cap_r)
-        # ... and the share limit: neither leg more than max_share of the total
-        lft, r = min(lft, ratio * r), min(r, ratio * lft)
-        sgn = 1.0 if pos else -1.0
-        right[j], left[j] = sgn * r, sgn * lft
-    return right, left
-
-
 # ------------------------------------------------------------------------------------------ treadmill gait
 @dataclass(frozen=True)
 class GaitLeg:

@@ -8,11 +8,11 @@ import numpy as np
 from srl_gym.design import SRLDesign
 from srl_gym.envs.actuation import SRLActuation
 from srl_gym.envs.base import EMGPair, SRLEnv, check_number, sum_terms
-from srl_gym.envs.human_kernels import computed_torque_pd
+from srl_gym.envs.human_kernels import MAX_SHARE, computed_torque_pd, split_sides_into
 from srl_gym.envs.physics import JointGroup, Physics, inverse_dynamics
 from srl_gym.fastmath import clip
 from srl_gym.human import SIDE_SUFFIX, SIDES, Human, make_human
-from srl_gym.human_motion import seated_on, split_sides, sts_motion, sts_reference
+from srl_gym.human_motion import seated_on, sts_motion, sts_reference
 from srl_gym.kinematics import joint_positions, point_jacobian, srl_chain, srl_lower_ik
 from srl_gym.models.sts import THIGH_RADIUS, build_sts_scene, sts_pendulum
 from srl_gym.robot import SRLStructure
@@ -421,13 +421,17 @@ class SitToStandEnv(SRLEnv):
         w = self.w_h
         blend = min(max((k * self.dt - self.ref.seat_off_time + 0.2) / 0.2, 0.0), 1.0)
         # seated (blend < 1): the knee and ankle (the first two joints) only hold the posture, gains x SEATED_GAIN
-        return computed_torque_pd(p.inertia(), h.vsl.start, h.qsl.start, d.qpos, d.qvel, d.qfrc_bias, d.qfrc_passive,
-                                  q_ref, qd_ref, qdd_ref, w, 2, w * SEATED_GAIN**0.5, blend)
+        tau = np.empty(len(q_ref))
+        computed_torque_pd(p.inertia(), h.vsl.start, h.qsl.start, d.qpos, d.qvel, d.qfrc_bias, d.qfrc_passive,
+                           q_ref, qd_ref, qdd_ref, w, 2, w * SEATED_GAIN**0.5, blend, tau)
+        return tau
 
-    def split_legs(self, tau: np.ndarray) -> dict:
-        """Lumped torques -> each leg's, within its strength (`split_sides`)."""
-        r, l = split_sides(tau, self._limits["right"], self._limits["left"])
-        return {"right": r, "left": l}
+    def split_legs(self, tau: np.ndarray) -> np.ndarray:
+        """Lumped torques -> each leg's (2, 3): right, left, within its strength (`split_sides_into`)."""
+        out = np.empty((2, len(tau)))
+        split_sides_into(np.asarray(tau, dtype=np.float64), self._limits["right"], self._limits["left"], MAX_SHARE,
+                         out)
+        return out
 
     def _control(self, a: np.ndarray, human_torque: np.ndarray | None = None) -> None:
         """``human_torque`` (the lumped ankle, knee, hip torques of both legs [N m]) replaces the built-in reference
@@ -443,7 +447,8 @@ class SitToStandEnv(SRLEnv):
         legs = self.split_legs(self.human_tracking_torque() if human_torque is None
                                else np.asarray(human_torque, float))
         self._legs_now = legs
-        p.data.ctrl[p.human.act] = legs["right"] + legs["left"]
+        self._tau_h = legs[0] + legs[1]
+        p.data.ctrl[p.human.act] = self._tau_h
         if self.with_srl:
             if self.braced:
                 self.actuation.apply(a[1:3])
@@ -470,8 +475,9 @@ class SitToStandEnv(SRLEnv):
         q, qd = h.q, h.qd
         return np.concatenate((q, q)), np.concatenate((qd, qd))
 
-    def _leg_vector(self, legs: dict) -> np.ndarray:
-        return np.concatenate([legs["right"], legs["left"]])
+    def _leg_vector(self, legs: np.ndarray) -> np.ndarray:
+        """The (2, 3) right, left leg torques as the EMG pair's joint vector (right then left)."""
+        return legs.reshape(-1)
 
     def _get_rew(self, a: np.ndarray) -> tuple[float, dict[str, float]]:
         p = self.physics
@@ -501,11 +507,10 @@ class SitToStandEnv(SRLEnv):
         self._grf_f = g if self._grf_f is None else self._grf_f + a_f * (g - self._grf_f)
         if self._grf_f > self._grf_max:
             self._grf_max = self._grf_f
-        legs = self._legs_now
         return {"grf": {"right": g, "left": g}, "grf_peak": {"right": self._grf_max, "left": self._grf_max},
                 "contact_c": self.contact_c, "braced": self.braced, "brace_force": np.array(self._brace_f),
                 "brace_released": self.brace_released, "standing": self.standing,
-                "is_success": self.standing, "tau_h": legs["right"] + legs["left"],
+                "is_success": self.standing, "tau_h": self._tau_h,
                 "tau_r": p.srl.torque if self.with_srl else np.zeros(0), "srl_power": self.power}
 
     @property

@@ -6,7 +6,8 @@ import pytest
 
 import srl_gym  # noqa: F401
 from agents.scripted import STSSupportAgent
-from srl_gym.human_motion import split_sides, sts_motion, sts_reference
+from srl_gym.envs.human_kernels import split_sides
+from srl_gym.human_motion import sts_motion, sts_reference
 
 LIM_STRONG = np.array([[-200.0, 100.0]] * 3)
 LIM_WEAK = np.array([[-20.0, 10.0]] * 3)
