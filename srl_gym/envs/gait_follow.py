@@ -8,6 +8,7 @@ import numpy as np
 from srl_gym.design import SRLDesign
 from srl_gym.envs.actuation import SRLActuation
 from srl_gym.envs.base import EMGPair, SRLEnv, check_number, sum_terms
+from srl_gym.envs.human_kernels import gait_human_torque
 from srl_gym.envs.physics import JointGroup, Physics
 from srl_gym.envs.sit_to_stand import LowerLimbFoot
 from srl_gym.fastmath import clip, norm
@@ -128,8 +129,11 @@ class GaitPhysics(Physics):
         self._qv_all, self._qv_ref = (
             (np.concatenate([x["q"], [x["tx"], x["tz"]]]), np.concatenate([x["v"], [x["vx"], x["vz"]]]))
             for x in (self.ix, self.ref_ix))
-        self._acc = np.zeros(m.nv)
-        self._Macc = np.zeros(m.nv)
+        self._M = np.zeros((m.nv, m.nv))
+        if not (isinstance(self.human.qsl, slice) and isinstance(self.human.vsl, slice)):
+            raise RuntimeError("the gait scene's leg joints must be consecutive (the compiled human reads them so)")
+        self.foot_bodies = np.array(self.ix["foot_bodies"], dtype=np.int64)
+        self.leg_joints = np.array([m.dof_jntid[v] for v in self.ix["v"]], dtype=np.int64)  # hinges, dof order
 
     @staticmethod
     def _indices(m, with_srl: bool) -> dict:
@@ -165,13 +169,11 @@ class GaitPhysics(Physics):
         mujoco.mj_jac(self.model, self.data, self._jac, None, point, body)
         return self._jac.copy()
 
-    def inertia_times(self, acc: np.ndarray) -> np.ndarray:
-        """M_hh @ acc: the legs' block of the joint-space inertia times a leg acceleration (``mj_mulM``, the other
-        dofs' accelerations zero)."""
-        v = self.human.vadr
-        self._acc[v] = acc
-        mujoco.mj_mulM(self.model, self.data, self._Macc, self._acc)
-        return self._Macc[v]
+    def inertia(self) -> np.ndarray:
+        """The dense joint-space inertia (nv, nv) of the current step (``mj_fullM``; a buffer, overwritten by the
+        next call)."""
+        mujoco.mj_fullM(self.model, self.data, self._M)
+        return self._M
 
     def contacts(self) -> dict:
         """Vertical contact force and centre of pressure of each human foot (and their force x CoP ``moment``) and
@@ -386,6 +388,9 @@ class GaitFollowEnv(SRLEnv):
         fi = SIDES.index(self.follow)
         self._follow_cols = np.arange(3 * fi, 3 * fi + 3)
         self.phase_estimator = PhaseEstimator(self.ref.joints[0], self.ref.joints[1], self.ref.stride_time)
+        self._support_prm = np.array([self.w_h, self.w_z, self._mass, p.gravity, self.ref.contact_on,
+                                      self.ref.contact_off, LOAD_RAMP, CONTACT_BW * self._mass * p.gravity,
+                                      self.leg.heel, self.leg.foot, self.leg.ankle_height, ROLL_END])
         if self.with_srl:
             self._build_replay()
             foot = LowerLimbFoot(self.design, self.structure, self.human, p.srl) if action_mode == "ee_delta" else None
@@ -484,63 +489,33 @@ class GaitFollowEnv(SRLEnv):
         return float(self._replay_p[np.argmin(self._replay_half_sq - self._replay_grid.dot(q))])
 
     # ---------------------------------------------------------------------------- the scripted human
-    def _human_torque(self, contacts: dict, srl_force: float, mass: float, lag_s: float = 0.0,
-                      ref_offset: np.ndarray | None = None) -> np.ndarray:
+    def _human_torque(self, lag_s: float = 0.0, ref_offset: np.ndarray | None = None) -> np.ndarray:
         """Leg torques of the scripted human (right hip, knee, ankle, left ...), before the strength limits:
         computed-torque PD tracking tau = M (qdd_ref + w^2 e + 2 w de) + bias, plus the stance legs' body-weight
         support -J^T (0, 0, F_i): F = m (g + zdd_ref + w_z^2 e_z + 2 w_z de_z) - (what the SRL foot carries),
-        shared by the legs in contact in proportion to their phase's load share (`stance_load`). ``lag_s`` tracks
-        the reference that many seconds late and ``ref_offset`` (6,) [rad] shifts its angles (the delayed and noisy
+        shared by the legs in contact in proportion to their phase's load share (`stance_load`); each leg's push
+        acts at its support point, which rolls from the heel to the forefoot over stance (heel, ankle, forefoot
+        rockers), along the line to the hip (as a leg's ground reaction does, roughly; the harness takes the
+        horizontal). One compiled call (`srl_gym.envs.human_kernels.gait_human_torque`). ``lag_s`` tracks the
+        reference that many seconds late and ``ref_offset`` (6,) [rad] shifts its angles (the delayed and noisy
         scripted humans of `srl_gym.multiagent.humans`)."""
         p = self.physics
-        m, d, ix, jac = p.model, p.data, p.ix, p._jac
-        g = p.gravity
+        d, ix = p.data, p.ix
         if lag_s == 0.0:
-            pr, pl, q_ref, qd_ref, qdd_ref, (z_ref, zd_ref, zdd_ref) = self.reference_now()
+            pr, pl, q_ref, qd_ref, qdd_ref, pelvis = self.reference_now()
         else:
             shift = lag_s / self.ref.stride_time
             pr, pl = self.clock_phase("right") - shift, self.clock_phase("left") - shift
             q_ref, qd_ref, qdd_ref = (x.ravel() for x in self.ref.state(np.array([pr, pl])))
-            z_ref, zd_ref, zdd_ref = self.ref.pelvis_state(pr)
+            pelvis = tuple(float(x) for x in self.ref.pelvis_state(pr))
         if ref_offset is not None:
             q_ref = q_ref + ref_offset
-        v = ix["v"]
-        e, ed = q_ref - d.qpos[ix["q"]], qd_ref - d.qvel[v]
-        w = self.w_h
-        tau = p.inertia_times(qdd_ref + (w * w) * e + (2.0 * w) * ed) + d.qfrc_bias[v] - d.qfrc_passive[v]
-        z, zd = float(d.qpos[ix["tz"]]), float(d.qvel[ix["vz"]])
-        wz = self.w_z
-        F = mass * (g + zdd_ref + wz**2 * (z_ref - z) + 2.0 * wz * (zd_ref - zd)) - srl_force
-        if F <= 0:
-            return tau
-        # each leg's share of the support: its phase's load share (`stance_load`, scalar form) while on the belt
-        on, off = self.ref.contact_on, self.ref.contact_off
-        lim = CONTACT_BW * mass * g
-        shares = []
-        for ph, fz in zip((pr, pl), contacts["force"].tolist()):
-            x = ph % 1.0
-            load = min(max(min((x - on) / LOAD_RAMP, (off - x) / LOAD_RAMP), 0.0), 1.0)
-            shares.append(load if fz > lim else 0.0)
-        total = shares[0] + shares[1]
-        if total <= 0:
-            return tau
-        hip = d.site_xpos[ix["hip"]]
-        leg = self.leg
-        for k, ph in enumerate((pr, pl)):
-            if shares[k] == 0:
-                continue
-            body = ix["foot_bodies"][k]
-            # the support point rolls from the heel to the forefoot over stance (heel, ankle, forefoot rockers)
-            roll = min(max(((ph % 1.0) - on) / (off - on), 0.0), 1.0)
-            local = np.array([-leg.heel + roll * ROLL_END * leg.foot, 0.0, -leg.ankle_height])
-            point = d.xpos[body] + d.xmat[body].reshape(3, 3).dot(local)
-            # the push acts along the line from the support point to the hip (as a leg's ground reaction does,
-            # roughly): vertical component F share, the horizontal one taken by the harness
-            lx, lz = float(hip[0] - point[0]), float(hip[2] - point[2])
-            fk = F * (shares[k] / total)
-            mujoco.mj_jac(m, d, jac, None, point, body)
-            cols = v[3 * k:3 * k + 3]
-            tau[3 * k:3 * k + 3] -= jac[0, cols] * (fk * (lx / max(lz, 0.2))) + jac[2, cols] * fk
+        c = self._contact_state
+        tau = np.empty(6)
+        gait_human_torque(p.inertia(), p.human.vsl.start, p.human.qsl.start, d.qpos, d.qvel, d.qfrc_bias,
+                          d.qfrc_passive, q_ref, qd_ref, qdd_ref, self._support_prm, ix["tz"], ix["vz"], pelvis,
+                          c["srl"], (pr, pl), c["force"], d.site_xpos[ix["hip"]], d.xpos, d.xmat, d.xanchor,
+                          d.xaxis, p.foot_bodies, p.leg_joints, tau)
         return tau
 
     #: steps of the episode's reference tabulated at a time (`reference_now`)
@@ -572,9 +547,7 @@ class GaitFollowEnv(SRLEnv):
     def human_tracking_torque(self, lag_s: float = 0.0, ref_offset: np.ndarray | None = None) -> np.ndarray:
         """The built-in human's six leg torques at the current state, clipped to its strength (for scripted humans
         that drive ``step(..., human_torque=...)``)."""
-        c = self._contact_state
-        tau = self._human_torque(c, c["srl"], self._mass, lag_s, ref_offset)
-        return clip(tau, self._limits[:, 0], self._limits[:, 1])
+        return clip(self._human_torque(lag_s, ref_offset), self._limits[:, 0], self._limits[:, 1])
 
     # ---------------------------------------------------------------------------- gym API
     def _reset_task(self, options: dict) -> dict:

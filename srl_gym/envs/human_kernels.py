@@ -80,3 +80,62 @@ def split_sides(tau, limits_right: np.ndarray, limits_left: np.ndarray,
     out = np.empty((2, len(tau)))
     split_sides_into(tau, np.asarray(limits_right, float), np.asarray(limits_left, float), float(max_share), out)
     return out[0], out[1]
+
+
+@njit(cache=True)
+def gait_human_torque(M, v0, q0, qpos, qvel, bias, passive, q_ref, qd_ref, qdd_ref, prm, tz, vz, pelvis_ref,
+                      srl_force, phases, foot_force, hip, xpos, xmat, xanchor, xaxis, feet, joints, tau):
+    """The treadmill human's six leg torques before its strength limits (`GaitFollowEnv._human_torque`'s law): the
+    computed-torque PD of both legs (as `computed_torque_pd`, ``held`` = 0) minus the stance legs' body-weight
+    support J^T (F_x, 0, F_z) at each foot's rolling support point, F_z = F x the leg's load share,
+    F = m (g + zdd_ref + w_z^2 e_z + 2 w_z de_z) - ``srl_force``, F_x = F_z l_x / max(l_z, 0.2) along the line to
+    the hip. ``prm`` = (w, w_z, m, g, contact_on, contact_off, load_ramp, contact_force_min, heel, foot,
+    ankle_height, roll_end); ``pelvis_ref`` = (z, zd, zdd); ``phases`` = (right, left) clock phases; ``foot_force``
+    the feet's vertical contact forces [N]; ``feet`` their body ids and ``joints`` the six hinge ids (three per
+    leg, in dof order). J's columns of the leg's hinges are axis x (point - anchor) (what ``mj_jac`` gives for a
+    hinge). Writes ``tau`` (6,)."""
+    n = len(q_ref)
+    w = prm[0]
+    acc = np.empty(n)
+    for j in range(n):
+        acc[j] = qdd_ref[j] + (w * w) * (q_ref[j] - qpos[q0 + j]) + (2.0 * w) * (qd_ref[j] - qvel[v0 + j])
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += M[v0 + i, v0 + j] * acc[j]
+        tau[i] = s + bias[v0 + i] - passive[v0 + i]
+    wz, mass, g = prm[1], prm[2], prm[3]
+    z, zd = qpos[tz], qvel[vz]
+    F = mass * (g + pelvis_ref[2] + wz * wz * (pelvis_ref[0] - z) + 2.0 * wz * (pelvis_ref[1] - zd)) - srl_force
+    if F <= 0.0:
+        return
+    on, off, ramp, fmin = prm[4], prm[5], prm[6], prm[7]
+    shares = np.zeros(2)
+    for k in range(2):
+        x = phases[k] % 1.0
+        load = min(max(min((x - on) / ramp, (off - x) / ramp), 0.0), 1.0)
+        if foot_force[k] > fmin:
+            shares[k] = load
+    total = shares[0] + shares[1]
+    if total <= 0.0:
+        return
+    heel, foot, ankle_h, roll_end = prm[8], prm[9], prm[10], prm[11]
+    point = np.empty(3)
+    for k in range(2):
+        if shares[k] == 0.0:
+            continue
+        b = feet[k]
+        roll = min(max(((phases[k] % 1.0) - on) / (off - on), 0.0), 1.0)
+        lx0, lz0 = -heel + roll * roll_end * foot, -ankle_h  # the support point in the foot frame (y = 0)
+        for r in range(3):
+            point[r] = xpos[b, r] + (xmat[b, 3 * r] * lx0 + xmat[b, 3 * r + 2] * lz0)
+        lx, lz = hip[0] - point[0], hip[2] - point[2]
+        fk = F * (shares[k] / total)
+        fx = fk * (lx / max(lz, 0.2))
+        for c in range(3):
+            jid = joints[3 * k + c]
+            ax, ay, az = xaxis[jid, 0], xaxis[jid, 1], xaxis[jid, 2]
+            dx, dy, dz = point[0] - xanchor[jid, 0], point[1] - xanchor[jid, 1], point[2] - xanchor[jid, 2]
+            jx = ay * dz - az * dy  # (axis x (point - anchor)), its x and z rows
+            jz = ax * dy - ay * dx
+            tau[3 * k + c] -= jx * fx + jz * fk

@@ -233,3 +233,60 @@ def test_reference_now_is_the_reference_at_the_clock_phases_and_read_only():
         np.testing.assert_allclose(qdd, qdd_ref, rtol=0, atol=1e-9)
         assert not q.flags.writeable and not qd.flags.writeable
         env.step(env.action_space.sample())
+
+
+def _support_torque_by_mj_jac(env):
+    """The treadmill human's law written with MuJoCo's own calls (``mj_mulM``, ``mj_jac``): the oracle of the
+    compiled `gait_human_torque`."""
+    from srl_gym.envs.gait_follow import CONTACT_BW, ROLL_END
+
+    p = env.physics
+    m, d, ix = p.model, p.data, p.ix
+    pr, pl, q_ref, qd_ref, qdd_ref, (z_ref, zd_ref, zdd_ref) = env.reference_now()
+    v = np.asarray(ix["v"])
+    w = env.w_h
+    acc = np.zeros(m.nv)
+    acc[v] = qdd_ref + w * w * (q_ref - d.qpos[ix["q"]]) + 2 * w * (qd_ref - d.qvel[v])
+    Macc = np.zeros(m.nv)
+    mujoco.mj_mulM(m, d, Macc, acc)
+    tau = Macc[v] + d.qfrc_bias[v] - d.qfrc_passive[v]
+    c = env.contacts
+    g, mass, wz = p.gravity, p.mass, env.w_z
+    F = mass * (g + zdd_ref + wz**2 * (z_ref - d.qpos[ix["tz"]]) + 2 * wz * (zd_ref - d.qvel[ix["vz"]])) - c["srl"]
+    on, off = env.ref.contact_on, env.ref.contact_off
+    shares = [float(stance_load(ph, on, off)) if fz > CONTACT_BW * mass * g else 0.0
+              for ph, fz in zip((pr, pl), c["force"])]
+    if F <= 0 or sum(shares) == 0:
+        return tau, False
+    jac = np.zeros((3, m.nv))
+    hip = d.site_xpos[ix["hip"]]
+    for k, ph in enumerate((pr, pl)):
+        if shares[k] == 0:
+            continue
+        body = ix["foot_bodies"][k]
+        roll = np.clip(((ph % 1.0) - on) / (off - on), 0.0, 1.0)
+        local = np.array([-env.leg.heel + roll * ROLL_END * env.leg.foot, 0.0, -env.leg.ankle_height])
+        point = d.xpos[body] + d.xmat[body].reshape(3, 3) @ local
+        fk = F * shares[k] / sum(shares)
+        mujoco.mj_jac(m, d, jac, None, point, body)
+        cols = v[3 * k:3 * k + 3]
+        fx = fk * (hip[0] - point[0]) / max(hip[2] - point[2], 0.2)
+        tau[3 * k:3 * k + 3] -= jac[0, cols] * fx + jac[2, cols] * fk
+    return tau, True
+
+
+def test_compiled_treadmill_human_equals_its_law_by_mujocos_jacobians():
+    """The compiled human torque (computed-torque PD on the dense inertia, the stance legs' support through hinge
+    Jacobian columns axis x (point - anchor)) equals the same law through mj_mulM and mj_jac, in stance and swing,
+    including the delayed and offset humans' reference."""
+    env = gym.make("srl_gym/GaitFollow-v0").unwrapped
+    env.reset(seed=1)
+    supported = 0
+    for _ in range(150):
+        env.step(np.zeros(2, dtype=np.float32))
+        want, support = _support_torque_by_mj_jac(env)
+        supported += support
+        np.testing.assert_allclose(env._human_torque(), want, rtol=1e-10, atol=1e-8)
+    assert supported > 100  # the support branch ran (both legs share the load in double support)
+    lagged = env._human_torque(lag_s=0.05, ref_offset=np.full(6, 0.02))
+    assert np.isfinite(lagged).all() and not np.allclose(lagged, env._human_torque(), atol=1e-3)
