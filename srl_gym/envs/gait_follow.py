@@ -8,7 +8,8 @@ import numpy as np
 from srl_gym.design import SRLDesign
 from srl_gym.envs.actuation import SRLActuation
 from srl_gym.envs.base import EMGPair, SRLEnv, check_number, sum_terms
-from srl_gym.envs.human_kernels import gait_human_torque
+from srl_gym.envs.contact_kernels import floor_contact_sums
+from srl_gym.envs.human_kernels import gait_human_torque, nearest_grid_index
 from srl_gym.envs.physics import JointGroup, Physics
 from srl_gym.envs.sit_to_stand import LowerLimbFoot
 from srl_gym.fastmath import clip, norm
@@ -53,17 +54,22 @@ class CoPStats:
 
     def __init__(self):
         self.n = 0
-        self.s = np.zeros(2)
-        self.ss = np.zeros(3)  # sum ap^2, ml^2, ap ml
+        self.s = [0.0, 0.0]  # sum ap, ml
+        self.ss = [0.0, 0.0, 0.0]  # sum ap^2, ml^2, ap ml
 
     def add(self, ap: float, ml: float) -> None:
         self.n += 1
-        self.s += (ap, ml)
-        self.ss += (ap * ap, ml * ml, ap * ml)
+        s, ss = self.s, self.ss
+        s[0] += ap
+        s[1] += ml
+        ss[0] += ap * ap
+        ss[1] += ml * ml
+        ss[2] += ap * ml
 
     def sway(self) -> dict[str, float]:
         """The same numbers as ``cop_sway`` of the samples added (population SDs, sample covariance)."""
-        n, (ma, mm) = self.n, self.s / self.n
+        n = self.n
+        ma, mm = self.s[0] / n, self.s[1] / n
         va, vm, cam = self.ss[0] / n - ma * ma, self.ss[1] / n - mm * mm, self.ss[2] / n - ma * mm
         f = n / (n - 1)  # np.cov's unbiased covariance
         det = max((va * vm - cam * cam) * f * f, 0.0)
@@ -95,10 +101,14 @@ class PhaseEstimator:
         self._half_sq = 0.5 * (self.grid**2).sum(1)
         self._w = 1.0 / (np.array([1.0, 1.0, self.scale, self.scale]) * self.std)
 
+    def index(self, angles: np.ndarray, velocities: np.ndarray) -> int:
+        """The nearest grid point's index: argmin ||g - x||^2 = argmin (||g||^2 / 2 - g . x)
+        (`nearest_grid_index`)."""
+        return nearest_grid_index(self.grid, self._half_sq, np.concatenate([angles, velocities]) * self._w)
+
     def __call__(self, angles: np.ndarray, velocities: np.ndarray) -> float:
-        """The nearest grid point: argmin ||g - x||^2 = argmin (||g||^2 / 2 - g . x), one product with the grid."""
-        x = np.concatenate([angles, velocities]) * self._w
-        return float(self.p[np.argmin(self._half_sq - self.grid.dot(x))])
+        """The phase of the nearest grid point."""
+        return float(self.p[self.index(angles, velocities)])
 
 
 def wrap_phase(d) -> np.ndarray:
@@ -124,7 +134,6 @@ class GaitPhysics(Physics):
         self.leg = leg
         self._jac = np.zeros((3, m.nv))
         self._jac_ref = np.zeros((3, ref_model.nv))
-        self._f6 = np.zeros(6)
         # the legs' and the pelvis's (tx, tz) addresses in the scene and in the human-only scene
         self._qv_all, self._qv_ref = (
             (np.concatenate([x["q"], [x["tx"], x["tz"]]]), np.concatenate([x["v"], [x["vx"], x["vz"]]]))
@@ -133,6 +142,9 @@ class GaitPhysics(Physics):
         if not (isinstance(self.human.qsl, slice) and isinstance(self.human.vsl, slice)):
             raise RuntimeError("the gait scene's leg joints must be consecutive (the compiled human reads them so)")
         self.foot_bodies = np.array(self.ix["foot_bodies"], dtype=np.int64)
+        self._feet = np.array(self.ix["feet"], dtype=np.int64)
+        self._other_foot = int(self.ix.get("sfoot", -1))
+        self._pyramidal = bool(m.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL)
         self.leg_joints = np.array([m.dof_jntid[v] for v in self.ix["v"]], dtype=np.int64)  # hinges, dof order
 
     @staticmethod
@@ -177,37 +189,15 @@ class GaitPhysics(Physics):
 
     def contacts(self) -> dict:
         """Vertical contact force and centre of pressure of each human foot (and their force x CoP ``moment``) and
-        the SRL foot's vertical force."""
-        m, d, ix = self.model, self.data, self.ix
-        force = [0.0, 0.0]
-        moment = [[0.0, 0.0], [0.0, 0.0]]
-        srl = 0.0
-        n = d.ncon
-        if n:
-            con = d.contact
-            fl = ix["floor"]
-            frame_z, pos = con.frame[:n, 2].tolist(), con.pos[:n, :2].tolist()
-            feet, sfoot, f6 = ix["feet"], ix.get("sfoot"), self._f6
-            for i, (a, b) in enumerate(zip(con.geom1[:n].tolist(), con.geom2[:n].tolist())):
-                g = a if b == fl else (b if a == fl else -1)  # floor contacts only
-                if g < 0:
-                    continue
-                k = 0 if g == feet[0] else 1 if g == feet[1] else (2 if sfoot == g else -1)
-                if k < 0:
-                    continue
-                mujoco.mj_contactForce(m, d, i, f6)
-                fz = abs(float(f6[0]) * frame_z[i])
-                if k < 2:
-                    force[k] += fz
-                    moment[k][0] += fz * pos[i][0]
-                    moment[k][1] += fz * pos[i][1]
-                else:
-                    srl += fz
-        nan = float("nan")
-        cop = np.array([[mk[0] / max(fk, 1e-12), mk[1] / max(fk, 1e-12)] if fk > 0 else [nan, nan]
-                        for fk, mk in zip(force, moment)])
-        force, moment = np.array(force), np.array(moment)
-        return {"force": force, "cop": cop, "srl": srl, "moment": moment}
+        the SRL foot's vertical force (`srl_gym.envs.contact_kernels.floor_contact_sums`: the normal forces as
+        ``mj_contactForce`` decodes them)."""
+        d = self.data
+        con = d.contact
+        out = np.empty(11)
+        floor_contact_sums(d.ncon, con.geom, con.frame, con.pos, con.dim, con.efc_address, d.efc_force,
+                           self._pyramidal, self.ix["floor"], self._feet, self._other_foot, out)
+        return {"force": out[0:2], "cop": out[7:11].reshape(2, 2), "srl": float(out[6]),
+                "moment": out[2:6].reshape(2, 2)}
 
     def unassisted_state(self, contacts: dict | None = None) -> np.ndarray:
         """What the unassisted reference needs of this step (26,): the legs' and the pelvis's (tx, tz) positions,
@@ -385,7 +375,7 @@ class GaitFollowEnv(SRLEnv):
         self.body_weight = p.weight
         self.human_weight = self._ref_mass * p.gravity
         self._fall_z = float(self.ref.pelvis_z(np.linspace(0, 1, 200)).min()) - FALL_DROP
-        fi = SIDES.index(self.follow)
+        fi = self._follow_index = SIDES.index(self.follow)
         self._follow_cols = np.arange(3 * fi, 3 * fi + 3)
         self.phase_estimator = PhaseEstimator(self.ref.joints[0], self.ref.joints[1], self.ref.stride_time)
         self._support_prm = np.array([self.w_h, self.w_z, self._mass, p.gravity, self.ref.contact_on,
@@ -399,12 +389,19 @@ class GaitFollowEnv(SRLEnv):
                                           target_range=self.structure.joint_ranges()[[1, 2]])
         else:
             self.actuation = None
+        self._build_phase_tables()
+        self._sole_below_ankle = np.array([0.0, -self.leg.ankle_height])
         self._setup(25, 2)
 
     # ---------------------------------------------------------------------------- accessors
     def strength_limits(self) -> np.ndarray:
         """(6, 2) lower, upper torque of the six leg joints (right hip, knee, ankle, then left) [N m]."""
         return self._limits.copy()
+
+    @property
+    def grf_peak(self) -> np.ndarray:
+        """Each foot's peak low-passed vertical ground reaction so far this episode [N] (right, left)."""
+        return np.array(self._grf_peak)
 
     @property
     def contacts(self) -> dict:
@@ -469,24 +466,41 @@ class GaitFollowEnv(SRLEnv):
         return float(np.mod(self._p0 + self.k * self.dt / self.ref.stride_time + (0.5 if side == "left" else 0.0),
                             1.0))
 
-    def estimated_phase(self) -> float:
-        """The followed leg's phase from its hip angle's phase portrait (what an SRL's sensors could give)."""
-        if self._phase_cache[0] != self.k:  # one estimate per step (observation, reward and agents share it)
+    def _phase_index(self) -> int:
+        """The phase estimator's grid index of this step (one estimate per step: observation, reward and agents
+        share it)."""
+        if self._phase_cache[0] != self.k:
             c = self._follow_cols[:2]
             h = self.physics.human
-            p = self.phase_estimator(self.data.qpos[h.qadr[c]], self.data.qvel[h.vadr[c]])
-            self._phase_cache = (self.k, p)
+            self._phase_cache = (self.k, self.phase_estimator.index(self.data.qpos[h.qadr[c]],
+                                                                    self.data.qvel[h.vadr[c]]))
         return self._phase_cache[1]
 
+    def estimated_phase(self) -> float:
+        """The followed leg's phase from its hip angle's phase portrait (what an SRL's sensors could give)."""
+        return self._phase_table[0][self._phase_index()]
+
     def target_phase(self) -> float:
-        return float(np.mod(self.estimated_phase() + self.offset, 1.0))
+        """The estimated phase plus the gait's offset, wrapped to [0, 1)."""
+        return self._phase_table[1][self._phase_index()]
+
+    def _build_phase_tables(self) -> None:
+        """What the steps read at the estimated phase, per grid point of the estimator, each computed by the same
+        scalar expression a step used to evaluate (identical values): the phase, the target phase, sin / cos of the
+        phase (observation), and with the SRL the replay foot (x, z) and the reference stance at the target."""
+        ph = [float(x) for x in self.phase_estimator.p]
+        tp = [float(np.mod(x + self.offset, 1.0)) for x in ph]
+        sc = [(float(np.sin(2 * np.pi * x)), float(np.cos(2 * np.pi * x))) for x in ph]
+        foot = [self.replay_foot(x) for x in tp] if self.with_srl else None
+        stance = [bool(self.ref.in_stance(x)) for x in tp]
+        self._phase_table = (ph, tp, sc, foot, stance)
 
     def srl_phase(self) -> float:
         """The SRL's own phase: the nearest point of its replay trajectory in (q2, q3) (NaN without the SRL)."""
         if not self.with_srl:
             return float("nan")
         q = self.physics.srl.q
-        return float(self._replay_p[np.argmin(self._replay_half_sq - self._replay_grid.dot(q))])
+        return float(self._replay_p[nearest_grid_index(self._replay_grid, self._replay_half_sq, q)])
 
     # ---------------------------------------------------------------------------- the scripted human
     def _human_torque(self, lag_s: float = 0.0, ref_offset: np.ndarray | None = None) -> np.ndarray:
@@ -560,7 +574,7 @@ class GaitFollowEnv(SRLEnv):
         self._p0 = float(self.np_random.uniform(0.0, 1.0) if p0 is None else p0)
         self.k = 0
         self._ref_table = None
-        self._phase_cache = (-1, 0.0)
+        self._phase_cache = (-1, 0)
         ix = p.ix
         pr, pl = self.clock_phase("right"), self.clock_phase("left")
         noise = self.np_random.normal(0.0, np.deg2rad(0.5), 6)
@@ -577,8 +591,8 @@ class GaitFollowEnv(SRLEnv):
         mujoco.mj_forward(m, d)
         if self.actuation is not None:
             self.actuation.reset()
-        self.grf_peak = np.zeros(2)
-        self._grf_f = np.zeros(2)
+        self._grf_peak = [0.0, 0.0]  # each foot's peak low-passed vertical GRF so far [N] (right, left)
+        self._grf_f = [0.0, 0.0]
         self._cop = CoPStats()
         self._overlap_n = self._overlap_hits = 0
         self.fallen = False
@@ -587,20 +601,22 @@ class GaitFollowEnv(SRLEnv):
 
     def _get_obs(self) -> np.ndarray:
         p = self.physics
-        d, ix = p.data, p.ix
-        hip = p.hip_xz()
-        ph = self.estimated_phase()
-        fq = d.qpos[p.human.qadr[self._follow_cols]]
-        sole = self.leg.ankle(fq[0], fq[1]) + np.array([0.0, -self.leg.ankle_height])
+        d, ix, h = p.data, p.ix, p.human
+        o = self._obs_buf  # filled in place (the SRL's entries stay zero without the SRL), returned as a copy
+        o[0:6] = d.qpos[h.qsl]
+        o[6:12] = d.qvel[h.vsl]
+        o[12], o[13] = d.qpos[ix["tz"]], d.qvel[ix["vz"]]
+        hip = d.site_xpos[ix["hip"]]
         if self.with_srl:
-            srl = np.concatenate([d.qpos[p.srl.qadr], d.qvel[p.srl.vadr]])
-            foot = d.site_xpos[ix["ssite"]][[0, 2]] - hip
-            contact = float(self._contact_state["srl"] > CONTACT_BW * self.body_weight)
-        else:
-            srl, foot, contact = np.zeros(4), np.zeros(2), 0.0
-        return np.concatenate([d.qpos[p.human.qadr], d.qvel[p.human.vadr], [d.qpos[ix["tz"]], d.qvel[ix["vz"]]], srl,
-                               [np.sin(2 * np.pi * ph), np.cos(2 * np.pi * ph)], foot, sole, [contact]]
-                              ).astype(np.float64)
+            o[14:16] = d.qpos[p.srl.qsl]
+            o[16:18] = d.qvel[p.srl.vsl]
+            foot = d.site_xpos[ix["ssite"]]
+            o[20], o[21] = foot[0] - hip[0], foot[2] - hip[2]
+            o[24] = float(self._contact_state["srl"] > CONTACT_BW * self.body_weight)
+        o[18], o[19] = self._phase_table[2][self._phase_index()]
+        fq = d.qpos[h.qadr[self._follow_cols]]
+        o[22:24] = self.leg.ankle(fq[0], fq[1]) + self._sole_below_ankle
+        return o.copy()
 
     def srl_foot_relative(self) -> np.ndarray:
         """SRL foot (x, z) relative to the hip joint [m]."""
@@ -629,16 +645,18 @@ class GaitFollowEnv(SRLEnv):
         p = self.physics
         self.k += 1
         c = self._contact_state = p.contacts()
-        hip = p.hip_xz()
-        total = float(c["force"].sum())
+        f0, f1 = c["force"].tolist()
+        total = f0 + f1
         # peaks of the 50 ms low-passed force (a force plate's filtered signal; contact impulses do not count)
         a_f = self.dt / (GRF_FILTER_S + self.dt)
-        self._grf_f = self._grf_f + a_f * (c["force"] - self._grf_f)
-        self.grf_peak = np.maximum(self.grf_peak, self._grf_f)
+        g, peak = self._grf_f, self._grf_peak
+        g[0] += a_f * (f0 - g[0])
+        g[1] += a_f * (f1 - g[1])
+        peak[0], peak[1] = max(peak[0], g[0]), max(peak[1], g[1])
         self._cop_now = None
         if total > COP_MIN_BW * self.human_weight:
-            mx, my = c["moment"].sum(axis=0).tolist()  # sum over the feet of force x CoP
-            self._cop_now = (mx / total - float(hip[0]), my / total)
+            (m0x, m0y), (m1x, m1y) = c["moment"].tolist()  # each foot's force x CoP
+            self._cop_now = ((m0x + m1x) / total - float(p.data.site_xpos[p.ix["hip"], 0]), (m0y + m1y) / total)
             if self.k * self.dt >= COP_SKIP_S:
                 self._cop.add(*self._cop_now)
         self.fallen = bool(p.data.qpos[p.ix["tz"]] < self._fall_z)
@@ -646,18 +664,18 @@ class GaitFollowEnv(SRLEnv):
     def _get_rew(self, a: np.ndarray) -> tuple[float, dict[str, float]]:
         c = self._contact_state
         act = self._act
-        ph = self.estimated_phase()
-        tp = float(np.mod(ph + self.offset, 1.0))
-        fi = SIDES.index(self.follow)
-        follow_contact = bool(c["force"][fi] > CONTACT_BW * self.human_weight)
+        i = self._phase_index()
+        ph_tab, tp_tab, _, foot_tab, stance_tab = self._phase_table
+        ph, tp = ph_tab[i], tp_tab[i]
+        follow_contact = bool(c["force"][self._follow_index] > CONTACT_BW * self.human_weight)
         s = {"phase": ph, "target_phase": tp, "follow_contact": follow_contact}
         if self.with_srl:
             srl_contact = bool(c["srl"] > CONTACT_BW * self.body_weight)
-            target_stance = follow_contact if self.offset == 0.0 else bool(self.ref.in_stance(tp))
+            target_stance = follow_contact if self.offset == 0.0 else stance_tab[i]
             self._overlap_n += 1
             self._overlap_hits += int(srl_contact == target_stance)
-            track_err = norm(self.srl_foot_relative() - self.replay_foot(tp))
-            phase_err = float(wrap_phase(self.srl_phase() - tp))
+            track_err = norm(self.srl_foot_relative() - foot_tab[i])
+            phase_err = (self.srl_phase() - tp + 0.5) % 1.0 - 0.5  # wrap_phase (Python's float % is np.mod's)
             overlap = self._overlap_hits / self._overlap_n
             terms = {"reward_track": -self.w["track"] * track_err / self.track_scale,
                      "reward_phase": self.w["phase"] * float(np.cos(2 * np.pi * phase_err)),
@@ -685,7 +703,7 @@ class GaitFollowEnv(SRLEnv):
     def _get_info(self) -> dict:
         c, s = self._contact_state, self._step_state
         return {"grf": {"right": float(c["force"][0]), "left": float(c["force"][1])},
-                "grf_peak": {"right": float(self.grf_peak[0]), "left": float(self.grf_peak[1])},
+                "grf_peak": {"right": self._grf_peak[0], "left": self._grf_peak[1]},
                 "srl_grf": float(c["srl"]), "cop": self._cop_now,
                 "cop_metrics": self._cop.sway() if self._cop.n >= 3 else None,
                 "phase": s["phase"], "target_phase": s["target_phase"], "phase_error": s["phase_error"],

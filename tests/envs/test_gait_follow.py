@@ -290,3 +290,40 @@ def test_compiled_treadmill_human_equals_its_law_by_mujocos_jacobians():
     assert supported > 100  # the support branch ran (both legs share the load in double support)
     lagged = env._human_torque(lag_s=0.05, ref_offset=np.full(6, 0.02))
     assert np.isfinite(lagged).all() and not np.allclose(lagged, env._human_torque(), atol=1e-3)
+
+
+def test_compiled_contact_sums_equal_mj_contact_force():
+    """The feet's vertical forces, force x CoP sums, CoPs and the SRL foot's force from the compiled contact sums
+    equal a loop over ``mj_contactForce`` bit for bit, with the SRL (3 floor geoms) and without it."""
+    for kwargs in ({}, {"with_srl": False}):
+        env = gym.make("srl_gym/GaitFollow-v0", **kwargs).unwrapped
+        env.reset(seed=2)
+        p = env.physics
+        m, d, ix = p.model, p.data, p.ix
+        f6 = np.zeros(6)
+        seen = 0
+        for _ in range(120):
+            env.step(np.zeros(2, dtype=np.float32))
+            force, moment, srl = np.zeros(2), np.zeros((2, 2)), 0.0
+            for i in range(d.ncon):
+                c = d.contact[i]
+                g1, g2 = c.geom1, c.geom2
+                g = g1 if g2 == ix["floor"] else (g2 if g1 == ix["floor"] else -1)
+                if g < 0:
+                    continue
+                mujoco.mj_contactForce(m, d, i, f6)
+                fz = abs(f6[0] * c.frame[2])
+                if g in ix["feet"]:
+                    k = ix["feet"].index(g)
+                    force[k] += fz
+                    moment[k] += fz * c.pos[:2]
+                elif g == ix.get("sfoot"):
+                    srl += fz
+            got = p.contacts()
+            assert np.array_equal(got["force"], force) and np.array_equal(got["moment"], moment)
+            assert got["srl"] == srl
+            for k in range(2):
+                want = moment[k] / force[k] if force[k] > 0 else np.full(2, np.nan)
+                np.testing.assert_array_equal(got["cop"][k], want)
+            seen += d.ncon
+        assert seen > 200
