@@ -53,7 +53,7 @@ def checked_action(env_id: str, space: spaces.Box, action) -> np.ndarray:
     a = np.asarray(action, dtype=np.float64)
     if a.shape != space.shape:
         raise ValueError(f"{env_id}: action must have shape {space.shape}, got {a.shape}")
-    if not math.isfinite(a.sum()) and not np.isfinite(a).all():  # a finite sum means finite entries
+    if not math.isfinite(a.dot(a)) and not np.isfinite(a).all():  # a finite sum of squares means finite entries
         raise ValueError(f"{env_id}: action contains NaN or inf: {a.tolist()}")
     return a
 
@@ -100,7 +100,7 @@ def physics_diverged(data: mujoco.MjData, reset_warnings: bool = True, counts: n
     ``data.warning.number`` read once (a live view, as `Physics.warning_counts` keeps it)."""
     number = data.warning.number if counts is None else counts
     qpos, qvel = data.qpos, data.qvel
-    bad = any(number[i] for i in _WARN_IDX) or not math.isfinite(qpos.dot(qpos) + qvel.dot(qvel))
+    bad = any(number[_WARN_SPAN].tolist()) or not math.isfinite(qpos.dot(qpos) + qvel.dot(qvel))
     if bad and reset_warnings:
         for i in _WARN_IDX:
             number[i] = 0
@@ -108,6 +108,10 @@ def physics_diverged(data: mujoco.MjData, reset_warnings: bool = True, counts: n
 
 
 _WARN_IDX = tuple(int(x) for x in DIVERGENCE_WARNINGS)
+#: the counters read per step: the watched warnings' index range when it holds no other warning (mujoco 4: BADQPOS,
+#: BADQVEL, BADQACC, BADCTRL = 3..6), else their indices
+_WARN_SPAN = (slice(min(_WARN_IDX), max(_WARN_IDX) + 1) if max(_WARN_IDX) - min(_WARN_IDX) + 1 == len(set(_WARN_IDX))
+              else list(_WARN_IDX))
 
 
 def check_reset_options(env_id: str, options: dict | None, allowed: tuple[str, ...]) -> dict:

@@ -187,3 +187,26 @@ def test_unassisted_reference_is_the_same_computed_at_the_end_or_every_step(env_
         got = summaries[mode]["emg_unassisted_mean"]
         assert got.keys() == ref.keys()
         np.testing.assert_allclose(list(got.values()), list(ref.values()), rtol=1e-6, atol=1e-9, err_msg=mode)
+
+
+def test_each_watched_warning_and_a_nonfinite_state_count_as_divergence():
+    """physics_diverged: each of MuJoCo's watched warnings (bad qpos, qvel, qacc, ctrl) counts, read through the
+    live view of the counters as the step reads them or from the data; the counters are cleared; another warning
+    (a full contact buffer) and a finite state do not count; a NaN velocity does."""
+    import mujoco
+
+    from srl_gym.envs.base import DIVERGENCE_WARNINGS, physics_diverged
+
+    env = gym.make("srl_gym/Bracing-v0").unwrapped
+    env.reset(seed=0)
+    d, counts = env.physics.data, env.physics.warning_counts
+    assert not physics_diverged(d, counts=counts)
+    for w in DIVERGENCE_WARNINGS:
+        for view in (counts, None):
+            d.warning[w].number = 1
+            assert physics_diverged(d, counts=view)
+            assert d.warning[w].number == 0
+    d.warning[mujoco.mjtWarning.mjWARN_CONTACTFULL].number = 1
+    assert not physics_diverged(d, counts=counts)
+    d.qvel[0] = np.nan
+    assert physics_diverged(d, counts=counts)
