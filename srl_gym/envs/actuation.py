@@ -121,7 +121,7 @@ class SRLActuation:
             tau = clip(a, -1.0, 1.0) * self.peak
             if extra_torque is not None:
                 tau = clip(tau + extra_torque, -self.peak, self.peak)
-            self.data.ctrl[self.joints.act] = tau
+            self.data.ctrl[self.joints.asl] = tau
             return
         self.target = self.targets(a)
         comp = self.joints.bias if extra_torque is None else self.joints.bias + extra_torque

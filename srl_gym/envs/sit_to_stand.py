@@ -123,8 +123,8 @@ class SitToStandPhysics(Physics):
 
     def unassisted_state(self) -> np.ndarray:
         """The human's joint positions, velocities and accelerations (9,): what the unassisted reference needs."""
-        d, v = self.data, self.human.vadr
-        return np.concatenate([d.qpos[self.human.qadr], d.qvel[v], d.qacc[v]])
+        d, h = self.data, self.human
+        return np.concatenate([d.qpos[h.qsl], d.qvel[h.vsl], d.qacc[h.vsl]])
 
     def unassisted_torque(self, state: np.ndarray | None = None) -> np.ndarray:
         """Inverse dynamics of the human alone (chair, no SRL) along its actual motion (or a recorded
@@ -302,7 +302,7 @@ class SitToStandEnv(SRLEnv):
         joints = tuple(j + SIDE_SUFFIX[s] for s in SIDES for j in EMG_JOINTS)
         self.emg = EMGPair(self.human, joints, tuple(mu + SIDE_SUFFIX[s] for mu in MUSCLES for s in SIDES),
                            model=emg_model)
-        self._vastus = np.array([i for i, n in enumerate(self.emg.muscles) if n.startswith("vastus")])
+        self._vastus = [i for i, n in enumerate(self.emg.muscles) if n.startswith("vastus")]
         self.ref = sts_reference(self.motion, self.dt, duration=duration)
         heel = self.human.dims["foot_heel"]
         self.feet = (-heel, self.human.segments["foot_r"].length - heel)
@@ -448,7 +448,7 @@ class SitToStandEnv(SRLEnv):
                                else np.asarray(human_torque, float))
         self._legs_now = legs
         self._tau_h = legs[0] + legs[1]
-        p.data.ctrl[p.human.act] = self._tau_h
+        p.data.ctrl[p.human.asl] = self._tau_h
         if self.with_srl:
             if self.braced:
                 self.actuation.apply(a[1:3])
@@ -494,7 +494,11 @@ class SitToStandEnv(SRLEnv):
                 self.power += abs(tq * qd)
         else:
             self.power = 0.0
-        terms = {"reward_emg": -self.w["emg"] * float(act[self._vastus].sum()) / len(self._vastus),
+        a = act.tolist()
+        vastus = 0.0
+        for i in self._vastus:  # the vastus groups' activations added in order (as numpy's sum of a few)
+            vastus += a[i]
+        terms = {"reward_emg": -self.w["emg"] * vastus / len(self._vastus),
                  "reward_power": -self.w["power"] * self.power / self.power_scale,
                  "reward_success": self.w["success"] * float(self.standing)}
         return sum_terms(terms), terms
