@@ -104,7 +104,7 @@ class PhaseEstimator:
     def index(self, angles: np.ndarray, velocities: np.ndarray) -> int:
         """The nearest grid point's index: argmin ||g - x||^2 = argmin (||g||^2 / 2 - g . x)
         (`nearest_grid_index`)."""
-        return nearest_grid_index(self.grid, self._half_sq, np.concatenate([angles, velocities]) * self._w)
+        return nearest_grid_index(self.grid, self._half_sq, angles, velocities, self._w)
 
     def __call__(self, angles: np.ndarray, velocities: np.ndarray) -> float:
         """The phase of the nearest grid point."""
@@ -138,6 +138,8 @@ class GaitPhysics(Physics):
         self._qv_all, self._qv_ref = (
             (np.concatenate([x["q"], [x["tx"], x["tz"]]]), np.concatenate([x["v"], [x["vx"], x["vz"]]]))
             for x in (self.ix, self.ref_ix))
+        q, v = self._qv_all  # the same entries as rows of (qpos, qvel, qacc, the feet's forces): one gather
+        self._state_rows = np.concatenate([q, m.nq + v, m.nq + m.nv + v, m.nq + 2 * m.nv + np.arange(2)])
         self._M = np.zeros((m.nv, m.nv))
         if not (isinstance(self.human.qsl, slice) and isinstance(self.human.vsl, slice)):
             raise RuntimeError("the gait scene's leg joints must be consecutive (the compiled human reads them so)")
@@ -202,8 +204,8 @@ class GaitPhysics(Physics):
     def unassisted_state(self, contacts: dict | None = None) -> np.ndarray:
         """What the unassisted reference needs of this step (26,): the legs' and the pelvis's (tx, tz) positions,
         velocities and accelerations and the human feet's vertical ground reactions."""
-        d, (q, v) = self.data, self._qv_all
-        return np.concatenate([d.qpos[q], d.qvel[v], d.qacc[v], (contacts or self.contacts())["force"]])
+        d = self.data
+        return np.concatenate((d.qpos, d.qvel, d.qacc, (contacts or self.contacts())["force"]))[self._state_rows]
 
     def unassisted_torque(self, contacts: dict | None = None, state: np.ndarray | None = None) -> np.ndarray:
         """The six leg torques the same human needs for the same motion without the SRL [N m]: inverse dynamics of
@@ -391,6 +393,14 @@ class GaitFollowEnv(SRLEnv):
             self.actuation = None
         self._build_phase_tables()
         self._sole_below_ankle = np.array([0.0, -self.leg.ankle_height])
+        self._track_buf = np.zeros(2)
+        self._replay_w = np.ones(2)
+        h, c = p.human, self._follow_cols[:2]  # the followed leg's hip and knee (consecutive joints)
+        self._follow_hip_knee = (slice(int(h.qadr[c[0]]), int(h.qadr[c[1]]) + 1),
+                                 slice(int(h.vadr[c[0]]), int(h.vadr[c[1]]) + 1))
+        if not (np.diff(h.qadr[c]) == 1).all() or not (np.diff(h.vadr[c]) == 1).all():
+            raise RuntimeError("the followed leg's hip and knee must be consecutive joints")
+        self._hip_site, self._srl_site = p.ix["hip"], p.ix.get("ssite")
         self._setup(25, 2)
 
     # ---------------------------------------------------------------------------- accessors
@@ -470,10 +480,8 @@ class GaitFollowEnv(SRLEnv):
         """The phase estimator's grid index of this step (one estimate per step: observation, reward and agents
         share it)."""
         if self._phase_cache[0] != self.k:
-            c = self._follow_cols[:2]
-            h = self.physics.human
-            self._phase_cache = (self.k, self.phase_estimator.index(self.data.qpos[h.qadr[c]],
-                                                                    self.data.qvel[h.vadr[c]]))
+            d, (qs, vs) = self.physics.data, self._follow_hip_knee
+            self._phase_cache = (self.k, self.phase_estimator.index(d.qpos[qs], d.qvel[vs]))
         return self._phase_cache[1]
 
     def estimated_phase(self) -> float:
@@ -500,7 +508,8 @@ class GaitFollowEnv(SRLEnv):
         if not self.with_srl:
             return float("nan")
         q = self.physics.srl.q
-        return float(self._replay_p[nearest_grid_index(self._replay_grid, self._replay_half_sq, q)])
+        return float(self._replay_p[nearest_grid_index(self._replay_grid, self._replay_half_sq, q, q[:0],
+                                                       self._replay_w)])
 
     # ---------------------------------------------------------------------------- the scripted human
     def _human_torque(self, lag_s: float = 0.0, ref_offset: np.ndarray | None = None) -> np.ndarray:
@@ -674,7 +683,11 @@ class GaitFollowEnv(SRLEnv):
             target_stance = follow_contact if self.offset == 0.0 else stance_tab[i]
             self._overlap_n += 1
             self._overlap_hits += int(srl_contact == target_stance)
-            track_err = norm(self.srl_foot_relative() - foot_tab[i])
+            site = self.physics.data.site_xpos
+            foot, hip, r = site[self._srl_site], site[self._hip_site], foot_tab[i]
+            e = self._track_buf  # (SRL foot - hip) - replay point, (x, z): srl_foot_relative() - replay_foot(tp)
+            e[0], e[1] = (foot[0] - hip[0]) - r[0], (foot[2] - hip[2]) - r[1]
+            track_err = norm(e)
             phase_err = (self.srl_phase() - tp + 0.5) % 1.0 - 0.5  # wrap_phase (Python's float % is np.mod's)
             overlap = self._overlap_hits / self._overlap_n
             terms = {"reward_track": -self.w["track"] * track_err / self.track_scale,

@@ -142,14 +142,17 @@ def gait_human_torque(M, v0, q0, qpos, qvel, bias, passive, q_ref, qd_ref, qdd_r
 
 
 @njit(cache=True)
-def nearest_grid_index(grid, half_sq, x):
-    """argmin_i |grid_i - x|^2 = argmin_i (half_sq_i - grid_i . x), half_sq = |grid_i|^2 / 2 (the first index on a
-    tie, as ``np.argmin``): the gait phase estimators' lookup over their limit-cycle grids."""
+def nearest_grid_index(grid, half_sq, a, b, w):
+    """argmin_i |grid_i - x|^2 = argmin_i (half_sq_i - grid_i . x), half_sq = |grid_i|^2 / 2, of the feature vector
+    x = (a, b) * w (elementwise; the first index on a tie, as ``np.argmin``): the gait phase estimators' lookup
+    over their limit-cycle grids (a = angles, b = velocities, w = the features' weights)."""
+    na = len(a)
     best, arg = np.inf, 0
     for i in range(grid.shape[0]):
         s = 0.0
         for j in range(grid.shape[1]):
-            s += grid[i, j] * x[j]
+            x = (a[j] if j < na else b[j - na]) * w[j]
+            s += grid[i, j] * x
         v = half_sq[i] - s
         if v < best:
             best, arg = v, i
