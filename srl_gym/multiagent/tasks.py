@@ -18,20 +18,45 @@ from typing import Any
 
 import numpy as np
 from gymnasium import spaces
+from numba import njit
 
 from srl_gym.fastmath import clip
 
 
+@njit(cache=True)
+def _clip_unit(x):
+    """x clipped to [-1, 1], NaN kept (as ``np.minimum(np.maximum(x, -1), 1)``)."""
+    return x if x != x else (-1.0 if x < -1.0 else (1.0 if x > 1.0 else x))
+
+
+@njit(cache=True)
+def _torque_from_action(a, lower, upper):
+    out = np.empty(len(a))
+    for j in range(len(a)):
+        x = _clip_unit(a[j])
+        out[j] = x * upper[j] if x >= 0.0 else -x * lower[j]
+    return out
+
+
+@njit(cache=True)
+def _action_from_torque(tau, lower, upper):
+    out = np.empty(len(tau))
+    for j in range(len(tau)):
+        t = tau[j]
+        out[j] = _clip_unit(t / upper[j] if t >= 0.0 else -t / lower[j])
+    return out
+
+
 def torque_from_action(a: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """Normalised action in [-1, 1] -> torque between ``lower`` (< 0) and ``upper`` (> 0) [N m]."""
-    a = clip(a, -1.0, 1.0)
-    return np.where(a >= 0.0, a * upper, -a * lower)
+    """Normalised action in [-1, 1] -> torque between ``lower`` (< 0) and ``upper`` (> 0) [N m]: a x upper for
+    a >= 0, |a| x lower below (one compiled call; the same values as the numpy form
+    ``np.where(a >= 0, a * upper, -a * lower)`` of the clipped action)."""
+    return _torque_from_action(np.asarray(a, dtype=np.float64), lower, upper)
 
 
 def action_from_torque(tau: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
     """Inverse of :func:`torque_from_action`, clipped to [-1, 1] (a torque beyond the strength saturates)."""
-    tau = np.asarray(tau, float)
-    return clip(np.where(tau >= 0.0, tau / upper, -tau / lower), -1.0, 1.0)
+    return _action_from_torque(np.asarray(tau, dtype=np.float64), lower, upper)
 
 
 class TaskAdapter:

@@ -356,3 +356,22 @@ def test_view_passes_the_body_config_through_and_rejects_a_wrong_task():
     assert view.core.human.config.impaired_side == "right" and type(view.partner).__name__ == "WeakHuman"
     with pytest.raises(ValueError, match="is the 'sit_to_stand' task; got task='handover'"):
         gym.make("srl_gym/HumanSRL-SitToStand-v0", task="handover")
+
+
+def test_action_torque_maps_equal_their_numpy_form_and_invert():
+    """The compiled maps give numpy's where/clip form bit for bit (edges: +-0, beyond +-1, NaN) and invert each
+    other inside the strength box."""
+    from srl_gym.multiagent.tasks import action_from_torque, torque_from_action
+
+    rng = np.random.default_rng(0)
+    lower, upper = -rng.uniform(50, 300, 6), rng.uniform(50, 300, 6)
+    for _ in range(50):
+        a = rng.uniform(-1.5, 1.5, 6)
+        a[:2] = (-0.0, 0.0) if rng.random() < 0.5 else (np.nan, -1.0)
+        c = np.minimum(np.maximum(a, -1.0), 1.0)
+        np.testing.assert_array_equal(torque_from_action(a, lower, upper), np.where(c >= 0, c * upper, -c * lower))
+        tau = a * 300.0
+        want = np.minimum(np.maximum(np.where(tau >= 0, tau / upper, -tau / lower), -1.0), 1.0)
+        np.testing.assert_array_equal(action_from_torque(tau, lower, upper), want)
+    a = rng.uniform(-1.0, 1.0, 6)
+    np.testing.assert_allclose(action_from_torque(torque_from_action(a, lower, upper), lower, upper), a, rtol=1e-14)
