@@ -251,10 +251,12 @@ def test_ctrl_c_saves_the_run_and_resume_goes_on(tmp_path):
            "--out", str(out), *FAST]
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path, env=env)
     try:
-        deadline = time.monotonic() + 60
-        while not list((out / "tb").glob("run_1/events.out.tfevents*")) and time.monotonic() < deadline:
+        # inside model.learn with steps trained: the first evaluation (after 1,024 steps) has been written (a fixed
+        # delay after the logger's first file is not enough where the first env step compiles the numba kernels)
+        deadline = time.monotonic() + 120
+        while not (out / "eval" / "evaluations.npz").is_file() and time.monotonic() < deadline:
             time.sleep(0.2)
-        time.sleep(2.0)  # inside model.learn
+        time.sleep(0.5)
         p.send_signal(signal.SIGINT)
         _, err = p.communicate(timeout=60)
     finally:
