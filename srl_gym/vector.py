@@ -62,8 +62,8 @@ class SRLVectorEnv(VectorEnv):
         self._term = np.zeros(self.num_envs, dtype=bool)
         self._trunc = np.zeros(self.num_envs, dtype=bool)
         self._steps = np.zeros(self.num_envs, dtype=int)
-        self.physics_threads = (int(self._physics_threads_arg) if self._physics_threads_arg is not None
-                                else self._auto_threads(e0))
+        #: threads stepping the copies' physics; None (auto) is decided at the first step (`_auto_threads`)
+        self.physics_threads = int(self._physics_threads_arg) if self._physics_threads_arg is not None else None
         # the batched EMG solve is the torque-share proxy's; the musculoskeletal proxy is solved per copy
         self._emg = e0.emg.assisted if e0.emg is not None and e0.emg.model == "torque_share" else None
         self._per_copy_emg = e0.emg is not None and self._emg is None
@@ -160,21 +160,30 @@ class SRLVectorEnv(VectorEnv):
 
     def _auto_threads(self, env) -> int:
         """2 physics threads where a copy's physics step is heavy enough (GraspReach: ~450 us) and there are 2
-        cores, else 1 (the light sagittal models: the hand-offs cost more than the parallel physics saves;
-        bench/env_throughput.py prints both). Timed on a scratch copy of copy 0's data."""
+        cores, else 1 (the light sagittal models, 40-90 us: the hand-offs cost more than the parallel physics saves;
+        bench/env_throughput.py prints both). Timed at the first step on a scratch copy of copy 0's data (its reset
+        state, so the scratch steps are the task's), the fastest of 3 env steps after an untimed one: one timing on
+        a noisy machine picked 2 threads for GaitFollow or WELiBot now and then."""
         import time
 
         if (os.cpu_count() or 1) < 2 or self.num_envs < 2:
             return 1
-        data = mujoco.MjData(env.physics.model)
-        mujoco.mj_copyData(data, env.physics.model, env.physics.data)
-        t0 = time.perf_counter()
-        mujoco.mj_step(env.physics.model, data, nstep=5 * env.frame_skip)
-        return 2 if (time.perf_counter() - t0) / 5 >= self.THREADED_PHYSICS_S else 1
+        m = env.physics.model
+        data = mujoco.MjData(m)
+        mujoco.mj_copyData(data, m, env.physics.data)
+        mujoco.mj_step(m, data, nstep=env.frame_skip)
+        best = float("inf")
+        for _ in range(3):
+            t0 = time.perf_counter()
+            mujoco.mj_step(m, data, nstep=env.frame_skip)
+            best = min(best, time.perf_counter() - t0)
+        return 2 if best >= self.THREADED_PHYSICS_S else 1
 
     def _step_physics(self) -> None:
         """Every copy's ``frame_skip`` physics steps: in ``physics_threads`` threads (MuJoCo releases the GIL in
         ``mj_step``, and each copy has its own model and data, so the result is the serial one bit for bit)."""
+        if self.physics_threads is None:
+            self.physics_threads = self._auto_threads(self.envs[0])
         if self.physics_threads == 1:
             for env in self.envs:
                 env.physics.step(env.frame_skip)

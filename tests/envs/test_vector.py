@@ -137,3 +137,18 @@ def test_ppo_trains_on_worker_processes():
     model.learn(64)
     assert model.num_timesteps == 64
     vec.close()
+
+
+def test_auto_physics_threads_are_chosen_at_the_first_step_from_the_reset_state(capfd):
+    """physics_threads=None is decided at the first step by timing copy 0's reset state (no scratch steps of an
+    unassembled default state at construction: WELiBot's closed loop printed MuJoCo's bad-QACC warning), and the
+    light models keep one thread."""
+    for env_id in ("srl_gym/WELiBotAssist-v0", "srl_gym/SitToStand-v0"):
+        venv = SRLVectorEnv(env_id, 4)
+        assert venv.physics_threads is None
+        venv.reset(seed=0)
+        venv.step(np.zeros((4,) + venv.single_action_space.shape, dtype=np.float32))
+        assert venv.physics_threads == 1
+        venv.close()
+    out, err = capfd.readouterr()
+    assert "WARNING" not in out + err
