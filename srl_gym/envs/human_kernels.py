@@ -157,3 +157,25 @@ def nearest_grid_index(grid, half_sq, a, b, w):
         if v < best:
             best, arg = v, i
     return arg
+
+
+@njit(cache=True)
+def pd_feedforward(K, D, q_ref, qd_ref, ff, effort, qpos, qvel, qadr, vadr, limits, tau):
+    """tau = effort ff + K (q_ref - q) + D (qd_ref - qd), clipped to ``limits`` (n, 2) = (lower, upper) per joint,
+    q = qpos[qadr], qd = qvel[vadr] (the seated WELiBot human's arm: a PD about its reference with a share of its
+    own inverse-dynamics feed-forward). Writes ``tau`` (n,)."""
+    n = len(q_ref)
+    e = np.empty(n)
+    ed = np.empty(n)
+    for j in range(n):
+        e[j] = q_ref[j] - qpos[qadr[j]]
+        ed[j] = qd_ref[j] - qvel[vadr[j]]
+    for i in range(n):
+        kp = 0.0
+        kd = 0.0
+        for j in range(n):
+            kp += K[i, j] * e[j]
+            kd += D[i, j] * ed[j]
+        t = (effort * ff[i] + kp) + kd
+        lo, hi = limits[i, 0], limits[i, 1]
+        tau[i] = lo if t < lo else (hi if t > hi else t)

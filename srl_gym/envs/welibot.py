@@ -12,6 +12,7 @@ from srl_gym.devices.welibot import WELiBot, WELiBotParams
 from srl_gym.emg_window import EMGWindows, emg_rms
 from srl_gym.envs.actuation import SRLActuation
 from srl_gym.envs.base import EMGPair, SRLEnv, check_number, sum_terms
+from srl_gym.envs.human_kernels import pd_feedforward
 from srl_gym.envs.physics import JointGroup, Physics, inverse_dynamics
 from srl_gym.fastmath import clip, norm
 from srl_gym.human import SIDE_SUFFIX, Human, make_human
@@ -399,20 +400,29 @@ class WELiBotAssistEnv(SRLEnv):
         p = self.physics
         d = p.data
         p_ref, v_ref = self.reference_at(self.k)
-        phase = min(self.k * self.dt / self.ref.duration, 1.5)
-        return np.concatenate([d.qpos[p.srl.qadr], d.qvel[p.srl.vadr], p.cuff_position(), p.cuff_velocity(),
-                               p_ref, v_ref, self.ref.p[-1], [phase], d.qpos[p.human.qadr],
-                               d.qvel[p.human.vadr]]).astype(np.float64)
+        o = self._obs_buf  # filled in place, returned as a copy
+        o[0:3] = d.qpos[p.srl.qadr]
+        o[3:6] = d.qvel[p.srl.vadr]
+        o[6:9] = d.site_xpos[p.site_P]
+        o[6:9] -= RAIL_CENTRE  # cuff_position()
+        o[9:12] = p.cuff_velocity()
+        o[12:15] = p_ref
+        o[15:18] = v_ref
+        o[18:21] = self.ref.p[-1]
+        o[21] = min(self.k * self._dt / self.ref.duration, 1.5)
+        o[22:26] = d.qpos[p.human.qadr]
+        o[26:30] = d.qvel[p.human.vadr]
+        return o.copy()
 
     def human_tracking_torque(self) -> np.ndarray:
         """PD to the reference arm motion plus human_effort x the arm's own inverse-dynamics feed-forward."""
         p = self.physics
-        d = p.data
-        k = min(self.k, len(self.ref.q_arm) - 1)
-        e = self.ref.q_arm[k] - d.qpos[p.human.qadr]
-        ed = self.ref.qd_arm[k] - d.qvel[p.human.vadr]
-        tau = self.human_effort * self.ref.tau_ff[k] + self._Kh.dot(e) + self._Dh.dot(ed)
-        return clip(tau, self._arm_lim[:, 0], self._arm_lim[:, 1])
+        d, h, ref = p.data, p.human, self.ref
+        k = min(self.k, len(ref.q_arm) - 1)
+        tau = np.empty(len(h))
+        pd_feedforward(self._Kh, self._Dh, ref.q_arm[k], ref.qd_arm[k], ref.tau_ff[k], self.human_effort, d.qpos,
+                       d.qvel, h.qadr, h.vadr, self._arm_lim, tau)
+        return tau
 
     def _control(self, a: np.ndarray) -> None:
         noise = (self.np_random.normal(0.0, self.torque_noise, 3) * self._tau_max * 0.1
