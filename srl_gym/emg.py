@@ -222,17 +222,6 @@ class EMGProxy:
             scale[rows[stalled]] = np.inf
         return lam
 
-    @staticmethod
-    def activations_many(proxies: list[EMGProxy], T: np.ndarray, tol: float = 1e-8, max_iter: int = 50) -> np.ndarray:
-        """Warm-started activations of several proxies of the same muscle table (one per env copy; row i of ``T`` is
-        proxy i's torques), each from its own warm start: equal to calling ``proxies[i].activations(T[i])`` one by
-        one (the compiled single solve is cheaper per copy than a batched numpy iteration)."""
-        T = np.asarray(T, float)
-        Z = np.empty((len(proxies), proxies[0].M.shape[1]))
-        for i, (p, tau) in enumerate(zip(proxies, T)):
-            Z[i] = p._single(np.ascontiguousarray(tau), tol, max_iter)
-        return np.minimum(np.maximum(Z, 0.0), 1.0)
-
     def as_dict(self, a: np.ndarray) -> dict[str, float]:
         return {n: float(v) for n, v in zip(self.muscle_names, a)}
 

@@ -1,8 +1,7 @@
-"""N copies of one srl-gym task in one process, with the EMG proxy solved for all copies at once.
+"""N copies of one srl-gym task in one process, stepped together (one action check, one array per output).
 
 ``SRLVectorEnv(env_id, num_envs, **env_kwargs)`` is a ``gymnasium.vector.VectorEnv``: it steps each copy's physics,
-then solves the EMG proxy of every copy together (`srl_gym.emg.EMGProxy.activations_many`: each copy's
-active-set step from its own warm start, the rest in one batched semismooth-Newton solve), and writes
+then solves each copy's EMG proxy from its own warm start (one compiled call per copy), and writes
 observations, rewards and flags into preallocated arrays. Episodes end at the id's registered step limit
 (truncation) or when a copy terminates; finished copies are
 reset in the same step (``autoreset_mode = SAME_STEP``: the last observation and info are in
@@ -28,8 +27,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from srl_gym.emg import EMGProxy
-from srl_gym.envs.base import DIVERGENCE_REWARD, checked_action, physics_diverged
+from srl_gym.envs.base import DIVERGENCE_REWARD, checked_actions, physics_diverged
 
 
 class SRLVectorEnv(VectorEnv):
@@ -64,12 +62,9 @@ class SRLVectorEnv(VectorEnv):
         self._steps = np.zeros(self.num_envs, dtype=int)
         #: threads stepping the copies' physics; None (auto) is decided at the first step (`_auto_threads`)
         self.physics_threads = int(self._physics_threads_arg) if self._physics_threads_arg is not None else None
-        # the batched EMG solve is the torque-share proxy's; the musculoskeletal proxy is solved per copy
-        self._emg = e0.emg.assisted if e0.emg is not None and e0.emg.model == "torque_share" else None
-        self._per_copy_emg = e0.emg is not None and self._emg is None
-        if self._emg is not None:
-            self._cols = e0.emg._cols
-            self._mus = e0.emg._mus
+        # each copy's warm-started EMG step is one compiled call (`srl_gym.envs.base.EMGPair`): cheaper than gathering
+        # the copies' torques into one batch (tested equal to the single env's activations)
+        self._has_emg = e0.emg is not None
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
         seeds = ([None] * self.num_envs if seed is None else
@@ -104,15 +99,12 @@ class SRLVectorEnv(VectorEnv):
     def step_list(self, actions):
         """One step of every copy: (obs, rewards, terminated, truncated, infos as a list, {i: (final obs, final
         info)} of the copies that ended and were reset)."""
-        actions = np.asarray(actions)
         n = self.num_envs
+        acts = checked_actions(self.env_id, self.single_action_space, n, actions)
         alive = []
         infos: list[dict] = [{} for _ in range(n)]
-        acts = []
-        for i, env in enumerate(self.envs):
-            a = checked_action(env.env_id, env.action_space, actions[i])
+        for env, a in zip(self.envs, acts):
             env._control(a)
-            acts.append(a)
         self._step_physics()
         for i, env in enumerate(self.envs):
             a = acts[i]
@@ -123,15 +115,7 @@ class SRLVectorEnv(VectorEnv):
                 continue
             env._after_step()
             alive.append((i, a))
-        if self._emg is not None and alive:
-            idx = [i for i, _ in alive]
-            T = np.zeros((len(idx), len(self._emg.joint_names)))
-            for k, i in enumerate(idx):
-                T[k, self._cols] = self.envs[i]._effort_torque()
-            A = EMGProxy.activations_many([self.envs[i].emg.assisted for i in idx], T)[:, self._mus]
-            for k, i in enumerate(idx):
-                self.envs[i]._act = A[k]
-        elif self._per_copy_emg:
+        if self._has_emg:
             for i, _ in alive:
                 self.envs[i]._solve_emg()
         for i, a in alive:

@@ -58,6 +58,19 @@ def checked_action(env_id: str, space: spaces.Box, action) -> np.ndarray:
     return a
 
 
+def checked_actions(env_id: str, space: spaces.Box, n: int, actions) -> np.ndarray:
+    """The actions of ``n`` copies, (n,) + the space's shape, as float64 (one conversion and one finiteness test for
+    the batch), or ValueError naming the env, the shape, or the copies whose actions hold NaN or inf."""
+    A = np.asarray(actions, dtype=np.float64)
+    if A.shape != (n,) + space.shape:
+        raise ValueError(f"{env_id}: actions must have shape {(n,) + space.shape}, got {A.shape}")
+    flat = A.reshape(-1)
+    if not math.isfinite(flat.dot(flat)) and not np.isfinite(A).all():
+        bad = np.flatnonzero(~np.isfinite(A.reshape(n, -1)).all(axis=1)).tolist()
+        raise ValueError(f"{env_id}: copies {bad}: action contains NaN or inf: {A[bad].tolist()}")
+    return A
+
+
 def check_number(env_id: str, name: str, value, low: float = -np.inf, high: float = np.inf, *,
                  integer: bool = False, low_open: bool = False) -> float | int:
     """``value`` as a float (or int with ``integer=True``), or ValueError naming the env, the option, the value and

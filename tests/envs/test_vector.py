@@ -152,3 +152,18 @@ def test_auto_physics_threads_are_chosen_at_the_first_step_from_the_reset_state(
         venv.close()
     out, err = capfd.readouterr()
     assert "WARNING" not in out + err
+
+
+def test_bad_actions_name_the_shape_or_the_copies_and_leave_the_copies_unstepped():
+    venv = SRLVectorEnv("srl_gym/SitToStand-v0", 3)
+    venv.reset(seed=0)
+    with pytest.raises(ValueError, match=r"actions must have shape \(3, 3\), got \(2, 3\)"):
+        venv.step(np.zeros((2, 3), dtype=np.float32))
+    bad = np.zeros((3, 3), dtype=np.float32)
+    bad[1, 2] = np.inf
+    with pytest.raises(ValueError, match=r"copies \[1\]: action contains NaN or inf"):
+        venv.step(bad)
+    assert all(e.data.time == 0.0 for e in venv.envs)  # nothing was stepped
+    venv.step(np.zeros((3, 3), dtype=np.float32))
+    assert all(e.data.time > 0.0 for e in venv.envs)
+    venv.close()
