@@ -657,7 +657,7 @@ class GaitFollowEnv(SRLEnv):
         f0, f1 = c["force"].tolist()
         total = f0 + f1
         # peaks of the 50 ms low-passed force (a force plate's filtered signal; contact impulses do not count)
-        a_f = self.dt / (GRF_FILTER_S + self.dt)
+        a_f = self._dt / (GRF_FILTER_S + self._dt)
         g, peak = self._grf_f, self._grf_peak
         g[0] += a_f * (f0 - g[0])
         g[1] += a_f * (f1 - g[1])
@@ -666,7 +666,7 @@ class GaitFollowEnv(SRLEnv):
         if total > COP_MIN_BW * self.human_weight:
             (m0x, m0y), (m1x, m1y) = c["moment"].tolist()  # each foot's force x CoP
             self._cop_now = ((m0x + m1x) / total - float(p.data.site_xpos[p.ix["hip"], 0]), (m0y + m1y) / total)
-            if self.k * self.dt >= COP_SKIP_S:
+            if self.k * self._dt >= COP_SKIP_S:
                 self._cop.add(*self._cop_now)
         self.fallen = bool(p.data.qpos[p.ix["tz"]] < self._fall_z)
 

@@ -398,7 +398,7 @@ class SitToStandEnv(SRLEnv):
             o[11:13] = d.qvel[s.vsl]
         o[13] = float(self.braced)
         o[14] = 0.0 if self.contact_c is None else self.contact_c
-        o[15] = self.k * self.dt / self.ref.end_time
+        o[15] = self.k * self._dt / self.ref.end_time
         hip = d.site_xpos[p.hip_site]
         o[16], o[17] = hip[0], hip[2]
         o[18] = d.subtree_com[p.shin, 0]
@@ -419,7 +419,7 @@ class SitToStandEnv(SRLEnv):
         if ref_offset is not None:
             q_ref = q_ref + ref_offset
         w = self.w_h
-        blend = min(max((k * self.dt - self.ref.seat_off_time + 0.2) / 0.2, 0.0), 1.0)
+        blend = min(max((k * self._dt - self.ref.seat_off_time + 0.2) / 0.2, 0.0), 1.0)
         # seated (blend < 1): the knee and ankle (the first two joints) only hold the posture, gains x SEATED_GAIN
         tau = np.empty(len(q_ref))
         computed_torque_pd(p.inertia(), h.vsl.start, h.qsl.start, d.qpos, d.qvel, d.qfrc_bias, d.qfrc_passive,
@@ -484,7 +484,7 @@ class SitToStandEnv(SRLEnv):
         d = p.data
         act = self._act
         q = d.qpos[p.human.qsl]
-        t = self.k * self.dt
+        t = self.k * self._dt
         self.standing = bool(t >= self.ref.end_time and q[1] < STAND_KNEE and q[2] < STAND_HIP
                              and self.feet[0] <= p.com_x() <= self.feet[1])
         if self.with_srl:  # sum of |torque x velocity| over the SRL's joints, in scalars (a few joints)
@@ -507,7 +507,7 @@ class SitToStandEnv(SRLEnv):
         p = self.physics
         g = 0.5 * p.grf_total()  # world -> shin: the feet's vertical reaction; symmetric legs: each foot carries half
         # peaks of the 50 ms low-passed force (a force plate's filtered signal; contact impulses do not count)
-        a_f = self.dt / (GRF_FILTER_S + self.dt)
+        a_f = self._dt / (GRF_FILTER_S + self._dt)
         self._grf_f = g if self._grf_f is None else self._grf_f + a_f * (g - self._grf_f)
         if self._grf_f > self._grf_max:
             self._grf_max = self._grf_f

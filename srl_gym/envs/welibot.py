@@ -459,7 +459,7 @@ class WELiBotAssistEnv(SRLEnv):
         else:
             tau_u = act_ref = None
             sample = act
-        in_motion = self.k * self.dt <= self.ref.duration + 1e-9
+        in_motion = self.k * self._dt <= self.ref.duration + 1e-9
         if in_motion:  # the tracking RMS and the MAV cover the motion
             self._sq_sum += err**2
             self._sq_n += 1
