@@ -141,8 +141,7 @@ class GaitPhysics(Physics):
         q, v = self._qv_all  # the same entries as rows of (qpos, qvel, qacc, the feet's forces): one gather
         self._state_rows = np.concatenate([q, m.nq + v, m.nq + m.nv + v, m.nq + 2 * m.nv + np.arange(2)])
         self._M = np.zeros((m.nv, m.nv))
-        if not (isinstance(self.human.qsl, slice) and isinstance(self.human.vsl, slice)):
-            raise RuntimeError("the gait scene's leg joints must be consecutive (the compiled human reads them so)")
+        self.human_q0, self.human_v0 = self.human.first_addresses()
         self.foot_bodies = np.array(self.ix["foot_bodies"], dtype=np.int64)
         self._feet = np.array(self.ix["feet"], dtype=np.int64)
         self._other_foot = int(self.ix.get("sfoot", -1))
@@ -535,7 +534,7 @@ class GaitFollowEnv(SRLEnv):
             q_ref = q_ref + ref_offset
         c = self._contact_state
         tau = np.empty(6)
-        gait_human_torque(p.inertia(), p.human.vsl.start, p.human.qsl.start, d.qpos, d.qvel, d.qfrc_bias,
+        gait_human_torque(p.inertia(), p.human_v0, p.human_q0, d.qpos, d.qvel, d.qfrc_bias,
                           d.qfrc_passive, q_ref, qd_ref, qdd_ref, self._support_prm, ix["tz"], ix["vz"], pelvis,
                           c["srl"], (pr, pl), c["force"], d.site_xpos[ix["hip"]], d.xpos, d.xmat, d.xanchor,
                           d.xaxis, p.foot_bodies, p.leg_joints, tau)

@@ -45,6 +45,14 @@ class JointGroup:
     def __len__(self) -> int:
         return len(self.names)
 
+    def first_addresses(self) -> tuple[int, int]:
+        """(qpos, qvel) address of the first joint, for compiled code that reads the group as one run of consecutive
+        addresses; ValueError where the joints are not consecutive in the model."""
+        if not (isinstance(self.qsl, slice) and isinstance(self.vsl, slice)):
+            raise ValueError(f"joints {list(self.names)} are not consecutive in the model (qpos {self.qadr.tolist()}, "
+                             f"qvel {self.vadr.tolist()}); the compiled step reads them as one run")
+        return self.qsl.start, self.vsl.start
+
     @property
     def q(self) -> np.ndarray:
         """Joint angles [rad]."""

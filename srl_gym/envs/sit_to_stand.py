@@ -64,6 +64,7 @@ class SitToStandPhysics(Physics):
         self.ref_human = JointGroup(ref_model, self.ref_data, HUMAN_JOINTS)
         self._jac = np.zeros((3, m.nv))
         self._M = np.zeros((m.nv, m.nv))
+        self.human_q0, self.human_v0 = self.human.first_addresses()  # the compiled human reads them as one run
 
     def hip_position(self) -> np.ndarray:
         """The human's hip joint (x, z) [m]."""
@@ -413,7 +414,7 @@ class SitToStandEnv(SRLEnv):
         blend, ``ref_offset`` [rad] shifts the reference angles (the delayed and noisy scripted humans of
         `srl_gym.multiagent.humans`)."""
         p = self.physics
-        d, h = p.data, p.human
+        d = p.data
         k = self.k if k is None else int(k)
         q_ref, qd_ref, qdd_ref = self.reference_at(k)
         if ref_offset is not None:
@@ -422,7 +423,7 @@ class SitToStandEnv(SRLEnv):
         blend = min(max((k * self._dt - self.ref.seat_off_time + 0.2) / 0.2, 0.0), 1.0)
         # seated (blend < 1): the knee and ankle (the first two joints) only hold the posture, gains x SEATED_GAIN
         tau = np.empty(len(q_ref))
-        computed_torque_pd(p.inertia(), h.vsl.start, h.qsl.start, d.qpos, d.qvel, d.qfrc_bias, d.qfrc_passive,
+        computed_torque_pd(p.inertia(), p.human_v0, p.human_q0, d.qpos, d.qvel, d.qfrc_bias, d.qfrc_passive,
                            q_ref, qd_ref, qdd_ref, w, 2, w * SEATED_GAIN**0.5, blend, tau)
         return tau
 

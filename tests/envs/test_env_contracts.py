@@ -210,3 +210,21 @@ def test_each_watched_warning_and_a_nonfinite_state_count_as_divergence():
     assert not physics_diverged(d, counts=counts)
     d.qvel[0] = np.nan
     assert physics_diverged(d, counts=counts)
+
+
+def test_joint_groups_give_their_first_addresses_only_when_consecutive():
+    """JointGroup.first_addresses: the (qpos, qvel) start of a consecutive run (what the compiled humans read), and a
+    ValueError naming the joints and addresses otherwise."""
+    import mujoco
+
+    from srl_gym.envs.physics import JointGroup
+
+    xml = """<mujoco><worldbody><body><joint name="a"/><geom size=".1" mass="1"/>
+      <body><joint name="b"/><geom size=".1" mass="1"/><body><joint name="c"/><geom size=".1" mass="1"/>
+      </body></body></body></worldbody><actuator><motor name="a_motor" joint="a"/><motor name="b_motor" joint="b"/>
+      <motor name="c_motor" joint="c"/></actuator></mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    assert JointGroup(m, d, ("b", "c")).first_addresses() == (1, 1)
+    with pytest.raises(ValueError, match=r"joints \['a', 'c'\] are not consecutive.*qpos \[0, 2\]"):
+        JointGroup(m, d, ("a", "c")).first_addresses()
