@@ -197,9 +197,14 @@ def evaluate_controller(env_id: str, episodes: int = 10, design: str | None = No
     return out
 
 
-def fmt_pct(v: float | None) -> str:
-    """A % change for printing; ``n/a`` where it is undefined (unassisted activity below 0.5 % MVC)."""
-    return "n/a" if v is None else f"{v:+.1f}%"
+def fmt_pct(v: float | None, level: float | None = None, reference: float | None = None) -> str:
+    """A % change for printing. Where it is undefined (unassisted activity below 0.5 % MVC) the activation levels
+    with and without the device in % MVC when given (``level``, ``reference``: fractions of MVC), else ``n/a``."""
+    if v is not None:
+        return f"{v:+.1f}%"
+    if level is None or reference is None:
+        return "n/a"
+    return f"{100 * level:.1f}% MVC (unassisted {100 * reference:.1f}%)"
 
 
 def _print(rep: dict) -> None:
@@ -212,8 +217,10 @@ def _print(rep: dict) -> None:
             print(f"  {k} = {rep[k]:.4g}")
     if "emg_change_pct" in rep:
         active = sorted(rep["emg_mean"], key=lambda k: -rep["emg_mean"][k])[:8]
+        ref = rep.get("emg_unassisted_mean", {})
         print("  EMG proxy, % vs unassisted (the same motion without the device, inverse dynamics; most active "
-              "groups): " + ", ".join(f"{k} {fmt_pct(rep['emg_change_pct'][k])}" for k in active))
+              "groups): " + ", ".join(f"{k} {fmt_pct(rep['emg_change_pct'][k], rep['emg_mean'][k], ref.get(k))}"
+                                      for k in active))
     _print_final(rep, "  ")
     _print_assistance(rep)
     for name, sub in rep.get("variants", {}).items():

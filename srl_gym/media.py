@@ -69,18 +69,20 @@ def plot_episode(path: str | Path, env, record, n_muscles: int = 6) -> str:
         saturated = False
         for c, (label, j) in enumerate(plot_muscles(env, m, n_muscles)):
             pct = m["emg_change_pct"][names[j]]
+            change = (f"{pct:+.0f} %" if pct is not None else  # undefined %: the two levels in % MVC
+                      f"{100 * m['emg_mean'][names[j]]:.1f} vs {100 * m['emg_unassisted_mean'][names[j]]:.1f} % MVC")
             sat = float(np.mean(A[:, j] >= SATURATED))
             saturated |= sat > 0 or bool(np.any(U[:, j] >= SATURATED))
             extra = f", at MVC {100 * sat:.0f} % of steps" if sat > 0 else ""
-            ax.plot(tt, A[:, j], c=f"C{c}", lw=1.6, label=f"{label} ({'n/a' if pct is None else f'{pct:+.0f} %'}"
-                                                             f"{extra})")
+            ax.plot(tt, A[:, j], c=f"C{c}", lw=1.6, label=f"{label} ({change}{extra})")
             ax.plot(tt, U[:, j], c=f"C{c}", lw=1.2, ls="--")
         if saturated:
             ax.axhline(1.0, c="0.4", lw=1.0, ls=":", label="1 = MVC: the proxy saturates (clipped)")
         ax.set_ylabel("activation (fraction of MVC)")
         ax.set_ylim(0.0, 1.08 if saturated else None)
         ax.set_title("EMG proxy: solid = with the device, dashed = unassisted (same motion, no device)\n"
-                     "% = change vs unassisted (n/a: unassisted activity below 0.5 % MVC)", fontsize=9, loc="left")
+                     "% = change vs unassisted (below 0.5 % MVC unassisted: the two mean levels)", fontsize=9,
+                     loc="left")
         ax.legend(fontsize=8, ncol=1, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     if tau:
         T = np.array(tau)

@@ -109,6 +109,23 @@ def test_scripted_controller_and_video(tmp_path, capsys):
     assert evaluate.main(["--controller", "scripted", "--env", "srl_gym/Nope-v0"]) == 2
 
 
+def test_undefined_emg_change_prints_both_levels():
+    assert evaluate.fmt_pct(-12.34) == "-12.3%"
+    assert evaluate.fmt_pct(None) == "n/a"
+    assert evaluate.fmt_pct(None, 0.0243, 0.0004) == "2.4% MVC (unassisted 0.0%)"
+
+
+def test_grasp_reach_report_shows_the_cost_of_wearing_the_srl(capsys):
+    """Standing still needs almost no hip extensor activity unassisted (below 0.5 % MVC, so no % change); the report
+    prints both levels instead of n/a, and the hamstrings' level with the SRL's mass is above the unassisted one."""
+    assert evaluate.main(["--controller", "scripted", "--env", "srl_gym/GraspReach-v0", "--episodes", "1"]) == 0
+    out = capsys.readouterr().out
+    line = next(x for x in out.splitlines() if "EMG proxy, % vs unassisted" in x)
+    assert "n/a" not in line
+    level, ref = (float(v) for v in line.split("hamstrings_r ")[1].split("%)")[0].split("% MVC (unassisted "))
+    assert level > ref + 0.5
+
+
 def test_external_code_paths():
     """How other RL code uses the envs: gym.make after import, module-prefixed ids, SB3 make_vec_env."""
     import gymnasium as gym
