@@ -5,6 +5,8 @@ Two comparisons are reported, each under its own name (DESIGN.md decision 12):
   same episodes (the torques the same human needs for the same motion without the device, by inverse dynamics);
 - ``emg_change_vs_no_device_pct`` ("% vs no device"): against a separate rollout of the env's no-device variant
   (``NO_DEVICE_KWARGS``, zero actions), where the human moves on its own.
+Both leave a muscle's EMG change undefined (None) where its reference activity is below
+``srl_gym.envs.base.MIN_REFERENCE_ACTIVATION`` (0.5 % MVC); reports then print the two levels.
 """
 
 from __future__ import annotations
@@ -41,7 +43,10 @@ def compare_without_device(env_id: str, rep: dict, episodes: int, seed: int, env
     if "cop_metrics" in rep and "cop_metrics" in base:
         out["cop_change_vs_no_device_pct"] = _change(rep["cop_metrics"], base["cop_metrics"])
     if "emg_mean" in rep and "emg_mean" in base:
-        out["emg_change_vs_no_device_pct"] = _change(rep["emg_mean"], base["emg_mean"])
+        from srl_gym.envs.base import percent_change
+
+        out["emg_change_vs_no_device_pct"] = {k: percent_change(v, base["emg_mean"][k])
+                                              for k, v in rep["emg_mean"].items() if k in base["emg_mean"]}
     if "grf_peak" in rep and "grf_peak" in base:
         out["grf_peak_change_vs_no_device_pct"] = _change(rep["grf_peak"], base["grf_peak"])
     env.close()
@@ -75,7 +80,10 @@ def assistance_report(env_id: str, controller: str = "scripted", designs=("huo20
     names = list(out["designs"])
     if len(names) >= 2:  # the paper's walking numbers compare the optimised design with the pre-optimisation one
         first, last = out["designs"][names[0]], out["designs"][names[-1]]
-        cmp = {"designs": [names[-1], names[0]], "emg_change_pct": _change(last["emg_mean"], first["emg_mean"])}
+        from srl_gym.envs.base import percent_change
+
+        cmp = {"designs": [names[-1], names[0]], "emg_mean": [last["emg_mean"], first["emg_mean"]],
+               "emg_change_pct": {k: percent_change(v, first["emg_mean"][k]) for k, v in last["emg_mean"].items()}}
         if "cop_metrics" in last and "cop_metrics" in first:
             cmp["cop_change_pct"] = _change(last["cop_metrics"], first["cop_metrics"])
         out["last_vs_first_design"] = cmp
@@ -86,6 +94,18 @@ def format_rate(rate: float | None) -> str:
     """A success rate for printing; ``n/a`` for envs that define no success criterion."""
     return "n/a" if rate is None else f"{rate:.2f}"
 
+
+
+def format_change(pct: float | None, level: float | None = None, reference: float | None = None,
+                  against: str = "reference") -> str:
+    """An EMG % change for printing. Where it is undefined (reference activity below 0.5 % MVC) the two activation
+    levels in % MVC when given (``level``, ``reference``: fractions of MVC; ``against`` names the reference), else
+    ``n/a``."""
+    if pct is not None:
+        return f"{pct:+.1f}%"
+    if level is None or reference is None:
+        return "n/a"
+    return f"{100 * level:.1f}% MVC ({against} {100 * reference:.1f}%)"
 
 
 def format_assistance_table(rep: dict) -> str:
@@ -106,7 +126,8 @@ def format_assistance_table(rep: dict) -> str:
     for name in names:
         d = rep["designs"][name]
         row = [name, format_rate(d.get("success_rate"))]
-        row += [f"{d['emg_change_vs_no_device_pct'][m]:+.1f} %" for m in muscles]
+        row += [format_change(d["emg_change_vs_no_device_pct"][m], d["emg_mean"][m], base["emg_mean"][m], "no SRL")
+                for m in muscles]
         row += [f"{d['grf_peak_change_vs_no_device_pct'][g]:+.1f} %" for g in legs]
         row += [f"{d['cop_change_vs_no_device_pct'][c]:+.1f} %" for c in cop]
         if "stance_overlap" in d:
@@ -116,7 +137,8 @@ def format_assistance_table(rep: dict) -> str:
     if "last_vs_first_design" in rep:
         c = rep["last_vs_first_design"]
         out += ["", f"{c['designs'][0]} vs {c['designs'][1]}: EMG "
-                + ", ".join(f"{k} {v:+.1f} %" for k, v in c["emg_change_pct"].items())
+                + ", ".join(f"{k} {format_change(v, c['emg_mean'][0][k], c['emg_mean'][1][k], c['designs'][1])}"
+                            for k, v in c["emg_change_pct"].items())
                 + ("; CoP " + ", ".join(f"{k} {v:+.1f} %" for k, v in c["cop_change_pct"].items())
                    if "cop_change_pct" in c else "")]
     if rep.get("paper"):

@@ -39,6 +39,7 @@ from srl_gym.assistance import (  # noqa: E402
     compare_without_device,
     env_kwargs_no_device,
     format_assistance_table,
+    format_change,
     format_rate,
 )
 from srl_gym.errors import ConfigError, SRLGymError  # noqa: E402
@@ -197,16 +198,6 @@ def evaluate_controller(env_id: str, episodes: int = 10, design: str | None = No
     return out
 
 
-def fmt_pct(v: float | None, level: float | None = None, reference: float | None = None) -> str:
-    """A % change for printing. Where it is undefined (unassisted activity below 0.5 % MVC) the activation levels
-    with and without the device in % MVC when given (``level``, ``reference``: fractions of MVC), else ``n/a``."""
-    if v is not None:
-        return f"{v:+.1f}%"
-    if level is None or reference is None:
-        return "n/a"
-    return f"{100 * level:.1f}% MVC (unassisted {100 * reference:.1f}%)"
-
-
 def _print(rep: dict) -> None:
     actions = "" if rep.get("deterministic", True) else ", stochastic actions"
     print(f"{rep['env']} ({rep['algo']}{actions}), design {rep.get('design')}: {rep['episodes']} episodes")
@@ -218,9 +209,10 @@ def _print(rep: dict) -> None:
     if "emg_change_pct" in rep:
         active = sorted(rep["emg_mean"], key=lambda k: -rep["emg_mean"][k])[:8]
         ref = rep.get("emg_unassisted_mean", {})
+        changes = [format_change(rep["emg_change_pct"][k], rep["emg_mean"][k], ref.get(k), "unassisted")
+                   for k in active]
         print("  EMG proxy, % vs unassisted (the same motion without the device, inverse dynamics; most active "
-              "groups): " + ", ".join(f"{k} {fmt_pct(rep['emg_change_pct'][k], rep['emg_mean'][k], ref.get(k))}"
-                                      for k in active))
+              "groups): " + ", ".join(f"{k} {c}" for k, c in zip(active, changes)))
     _print_final(rep, "  ")
     _print_assistance(rep)
     for name, sub in rep.get("variants", {}).items():
@@ -235,7 +227,9 @@ def _print_assistance(rep: dict) -> None:
     ch = rep["emg_change_vs_no_device_pct"]
     print(f"  % vs no device (a separate rollout of the same human without the device; its success "
           f"{format_rate(rep['no_device']['success_rate'])}):")
-    print("    EMG proxy: " + ", ".join(f"{k} {v:+.1f}%" for k, v in ch.items()))
+    base = rep["no_device"].get("emg_mean", {})
+    print("    EMG proxy: " + ", ".join(f"{k} {format_change(v, rep['emg_mean'].get(k), base.get(k), 'no device')}"
+                                      for k, v in ch.items()))
     if "grf_peak_change_vs_no_device_pct" in rep:
         grf = rep["grf_peak_change_vs_no_device_pct"]
         print("    peak GRF: " + ", ".join(f"{k} {v:+.1f}%" for k, v in grf.items()))

@@ -110,9 +110,11 @@ def test_scripted_controller_and_video(tmp_path, capsys):
 
 
 def test_undefined_emg_change_prints_both_levels():
-    assert evaluate.fmt_pct(-12.34) == "-12.3%"
-    assert evaluate.fmt_pct(None) == "n/a"
-    assert evaluate.fmt_pct(None, 0.0243, 0.0004) == "2.4% MVC (unassisted 0.0%)"
+    from srl_gym.assistance import format_change
+
+    assert format_change(-12.34) == "-12.3%"
+    assert format_change(None) == "n/a"
+    assert format_change(None, 0.0243, 0.0004, "unassisted") == "2.4% MVC (unassisted 0.0%)"
 
 
 def test_grasp_reach_report_shows_the_cost_of_wearing_the_srl(capsys):
