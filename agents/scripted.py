@@ -353,9 +353,11 @@ class WELiBotPDAgent(ScriptedPolicy):
 
 class STSSupportAgent(ScriptedPolicy):
     """Sit-to-stand support from statics (Huo §IV-C-3/4, Fig. 21; Parietti eq. 1): brace at the design's contact
-    offset c (``contact="design"``) or at the c of largest static braced force F_H (``contact="statics"``), then
-    push the pelvis up with tau = J^T f, f = F u the force the SRL foot presses into the floor (J: the foot's
-    Jacobian w.r.t. q2, q3 in the pelvis-fixed chain), F = ``support_bw`` body weights x a profile that rises to
+    offset c (``contact="design"``) or at the c of largest static braced force F_H (``contact="statics"``) among
+    those whose foot stays within the leg's reach over the whole reference rise (`SitToStandEnv.contact_reach`; a
+    rigidly fixed foot out of reach pulls the pelvis down; with none, it does not brace), then push the pelvis up
+    with tau = J^T f, f = F u the force the SRL foot presses into the floor (J: the foot's Jacobian w.r.t. q2, q3 in
+    the pelvis-fixed chain), F = ``support_bw`` body weights x a profile that rises to
     1 at seat-off and falls to 0 as the hip reaches its standing height, scaled down to the motors' peak
     torques. The direction u follows ``rule`` (`srl_gym.statics.sts.support_direction`; default: the rule of the
     static F_H, ``STSForceModel().rule``)."""
@@ -384,11 +386,19 @@ class STSSupportAgent(ScriptedPolicy):
         X = np.tile(e.design.to_vector(), (len(cs), 1))
         X[:, 4] = cs
         f = sts_braced_force(X, e.structure, e.human, e.motion).force
-        # the static metric's posture differs from the seated start: take the best c the leg can reach from it
-        reachable = np.array([e.contact_ik(c) is not None for c in cs]) if e.with_srl else np.ones(len(cs), bool)
-        if not reachable.any():
+        if not e.with_srl:
             return float(cs[int(np.argmax(f))])
-        return float(cs[int(np.argmax(np.where(reachable, f, -np.inf)))])
+        # the static metric's posture is not the seated start, and a rigidly fixed foot that runs out of reach
+        # during the rise pulls the pelvis down: take the best c whose foot stays in reach over the whole rise
+        # (`contact_reach`); with a foot that lifts off under tension (``brace_release_bw``) reaching it now is enough
+        reach = np.array([e.contact_reach(c) for c in cs])
+        ok = reach > 0.0 if e.brace_release_bw is not None else reach >= 1.0
+        if ok.any():
+            return float(cs[int(np.argmax(np.where(ok, f, -np.inf)))])
+        if (reach == 0.0).any():  # no contact holds for the rise: an unreachable c leaves the SRL unbraced
+            return float(cs[int(np.argmax(np.where(reach == 0.0, f, -np.inf)))])
+        longest = reach == reach.max()  # every c is reachable now, none for the whole rise: the longest reach
+        return float(cs[int(np.argmax(np.where(longest, f, -np.inf)))])
 
     def _profile(self) -> float:
         e = self.env

@@ -62,6 +62,7 @@ class SitToStandPhysics(Physics):
         self.ref_model = ref_model
         self.ref_data = mujoco.MjData(ref_model)
         self.ref_human = JointGroup(ref_model, self.ref_data, HUMAN_JOINTS)
+        self.ref_hat = ref_model.body("human/hat").id
         self._jac = np.zeros((3, m.nv))
         self._M = np.zeros((m.nv, m.nv))
         self.human_q0, self.human_v0 = self.human.first_addresses()  # the compiled human reads them as one run
@@ -77,6 +78,14 @@ class SitToStandPhysics(Physics):
     def pelvis_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Position [m] and rotation matrix of the HAT (pelvis) body, world."""
         return self.data.xpos[self.hat].copy(), self.data.xmat[self.hat].reshape(3, 3).copy()
+
+    def pelvis_pose_at(self, posture: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Position [m] and rotation matrix of the HAT (pelvis) body at the lumped ``posture`` (ankle, knee, hip
+        [rad]): kinematics of the human-only model (its scratch data, shared with the unassisted reference)."""
+        r = self.ref_human
+        self.ref_data.qpos[r.qadr] = np.asarray(posture, dtype=float)
+        mujoco.mj_kinematics(self.ref_model, self.ref_data)
+        return self.ref_data.xpos[self.ref_hat].copy(), self.ref_data.xmat[self.ref_hat].reshape(3, 3).copy()
 
     def foot_position(self) -> np.ndarray:
         """The SRL foot's site [m] (world)."""
@@ -338,19 +347,41 @@ class SitToStandEnv(SRLEnv):
         z1 = float(pend.joints(np.array(0.0), np.array(0.0), np.array(0.0))["hip"][1])
         return z0, z1
 
-    def contact_ik(self, c: float) -> np.ndarray | None:
-        """(q2, q3) putting the SRL foot on the floor at x = c from the current posture (IK in the pelvis (HAT)
-        frame), None if no branch reaches it. Changes nothing."""
+    def contact_ik(self, c: float, posture: np.ndarray | None = None) -> np.ndarray | None:
+        """(q2, q3) putting the SRL foot on the floor at x = c from the current posture, or from the lumped
+        ``posture`` (ankle, knee, hip angles [rad]) of the human (IK in the pelvis (HAT) frame), None if no branch
+        reaches it. Changes nothing."""
+        q, _ = self._contact_ik_branch(c, posture, (-1, 1))
+        return q
+
+    def _contact_ik_branch(self, c: float, posture, branches) -> tuple[np.ndarray | None, int | None]:
+        """(q2, q3) and the IK branch of the first of ``branches`` that reaches x = c (``contact_ik``), or None's."""
         ee = self.structure.end_effectors[self.structure.mode("lower").end_effector]
         target_w = np.array([c, 0.0, ee.contact_offset])
-        pos, R = self.physics.pelvis_pose()
+        pos, R = self.physics.pelvis_pose() if posture is None else self.physics.pelvis_pose_at(posture)
         local = R.T.dot(target_w - pos)
         local[1] = self.structure.mount_position(self.human)[1]
-        for branch in (-1, 1):
+        for branch in branches:
             q = srl_lower_ik(self.design, self.structure, self.human, local, branch=branch)[0]
             if np.isfinite(q).all():
-                return q
-        return None
+                return q, branch
+        return None, None
+
+    def contact_reach(self, c: float, samples: int = 12) -> float:
+        """How far into the rise a foot pinned at x = c now stays within the leg's reach: the fraction of
+        ``samples`` reference postures, from this step's to the standing end of the reference, before the first
+        one the leg (on the IK branch ``contact_ik`` places it with) cannot reach; 1 = the whole rise, 0 = not
+        reachable now. A rigidly fixed foot (the default, Huo §IV-E) that runs out of reach pulls the pelvis down
+        (``info["brace_force"]`` < 0). Changes nothing."""
+        check_number(self.env_id, "samples", samples, 1, 1000, integer=True)
+        q, branch = self._contact_ik_branch(c, None, (-1, 1))
+        if q is None:
+            return 0.0
+        ks = np.linspace(min(self.k, len(self.ref.q) - 1), len(self.ref.q) - 1, int(samples)).round().astype(int)
+        for n, k in enumerate(ks):
+            if self._contact_ik_branch(c, self.ref.q[k], (branch,))[0] is None:
+                return n / len(ks)
+        return 1.0
 
     def _place_srl(self, c: float) -> bool:
         """Put the SRL foot on the floor at x = c (``contact_ik``) and pin it; False if unreachable."""

@@ -102,6 +102,10 @@ def test_assistance_report_and_evaluate_cli_compare_with_no_srl(capsys):
     assert -20.0 < d["emg_change_vs_no_device_pct"]["vastus_lateralis_r"] < -8.0
     assert "thigh_emg_change_pct" in rep["paper"]  # the paper's number is printed beside ours
     assert set(d["grf_peak_change_vs_no_device_pct"]) == {"right", "left"}
+    # the rectus femoris hardly works without the SRL (0.05 % MVC): its % change is undefined, the table shows levels
+    assert d["no_device"]["emg_mean"]["rectus_femoris_r"] < 0.005 and d["emg_change_vs_no_device_pct"][
+        "rectus_femoris_r"] is None
+    assert "% MVC (no SRL " in evaluate.format_assistance_table(rep)
     assert evaluate.main(["--env", "srl_gym/SitToStand-v0", "--controller", "scripted", "--design", "huo2025_optimal",
                           "--episodes", "1", "--json"]) == 0
     cli = json.loads(capsys.readouterr().out)
@@ -112,19 +116,19 @@ def test_assistance_report_and_evaluate_cli_compare_with_no_srl(capsys):
 
 def test_the_fixed_foot_can_hold_the_human_down_and_a_resting_foot_lifts_off():
     """Huo §IV-E fixes the SRL foot rigidly to its plate: on the bi-level study's worst design ([0.1, 0.164, 0.223,
-    0.1, 0.275], contact c = -0.5 m) the pin pulls the foot down (> 1,000 N at its peak) and holds the human in the
-    chair (vastus +1,460 % in the study); ``info["brace_force"]`` shows it. With brace_release_bw=0.1 (a foot resting
-    on the plate) the foot lifts off at the first step whose pull exceeds 0.1 body weights, as the legs take the load
-    before seat-off (the pin's activation transient, ~0.07 body weights on the first braced step, stays below it),
-    and the human stands. On
+    0.1], braced at c = -0.5 m, where the statics controller braced before it checked the reach along the rise) the
+    pin pulls the foot down (> 1,000 N at its peak) and holds the human in the chair (vastus +1,460 % in the study);
+    ``info["brace_force"]`` shows it. With brace_release_bw=0.1 (a foot resting on the plate) the foot lifts off at
+    the first step whose pull exceeds 0.1 body weights, as the legs take the load before seat-off (the pin's
+    activation transient, ~0.07 body weights on the first braced step, stays below it), and the human stands. On
     Huo's optimum the pin only pushes."""
-    design = [0.1, 0.164, 0.223, 0.1, 0.275]
+    design = [0.1, 0.164, 0.223, 0.1, -0.5]
     bw = gym.make("srl_gym/SitToStand-v0").unwrapped.body_weight
 
-    def run(design, **kw):
+    def run(design, contact="design", **kw):
         env = gym.make("srl_gym/SitToStand-v0", design=design, **kw)
         obs, _ = env.reset(seed=0)
-        agent = STSSupportAgent(env, contact="statics")
+        agent = STSSupportAgent(env, contact=contact)
         fz, released_at = [], None
         while True:
             obs, _, term, trunc, info = env.step(agent.predict(obs)[0])
@@ -139,7 +143,32 @@ def test_the_fixed_foot_can_hold_the_human_down_and_a_resting_foot_lifts_off():
     info, fz, released_at = run(design, brace_release_bw=0.1)
     assert info["brace_released"] and not info["braced"] and info["is_success"] and released_at > 0.5
     assert (fz < -0.1 * bw).sum() == 1  # the one step whose pull tripped the release; then the foot is free
-    info, fz, _ = run("huo2025_optimal")
+    info, fz, _ = run("huo2025_optimal", contact="statics")
     assert info["braced"] and fz.max() > 50.0 and fz.min() >= -0.1 * bw
     with pytest.raises(ValueError, match=r"brace_release_bw must be in \[0, 10\]"):
         gym.make("srl_gym/SitToStand-v0", brace_release_bw=-1.0)
+
+
+def test_statics_controller_braces_only_where_the_foot_stays_in_reach_over_the_rise():
+    """``contact_reach``: the fraction of the reference rise a foot pinned now stays reachable. On the worst design no
+    contact in range lasts the rise, so the statics controller leaves the SRL unbraced (the human stands, vastus
+    above the no-SRL value: the SRL's mass only); on Huo's optimum the contact it picks lasts the whole rise. With
+    a foot that lifts off under tension (``brace_release_bw``) it braces where the leg reaches now."""
+    worst = [0.1, 0.164, 0.223, 0.1, 0.275]
+    env = gym.make("srl_gym/SitToStand-v0", design=worst).unwrapped
+    env.reset(seed=0)
+    cs = np.linspace(*env.contact_range, 21)
+    reach = np.array([env.contact_reach(c) for c in cs])
+    assert ((reach >= 0) & (reach < 1)).all() and (reach > 0).any() and (reach == 0).any()
+    assert env.contact_reach(cs[int(np.argmax(reach))], samples=1) == 1.0  # reachable now: the first sample holds
+    info, vastus = episode(design=worst, controller="statics")
+    _, alone = episode(design=worst, with_srl=False)
+    assert not info["braced"] and info["is_success"] and alone < vastus < 1.3 * alone
+    info, _ = episode(design=worst, controller="statics", brace_release_bw=0.1)
+    assert info["braced"] or info["brace_released"]
+    env = gym.make("srl_gym/SitToStand-v0", design="huo2025_optimal").unwrapped
+    env.reset(seed=0)
+    c = STSSupportAgent(env, contact="statics").contact_offset()
+    assert env.contact_reach(c) == 1.0
+    with pytest.raises(ValueError, match="samples"):
+        env.contact_reach(c, samples=0)
