@@ -380,6 +380,7 @@ def srl_lower_ik(
     target: np.ndarray,
     branch: int = -1,
     side: Side | None = None,
+    limits: bool = True,
 ) -> np.ndarray:
     """(q2, q3) placing the lower-limb-mode tool point on ``target`` (pelvis frame), per design.
 
@@ -387,7 +388,7 @@ def srl_lower_ik(
     two-link inverse kinematics about q2 with links |q3 - q2| = l2 and |tool - q3| = l3 + l4.
     ``branch = -1`` bends q3 negative (the "knee" points forward, as a human knee), ``+1`` the other way.
     ``target`` is (3,) or (D, 3). Unreachable targets (too far, too near, off the plane, outside the
-    joint ranges) give NaN rows.
+    joint ranges unless ``limits=False``) give NaN rows.
     """
     if branch not in (-1, 1):
         raise ValueError(f"branch must be -1 or +1, got {branch!r}")
@@ -418,6 +419,8 @@ def srl_lower_ik(
     th3 = th3p - phi
     th2 = (th2 + np.pi) % (2 * np.pi) - np.pi
     out = np.stack([th2, th3], axis=-1)
-    bad = (np.abs(cos3) > 1) | (np.abs(off_plane) > 1e-9) | np.any((out < chain.lower) | (out > chain.upper), -1)
+    bad = (np.abs(cos3) > 1) | (np.abs(off_plane) > 1e-9)
+    if limits:
+        bad |= np.any((out < chain.lower) | (out > chain.upper), -1)
     out[bad] = np.nan
     return out

@@ -148,6 +148,13 @@ def test_lower_ik_round_trip_and_unreachable(human, structure, rng):
     np.testing.assert_allclose(q, q_true, atol=1e-9)
     far = srl_lower_ik(X, structure, human, targets + [5.0, 0, 0])
     assert np.isnan(far).all()
+    # q2 beyond its range (upper 150 deg): NaN with the ranges, the same angles without them (reach only)
+    q_out = np.stack([np.full(20, 2.8), rng.uniform(-1.5, -0.2, 20)], -1)
+    assert (q_out[:, 0] > chain.upper[0]).all()
+    targets = forward_kinematics(chain, q_out[:, None, :])[:, 0]
+    assert np.isnan(srl_lower_ik(X, structure, human, targets, branch=-1)).all()
+    np.testing.assert_allclose(srl_lower_ik(X, structure, human, targets, branch=-1, limits=False), q_out, atol=1e-9)
+    assert np.isnan(srl_lower_ik(X, structure, human, targets + [5.0, 0, 0], limits=False)).all()
 
 
 def test_human_chains_zero_pose(human):

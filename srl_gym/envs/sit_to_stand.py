@@ -354,15 +354,17 @@ class SitToStandEnv(SRLEnv):
         q, _ = self._contact_ik_branch(c, posture, (-1, 1))
         return q
 
-    def _contact_ik_branch(self, c: float, posture, branches) -> tuple[np.ndarray | None, int | None]:
-        """(q2, q3) and the IK branch of the first of ``branches`` that reaches x = c (``contact_ik``), or None's."""
+    def _contact_ik_branch(self, c: float, posture, branches, limits: bool = True
+                           ) -> tuple[np.ndarray | None, int | None]:
+        """(q2, q3) and the IK branch of the first of ``branches`` that reaches x = c (``contact_ik``; within the
+        structure's joint ranges unless ``limits=False``), or None's."""
         ee = self.structure.end_effectors[self.structure.mode("lower").end_effector]
         target_w = np.array([c, 0.0, ee.contact_offset])
         pos, R = self.physics.pelvis_pose() if posture is None else self.physics.pelvis_pose_at(posture)
         local = R.T.dot(target_w - pos)
         local[1] = self.structure.mount_position(self.human)[1]
         for branch in branches:
-            q = srl_lower_ik(self.design, self.structure, self.human, local, branch=branch)[0]
+            q = srl_lower_ik(self.design, self.structure, self.human, local, branch=branch, limits=limits)[0]
             if np.isfinite(q).all():
                 return q, branch
         return None, None
@@ -370,16 +372,17 @@ class SitToStandEnv(SRLEnv):
     def contact_reach(self, c: float, samples: int = 12) -> float:
         """How far into the rise a foot pinned at x = c now stays within the leg's reach: the fraction of
         ``samples`` reference postures, from this step's to the standing end of the reference, before the first
-        one the leg (on the IK branch ``contact_ik`` places it with) cannot reach; 1 = the whole rise, 0 = not
-        reachable now. A rigidly fixed foot (the default, Huo §IV-E) that runs out of reach pulls the pelvis down
-        (``info["brace_force"]`` < 0). Changes nothing."""
+        one whose foot point the leg cannot reach (too far or too near for its links; the simulated joints have no
+        range limits, so the structure's ranges only matter for the placement, as in ``contact_ik``); 1 = the whole
+        rise, 0 = not placeable now. A rigidly fixed foot (the default, Huo §IV-E) that runs out of reach pulls the
+        pelvis down (``info["brace_force"]`` < 0). Changes nothing."""
         check_number(self.env_id, "samples", samples, 1, 1000, integer=True)
         q, branch = self._contact_ik_branch(c, None, (-1, 1))
         if q is None:
             return 0.0
         ks = np.linspace(min(self.k, len(self.ref.q) - 1), len(self.ref.q) - 1, int(samples)).round().astype(int)
         for n, k in enumerate(ks):
-            if self._contact_ik_branch(c, self.ref.q[k], (branch,))[0] is None:
+            if self._contact_ik_branch(c, self.ref.q[k], (branch,), limits=False)[0] is None:
                 return n / len(ks)
         return 1.0
 
