@@ -133,6 +133,24 @@ TASK_SCORES = {
 }
 
 
+def task_env_id(env_id: str, env_kwargs: dict | None = None) -> str:
+    """The task id whose score (`TASK_SCORES`) judges ``env_id`` built with ``env_kwargs``: for a wrapper id
+    (`srl_gym.registration.WRAPPER_ENVS`: DesignConditioned-v0, Residual-v0) the task it wraps (its ``env_id``
+    keyword, else the wrapper factory's default), otherwise ``env_id`` itself."""
+    from srl_gym.registration import WRAPPER_ENVS
+
+    if env_id not in WRAPPER_ENVS:
+        return env_id
+    inner = (env_kwargs or {}).get("env_id")
+    if inner is None:
+        import inspect
+
+        from srl_gym.policy import load_entry_point
+
+        inner = inspect.signature(load_entry_point(WRAPPER_ENVS[env_id])).parameters["env_id"].default
+    return task_env_id(str(inner), {k: v for k, v in (env_kwargs or {}).items() if k != "env_id"})
+
+
 def task_score(env_id: str, report: dict) -> float | None:
     """The number the task is judged by (issue #15; `TASK_SCORES`) from a report of :func:`run_episodes` /
     `srl_gym.evaluate`: success rate; the vastus lateralis reduction vs no device (vs the unassisted reference where

@@ -5,7 +5,8 @@ hyperparameters (`sample_ppo_params`), ``-n`` steps long, in ``<out>/trials/<num
 (``--n-evaluations`` of them, ``--eval-episodes`` episodes on the training's evaluation seeds) reports its mean return
 to the pruner; a trial that is not pruned is scored at the end on separate validation episodes (seeds
 20,000 + e, the ones `srl_gym.pretrained` selects checkpoints on; never the evaluation seeds 1,000,000 + e the
-baselines report) by the task score (`srl_gym.rollout.task_score`, its direction from `TASK_SCORES`) or, with
+baselines report) by the task score (`srl_gym.rollout.task_score`, its direction from `TASK_SCORES`; a wrapper id such
+as DesignConditioned-v0 by the score of the task it wraps, `task_env_id`) or, with
 ``--objective return``, by the mean return. Written to ``<out>``: the study (an Optuna journal file, so a second
 call with the same ``--out`` continues it, as rl-zoo does with ``--storage``), ``report.csv`` (every trial: number,
 state, value, parameters, steps, wall time) and ``best.yml`` (the best trial's entry in rl-zoo's format, usable as
@@ -241,7 +242,7 @@ def trial_objective(cfg, entry: dict, out: Path, trial, n_evaluations: int, epis
     from stable_baselines3.common.callbacks import BaseCallback
 
     from srl_gym.evaluate import evaluate_run
-    from srl_gym.rollout import TASK_SCORES, task_score
+    from srl_gym.rollout import TASK_SCORES, task_env_id, task_score
     from srl_gym.train import train
 
     class ReportToTrial(BaseCallback):
@@ -272,7 +273,8 @@ def trial_objective(cfg, entry: dict, out: Path, trial, n_evaluations: int, epis
     if report.pruned:
         raise optuna.TrialPruned()
     rep = evaluate_run(out, episodes=episodes, seed=VALIDATION_SEED)
-    score = task_score(cfg.env, rep)
+    scored = task_env_id(cfg.env, cfg.env_kwargs)  # a wrapper (DesignConditioned-v0) is judged by its task's score
+    score = task_score(scored, rep)
     trial.set_user_attr("return_mean", float(rep["return_mean"]))
     trial.set_user_attr("success_rate", rep.get("success_rate"))
     if score is not None:
@@ -285,7 +287,7 @@ def trial_objective(cfg, entry: dict, out: Path, trial, n_evaluations: int, epis
         return value if direction == "maximize" else -value
     if objective == "return" or score is None:
         return float(rep["return_mean"])
-    higher_is_better = TASK_SCORES[cfg.env][1]
+    higher_is_better = TASK_SCORES[scored][1]
     return score if higher_is_better else -score
 
 
@@ -365,6 +367,8 @@ def write_report(study, cfg, out: Path, objective: str, direction: str | None = 
     """``report.csv`` of every trial and ``best.yml`` of the best one; returns a summary."""
     import optuna
 
+    from srl_gym.rollout import task_env_id
+
     trials = sorted(study.get_trials(deepcopy=False), key=lambda t: t.number)
     names = sorted({k for t in trials for k in t.params})
     attrs = ["objective_value", "task_score", "return_mean", "success_rate", "train_steps", "wall_s", "start_config"]
@@ -379,7 +383,7 @@ def write_report(study, cfg, out: Path, objective: str, direction: str | None = 
     summary = {"trials": len(trials), "complete": len(done),
                "pruned": sum(t.state == optuna.trial.TrialState.PRUNED for t in trials),
                "failed": sum(t.state == optuna.trial.TrialState.FAIL for t in trials),
-               "objective": _direction_note(cfg.env, objective, direction)}
+               "objective": _direction_note(task_env_id(cfg.env, cfg.env_kwargs), objective, direction)}
     if done:
         best = study.best_trial
         entry = best_entry(cfg, best)

@@ -51,6 +51,23 @@ def test_search_writes_every_trial_and_the_best_config(search):
     assert entry["n_timesteps"] == 1024
 
 
+def test_a_design_conditioned_search_is_judged_by_its_tasks_score(tmp_path):
+    """DesignConditioned-v0 has no score of its own: the search's objective is the wrapped task's (SitToStand: the
+    vastus reduction, higher is better), not the mean return."""
+    from srl_gym.rollout import task_env_id
+
+    sts = "srl_gym/SitToStand-v0"
+    assert task_env_id("srl_gym/DesignConditioned-v0", {"env_id": sts}) == sts
+    assert task_env_id("srl_gym/DesignConditioned-v0") == "srl_gym/GraspReach-v0"  # the wrapper's default task
+    assert task_env_id(ENV) == ENV
+    out = tmp_path / "dc"
+    args = [a if a != ENV else "srl_gym/DesignConditioned-v0" for a in ONE]
+    assert train.main([*args, "--env-kwargs", f"env_id={sts}", "--out", str(out)]) == 0
+    (t,) = rows(out)
+    assert t["state"] == "COMPLETE" and float(t["value"]) == pytest.approx(float(t["task_score"]))
+    assert float(t["value"]) != pytest.approx(float(t["return_mean"]))
+
+
 def test_same_seed_same_search(search, tmp_path):
     again = tmp_path / "again"
     assert train.main([*SEARCH, "--out", str(again)]) == 0
