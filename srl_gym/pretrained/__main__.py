@@ -121,7 +121,7 @@ def export_run(run: Path, name: str, command: str, recipe: dict, episodes: int =
 
     from srl_gym.evaluate import ControllerPolicy
     from srl_gym.pretrained import PretrainedAgent
-    from srl_gym.rollout import TASK_SCORES, run_episodes, task_score
+    from srl_gym.rollout import TASK_SCORES, run_episodes, task_env_id, task_score
     from srl_gym.train import TrainConfig, make_env
 
     cfg = yaml.safe_load((run / "config.yaml").read_text())
@@ -130,7 +130,7 @@ def export_run(run: Path, name: str, command: str, recipe: dict, episodes: int =
     cands = checkpoint_candidates(run)
     if not cands:
         raise ConfigError(f"{run}: no saved policy (model.zip, best/, checkpoints/)")
-    env_id = cfg["env"] if not recipe.get("design_conditioned") else cfg["env_kwargs"]["env_id"]
+    env_id = task_env_id(cfg["env"], cfg.get("env_kwargs"))  # a wrapper id's task (DesignConditioned-v0's env_id)
     pk = dict(cfg.get("policy_kwargs") or {})
 
     def manifest_for(model, label):
