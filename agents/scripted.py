@@ -391,7 +391,7 @@ class STSSupportAgent(ScriptedPolicy):
         # the static metric's posture is not the seated start, and a rigidly fixed foot that runs out of reach
         # during the rise pulls the pelvis down: take the best c whose foot stays in reach over the whole rise
         # (`contact_reach`); with a foot that lifts off under tension (``brace_release_bw``) reaching it now is enough
-        reach = np.array([e.contact_reach(c) for c in cs])
+        reach = e.contact_reaches(cs)
         ok = reach > 0.0 if e.brace_release_bw is not None else reach >= 1.0
         if ok.any():
             return float(cs[int(np.argmax(np.where(ok, f, -np.inf)))])

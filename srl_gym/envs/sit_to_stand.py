@@ -349,25 +349,25 @@ class SitToStandEnv(SRLEnv):
 
     def contact_ik(self, c: float, posture: np.ndarray | None = None) -> np.ndarray | None:
         """(q2, q3) putting the SRL foot on the floor at x = c from the current posture, or from the lumped
-        ``posture`` (ankle, knee, hip angles [rad]) of the human (IK in the pelvis (HAT) frame), None if no branch
-        reaches it. Changes nothing."""
-        q, _ = self._contact_ik_branch(c, posture, (-1, 1))
-        return q
-
-    def _contact_ik_branch(self, c: float, posture, branches, limits: bool = True
-                           ) -> tuple[np.ndarray | None, int | None]:
-        """(q2, q3) and the IK branch of the first of ``branches`` that reaches x = c (``contact_ik``; within the
-        structure's joint ranges unless ``limits=False``), or None's."""
-        ee = self.structure.end_effectors[self.structure.mode("lower").end_effector]
-        target_w = np.array([c, 0.0, ee.contact_offset])
-        pos, R = self.physics.pelvis_pose() if posture is None else self.physics.pelvis_pose_at(posture)
-        local = R.T.dot(target_w - pos)
-        local[1] = self.structure.mount_position(self.human)[1]
-        for branch in branches:
-            q = srl_lower_ik(self.design, self.structure, self.human, local, branch=branch, limits=limits)[0]
+        ``posture`` (ankle, knee, hip angles [rad]) of the human (IK in the pelvis (HAT) frame, knee-forward branch
+        first), None if no branch reaches it within the structure's joint ranges. Changes nothing."""
+        local = self._foot_targets(np.array([float(c)]), None if posture is None else np.asarray(posture)[None])[0]
+        for branch in (-1, 1):
+            q = srl_lower_ik(self.design, self.structure, self.human, local, branch=branch)[0]
             if np.isfinite(q).all():
-                return q, branch
-        return None, None
+                return q
+        return None
+
+    def _foot_targets(self, cs: np.ndarray, postures: np.ndarray | None) -> np.ndarray:
+        """(postures or 1, contacts, 3) floor points x = c in the pelvis (HAT) frame at each lumped posture (None:
+        the current one), in the SRL's sagittal plane."""
+        ee = self.structure.end_effectors[self.structure.mode("lower").end_effector]
+        target_w = np.stack([cs, np.zeros_like(cs), np.full_like(cs, ee.contact_offset)], -1)
+        poses = [self.physics.pelvis_pose()] if postures is None else [self.physics.pelvis_pose_at(q)
+                                                                        for q in postures]
+        local = np.stack([(target_w - pos).dot(R) for pos, R in poses])  # R^T (p - pos) per row
+        local[..., 1] = self.structure.mount_position(self.human)[1]
+        return local
 
     def contact_reach(self, c: float, samples: int = 12) -> float:
         """How far into the rise a foot pinned at x = c now stays within the leg's reach: the fraction of
@@ -376,15 +376,24 @@ class SitToStandEnv(SRLEnv):
         range limits, so the structure's ranges only matter for the placement, as in ``contact_ik``); 1 = the whole
         rise, 0 = not placeable now. A rigidly fixed foot (the default, Huo §IV-E) that runs out of reach pulls the
         pelvis down (``info["brace_force"]`` < 0). Changes nothing."""
+        return float(self.contact_reaches([c], samples)[0])
+
+    def contact_reaches(self, cs, samples: int = 12) -> np.ndarray:
+        """:meth:`contact_reach` of each contact in ``cs`` (one batched IK per check)."""
         check_number(self.env_id, "samples", samples, 1, 1000, integer=True)
-        q, branch = self._contact_ik_branch(c, None, (-1, 1))
-        if q is None:
-            return 0.0
+        cs = np.asarray(cs, dtype=float).reshape(-1)
+        n = len(cs)
+        X = np.tile(self.design.to_vector(), (n, 1))
+        now = self._foot_targets(cs, None)[0]
+        placeable = np.zeros(n, dtype=bool)
+        for branch in (-1, 1):
+            placeable |= np.isfinite(srl_lower_ik(X, self.structure, self.human, now, branch=branch)).all(-1)
         ks = np.linspace(min(self.k, len(self.ref.q) - 1), len(self.ref.q) - 1, int(samples)).round().astype(int)
-        for n, k in enumerate(ks):
-            if self._contact_ik_branch(c, self.ref.q[k], (branch,), limits=False)[0] is None:
-                return n / len(ks)
-        return 1.0
+        rise = self._foot_targets(cs, self.ref.q[ks]).reshape(-1, 3)
+        reach = np.isfinite(srl_lower_ik(np.tile(X, (len(ks), 1)), self.structure, self.human, rise,
+                                         limits=False)).all(-1).reshape(len(ks), n)
+        first_out = np.where(reach.all(0), len(ks), np.argmin(reach, axis=0))  # the first posture out of reach
+        return np.where(placeable, first_out / len(ks), 0.0)
 
     def _place_srl(self, c: float) -> bool:
         """Put the SRL foot on the floor at x = c (``contact_ik``) and pin it; False if unreachable."""

@@ -158,7 +158,8 @@ def test_statics_controller_braces_only_where_the_foot_stays_in_reach_over_the_r
     env = gym.make("srl_gym/SitToStand-v0", design=worst).unwrapped
     env.reset(seed=0)
     cs = np.linspace(*env.contact_range, 21)
-    reach = np.array([env.contact_reach(c) for c in cs])
+    reach = env.contact_reaches(cs)
+    assert reach.tolist() == [env.contact_reach(c) for c in cs]  # the batched form equals one contact at a time
     assert ((reach >= 0) & (reach < 1)).all() and (reach > 0).any() and (reach == 0).any()
     assert env.contact_reach(cs[int(np.argmax(reach))], samples=1) == 1.0  # reachable now: the first sample holds
     info, vastus = episode(design=worst, controller="statics")
