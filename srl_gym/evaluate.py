@@ -203,7 +203,7 @@ def _print(rep: dict) -> None:
     print(f"{rep['env']} ({rep['algo']}{actions}), design {rep.get('design')}: {rep['episodes']} episodes")
     print(f"  success rate {format_rate(rep['success_rate'])}, "
           f"return {rep['return_mean']:.2f} ± {rep['return_std']:.2f}")
-    for k in ("tau_h_sq_mean", "distance_final"):
+    for k in ("tau_h_sq_mean", "distance_final", "object_to_hand_final"):
         if k in rep:
             print(f"  {k} = {rep[k]:.4g}")
     if "emg_change_pct" in rep:

@@ -15,7 +15,7 @@ from srl_gym.envs.base import percent_change
 
 #: end-of-episode metrics averaged over the episodes (dicts key by key)
 _MEAN_KEYS = ("grf_peak", "cop_metrics", "stance_overlap", "tracking_rms", "tau_h_sq_mean", "eta", "distance_final",
-              "distance_mean")
+              "distance_mean", "object_to_hand_final", "object_to_hand_mean")
 
 
 @dataclass

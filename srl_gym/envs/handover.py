@@ -204,6 +204,18 @@ class HandoverEnv(GraspReachEnv):
         total = sum_terms(terms)
         return total, terms
 
+    def episode_metrics(self, infos: list[dict]) -> dict:
+        """GraspReach's metrics with the handover's distance: the object to the receiving hand at the episode's end
+        and on average (``object_to_hand_final``, ``_mean`` [m]) instead of the SRL gripper to the object (which
+        grows once the SRL lets go)."""
+        out = super().episode_metrics(infos)
+        for k in ("distance_final", "distance_mean"):
+            out.pop(k, None)
+        d = [i["object_to_hand"] for i in infos if "object_to_hand" in i]
+        if d:
+            out["object_to_hand_final"], out["object_to_hand_mean"] = float(d[-1]), float(np.mean(d))
+        return out
+
     def _get_info(self) -> dict:
         info = super()._get_info()
         if not info:

@@ -346,6 +346,16 @@ def test_handover_with_scripted_agents_succeeds_quick():
     assert _handover_successes(range(3)) == 3
 
 
+def test_handover_report_measures_the_object_to_the_receiving_hand():
+    """The handover's evaluation reports the object's distance to the receiving hand (in the hand at the end), not
+    GraspReach's gripper-to-object distance, which grows once the SRL lets go."""
+    from srl_gym.evaluate import evaluate_controller
+
+    rep = evaluate_controller("srl_gym/HumanSRL-Handover-v0", 1)
+    assert rep["success_rate"] == 1.0 and "distance_final" not in rep and "distance_mean" not in rep
+    assert rep["object_to_hand_final"] < 0.15 < rep["object_to_hand_mean"]
+
+
 @pytest.mark.slow
 def test_handover_with_scripted_agents_succeeds_80_percent_of_50_seeds():
     assert _handover_successes(range(50)) >= 40
