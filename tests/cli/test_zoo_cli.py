@@ -249,18 +249,29 @@ def test_ctrl_c_saves_the_run_and_resume_goes_on(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     cmd = [sys.executable, "-m", "srl_gym.train", "--env", ENV, "-n", "200000", "-params", "n_steps:256",
            "--out", str(out), *FAST]
-    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path, env=env)
-    try:
-        # inside model.learn with steps trained: the first evaluation (after 1,024 steps) has been written (a fixed
-        # delay after the logger's first file is not enough where the first env step compiles the numba kernels)
-        deadline = time.monotonic() + 120
-        while not (out / "eval" / "evaluations.npz").is_file() and time.monotonic() < deadline:
-            time.sleep(0.2)
-        time.sleep(0.5)
-        p.send_signal(signal.SIGINT)
-        _, err = p.communicate(timeout=60)
-    finally:
-        p.kill()
+    # the output goes to files, not pipes: unread pipes could fill and block the run before the interrupt
+    with open(tmp_path / "stdout.txt", "w") as fo, open(tmp_path / "stderr.txt", "w") as fe:
+        p = subprocess.Popen(cmd, stdout=fo, stderr=fe, text=True, cwd=tmp_path, env=env)
+        try:
+            # inside model.learn with steps trained: the first evaluation (after 1,024 steps) has been written (a
+            # fixed delay after the logger's first file is not enough where the first env step compiles the numba
+            # kernels)
+            deadline = time.monotonic() + 120
+            while not (out / "eval" / "evaluations.npz").is_file() and time.monotonic() < deadline:
+                time.sleep(0.2)
+            time.sleep(0.5)
+            evaluated = (out / "eval" / "evaluations.npz").is_file()
+            p.send_signal(signal.SIGINT)
+            try:
+                p.wait(timeout=60)
+            except subprocess.TimeoutExpired:  # say what the run was doing
+                p.kill()
+                raise AssertionError(f"no exit 60 s after Ctrl-C (first evaluation written: {evaluated}); stderr:\n"
+                                     f"{(tmp_path / 'stderr.txt').read_text()[-3000:]}\nstdout:\n"
+                                     f"{(tmp_path / 'stdout.txt').read_text()[-3000:]}") from None
+        finally:
+            p.kill()
+    err = (tmp_path / "stderr.txt").read_text()
     assert p.returncode == 130, err
     assert len(err.strip().splitlines()) == 1 and "interrupted" in err and "--resume" in err
     done = steps_of(out / "model.zip")
