@@ -249,9 +249,12 @@ def test_ctrl_c_saves_the_run_and_resume_goes_on(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     cmd = [sys.executable, "-m", "srl_gym.train", "--env", ENV, "-n", "200000", "-params", "n_steps:256",
            "--out", str(out), *FAST]
-    # the output goes to files, not pipes: unread pipes could fill and block the run before the interrupt
+    # the output goes to files, not pipes: unread pipes could fill and block the run before the interrupt. SIGINT as
+    # in a terminal: a test run from a background job (``cmd &`` without job control) inherits SIGINT ignored, which
+    # the child would keep (Python installs its KeyboardInterrupt handler only over the default disposition)
     with open(tmp_path / "stdout.txt", "w") as fo, open(tmp_path / "stderr.txt", "w") as fe:
-        p = subprocess.Popen(cmd, stdout=fo, stderr=fe, text=True, cwd=tmp_path, env=env)
+        p = subprocess.Popen(cmd, stdout=fo, stderr=fe, text=True, cwd=tmp_path, env=env,
+                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
         try:
             # inside model.learn with steps trained: the first evaluation (after 1,024 steps) has been written (a
             # fixed delay after the logger's first file is not enough where the first env step compiles the numba
