@@ -69,8 +69,8 @@ def plot_episode(path: str | Path, env, record, n_muscles: int = 6) -> str:
         saturated = False
         for c, (label, j) in enumerate(plot_muscles(env, m, n_muscles)):
             pct = m["emg_change_pct"][names[j]]
-            change = (f"{pct:+.0f} %" if pct is not None else  # undefined %: the two levels in % MVC
-                      f"{100 * m['emg_mean'][names[j]]:.1f} vs {100 * m['emg_unassisted_mean'][names[j]]:.1f} % MVC")
+            change = (f"{pct:+.0f} %" if pct is not None else  # undefined %: the two mean levels in % MVC
+                      f"{100 * A[:, j].mean():.1f} vs {100 * U[:, j].mean():.1f} % MVC")
             sat = float(np.mean(A[:, j] >= SATURATED))
             saturated |= sat > 0 or bool(np.any(U[:, j] >= SATURATED))
             extra = f", at MVC {100 * sat:.0f} % of steps" if sat > 0 else ""
