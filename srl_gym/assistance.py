@@ -14,6 +14,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
+from srl_gym.envs.base import percent_change
 from srl_gym.errors import ConfigError
 from srl_gym.rollout import run_episodes
 
@@ -43,8 +44,6 @@ def compare_without_device(env_id: str, rep: dict, episodes: int, seed: int, env
     if "cop_metrics" in rep and "cop_metrics" in base:
         out["cop_change_vs_no_device_pct"] = _change(rep["cop_metrics"], base["cop_metrics"])
     if "emg_mean" in rep and "emg_mean" in base:
-        from srl_gym.envs.base import percent_change
-
         out["emg_change_vs_no_device_pct"] = {k: percent_change(v, base["emg_mean"][k])
                                               for k, v in rep["emg_mean"].items() if k in base["emg_mean"]}
     if "grf_peak" in rep and "grf_peak" in base:
@@ -80,8 +79,6 @@ def assistance_report(env_id: str, controller: str = "scripted", designs=("huo20
     names = list(out["designs"])
     if len(names) >= 2:  # the paper's walking numbers compare the optimised design with the pre-optimisation one
         first, last = out["designs"][names[0]], out["designs"][names[-1]]
-        from srl_gym.envs.base import percent_change
-
         cmp = {"designs": [names[-1], names[0]], "emg_mean": [last["emg_mean"], first["emg_mean"]],
                "emg_change_pct": {k: percent_change(v, first["emg_mean"][k]) for k, v in last["emg_mean"].items()}}
         if "cop_metrics" in last and "cop_metrics" in first:

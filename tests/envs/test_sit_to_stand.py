@@ -171,5 +171,7 @@ def test_statics_controller_braces_only_where_the_foot_stays_in_reach_over_the_r
     env.reset(seed=0)
     c = STSSupportAgent(env, contact="statics").contact_offset()
     assert env.contact_reach(c) == 1.0
+    q = env.physics.human.q.copy()  # the human-only model's kinematics at the current posture: the same placement
+    np.testing.assert_allclose(env.contact_ik(c, posture=q), env.contact_ik(c), atol=1e-12)
     with pytest.raises(ValueError, match="samples"):
         env.contact_reach(c, samples=0)
