@@ -125,8 +125,8 @@ def format_assistance_table(rep: dict) -> str:
         row = [name, format_rate(d.get("success_rate"))]
         row += [format_change(d["emg_change_vs_no_device_pct"][m], d["emg_mean"][m], base["emg_mean"][m], "no SRL")
                 for m in muscles]
-        row += [f"{d['grf_peak_change_vs_no_device_pct'][g]:+.1f} %" for g in legs]
-        row += [f"{d['cop_change_vs_no_device_pct'][c]:+.1f} %" for c in cop]
+        row += [f"{d['grf_peak_change_vs_no_device_pct'][g]:+.1f}%" for g in legs]  # as format_change's EMG cells
+        row += [f"{d['cop_change_vs_no_device_pct'][c]:+.1f}%" for c in cop]
         if "stance_overlap" in d:
             row.append(f"{d['stance_overlap']:.3f}")
         lines.append("| " + " | ".join(row) + " |")
@@ -136,7 +136,7 @@ def format_assistance_table(rep: dict) -> str:
         out += ["", f"{c['designs'][0]} vs {c['designs'][1]}: EMG "
                 + ", ".join(f"{k} {format_change(v, c['emg_mean'][0][k], c['emg_mean'][1][k], c['designs'][1])}"
                             for k, v in c["emg_change_pct"].items())
-                + ("; CoP " + ", ".join(f"{k} {v:+.1f} %" for k, v in c["cop_change_pct"].items())
+                + ("; CoP " + ", ".join(f"{k} {v:+.1f}%" for k, v in c["cop_change_pct"].items())
                    if "cop_change_pct" in c else "")]
     if rep.get("paper"):
         out += ["", "paper (Huo 2025): " + ", ".join(f"{k} {v}" for k, v in rep["paper"].items())]
