@@ -102,11 +102,14 @@ def collect(store: StudyStore, study: str | None = None) -> dict:
             refs[name] = {"x": list(xk), "phi": None if s is None else s["score"], "learned": y, "status": st,
                           "scratch": learned("scratch", xk)[0]}
     by_mode: dict[str, int] = {}
+    revisions: dict[str, int] = {}  # the srl-gym code revision of each stored learned evaluation
     for r in rows:
         if r["mode"] != "static":
             by_mode[r["mode"]] = by_mode.get(r["mode"], 0) + 1
+            rev = (r["provenance"].get("versions") or {}).get("srl-gym revision", "not recorded")
+            revisions[rev] = revisions.get(rev, 0) + 1
     return {"study": study, "store": str(store.path), "config": cfg, "mode": mode, "score_label": score_label(mode),
-            "designs": designs, "references": refs, "n_proposed": len(proposed),
+            "designs": designs, "references": refs, "n_proposed": len(proposed), "code_revisions": revisions,
             "n_inner_evaluations": sum(by_mode.values()), "n_inner_by_mode": by_mode,
             "n_failed": sum(1 for r in rows if r["mode"] != "static" and r["status"] != "ok")}
 
@@ -134,6 +137,13 @@ def analyse(data: dict, top_k: int = 5, n_boot: int = 2000, seed: int = 0) -> di
             f"the {label} is nearly constant ({t['largest_group']} of {t['n']} designs share one value): rank "
             f"correlations rest on {t['n'] - t['largest_group']} designs; top-k overlap and regret are not "
             f"informative")
+    revs = data.get("code_revisions") or {}
+    if len(revs) > 1:
+        out["warnings"].append(
+            "the store's evaluations were computed by " + str(len(revs)) + " code revisions ("
+            + ", ".join(f"{k}: {n}" for k, n in sorted(revs.items(), key=lambda kv: -kv[1]))
+            + "): a study continued after a code change reuses its stored results (their key holds the design, mode, "
+              "seeds and budgets, not the code); run into a new --out to compute every design with one revision")
     undef = out["correlations"]["Phi"]["spearman"]["n_undefined"]
     if undef > 0.05 * n_boot:
         out["warnings"].append(f"{100 * undef / n_boot:.0f} % of the bootstrap resamples had a constant {label} "

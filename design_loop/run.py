@@ -173,6 +173,23 @@ class BilevelStudy:
                                     n_envs=inner.n_envs))
         return out
 
+    def note_other_revisions(self) -> None:
+        """Say when the store holds this study's evaluations computed by another srl-gym code revision: a continued
+        study replays and reuses them (their key holds the design, mode, seeds and budgets, not the code)."""
+        now = package_versions()["srl-gym revision"]
+        other: dict[str, int] = {}
+        for r in self.store.inner_rows(self.cfg.study):
+            if r["mode"] != "static":
+                rev = (r["provenance"].get("versions") or {}).get("srl-gym revision", "not recorded")
+                if rev != now:
+                    other[rev] = other.get(rev, 0) + 1
+        if other:
+            n = sum(other.values())
+            self.log(f"note: this store holds {n} evaluation{'s' if n != 1 else ''} computed by other code revisions "
+                     f"({', '.join(f'{k}: {n}' for k, n in sorted(other.items()))}; this is {now}); a continued "
+                     f"study reuses them (their key holds the design, mode, seeds and budgets, not the code): run "
+                     f"into a new --out to recompute them")
+
     def run_jobs(self, jobs: list[InnerJob], count: bool = True) -> dict[str, dict]:
         """Results by key: stored ones read back, the others computed (each stored as soon as it is done).
         ``count=False``: a look-up of results this run already counted (the shortlist's ranking)."""
@@ -291,6 +308,7 @@ class BilevelStudy:
             # the resume check reads only; the config is written once the store accepted it
             self.store.find_run(cfg.study, o.name, "", o.seed, run_cfg)
             _write_text_atomic(self.out / "config.yaml", yaml.safe_dump(cfg.as_dict(), sort_keys=False))
+            self.note_other_revisions()
             self.ensure_policies()
 
             def on_iteration(it, n, replayed):

@@ -153,7 +153,8 @@ def check_env_id(env_id: str) -> None:
 
 
 def package_versions(extra: tuple[str, ...] = ()) -> dict[str, str]:
-    """Versions of the packages a result depends on (provenance)."""
+    """Versions of the packages a result depends on (provenance), with the srl-gym checkout's code revision
+    (``srl-gym revision``, :func:`code_revision`)."""
     import importlib.metadata as md
     import platform
 
@@ -163,7 +164,34 @@ def package_versions(extra: tuple[str, ...] = ()) -> dict[str, str]:
             out[pkg] = md.version(pkg)
         except md.PackageNotFoundError:
             pass
+    out["srl-gym revision"] = code_revision()
     return out
+
+
+_REVISION: list[str] = []
+
+
+def code_revision() -> str:
+    """The git commit of the srl-gym checkout this code runs from (12 hex digits, ``-dirty`` when tracked files
+    differ from it), or ``unknown`` outside a git checkout (an installed wheel: its version says it). Read once per
+    process."""
+    if not _REVISION:
+        import subprocess
+
+        root = Path(__file__).resolve().parents[1]
+
+        def git(*args: str) -> subprocess.CompletedProcess:
+            return subprocess.run(["git", *args], cwd=root, capture_output=True, text=True, timeout=10)
+
+        try:
+            top = git("rev-parse", "--show-toplevel")
+            ours = top.returncode == 0 and Path(top.stdout.strip()).resolve() == root  # not a repo around a venv
+            head = git("rev-parse", "--short=12", "HEAD").stdout.strip() if ours else ""
+            dirty = bool(head) and git("diff", "--quiet", "HEAD", "--").returncode != 0
+            _REVISION.append(head + ("-dirty" if dirty else "") if head else "unknown")
+        except (OSError, subprocess.SubprocessError):
+            _REVISION.append("unknown")
+    return _REVISION[0]
 
 
 def design_kwargs(design: str | None) -> dict:

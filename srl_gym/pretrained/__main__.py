@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -20,18 +19,10 @@ import yaml
 
 from srl_gym.errors import ConfigError, run_cli
 from srl_gym.pretrained import ROOT, available, export_policy
-from srl_gym.runs import NORMALIZATION
+from srl_gym.runs import NORMALIZATION, code_revision
 
 RECIPE_KEYS = {"env", "algo", "n_timesteps", "seed", "env_kwargs", "residual", "pretrain", "demos", "bc_epochs",
                "n_envs", "design_conditioned", "episodes", "note", "config"}
-
-
-def git_revision() -> str:
-    try:
-        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True,
-                              cwd=Path(__file__).resolve().parents[2]).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
 
 
 def load_recipes(path: Path | None = None) -> dict[str, dict]:
@@ -140,7 +131,7 @@ def export_run(run: Path, name: str, command: str, recipe: dict, episodes: int =
             "pretrain": cfg.get("pretrain"), "demos": cfg.get("demos"), "algo": cfg["algo"], "policy_kwargs": pk,
             "obs_dim": int(model.observation_space.shape[0]), "act_dim": int(model.action_space.shape[0]),
             "command": command, "seed": cfg["seed"], "n_timesteps": cfg["n_timesteps"],
-            "git_revision": git_revision(),
+            "git_revision": code_revision(),
             "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
             "note": recipe.get("note", ""), "checkpoint": label,
         }

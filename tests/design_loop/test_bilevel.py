@@ -91,6 +91,37 @@ def test_rerun_of_a_finished_study_recomputes_nothing(studies, tmp_path):
     np.testing.assert_array_equal(again.x_best, res.x_best)
 
 
+def test_results_of_another_code_revision_are_reused_and_said_so(studies, tmp_path):
+    """Every stored evaluation records the srl-gym code revision; a study continued after a code change reuses its
+    stored results (their key does not hold the code), and both the run's log and the report say so."""
+    import shutil
+    import sqlite3
+
+    from design_loop.report import analyse
+    from srl_gym.runs import code_revision
+
+    path, res = studies["scripted"]
+    with StudyStore(res.store_path, create=False) as s:
+        revs = {r["provenance"]["versions"]["srl-gym revision"] for r in s.inner_rows() if r["mode"] == "scripted"}
+    assert revs == {code_revision()}
+    out = tmp_path / "copy"
+    shutil.copytree(res.out, out)
+    con = sqlite3.connect(out / "study.sqlite")
+    key, prov = con.execute("SELECT key, provenance FROM inner_evals WHERE mode = 'scripted' LIMIT 1").fetchone()
+    prov = json.loads(prov)
+    prov["versions"]["srl-gym revision"] = "0123456789ab"
+    con.execute("UPDATE inner_evals SET provenance = ? WHERE key = ?", (json.dumps(prov), key))
+    con.commit()
+    con.close()
+    lines: list[str] = []
+    again = BilevelStudy(BilevelConfig.load(path), out, log=lambda *a: lines.append(" ".join(map(str, a)))).run()
+    assert again.computed == 0
+    assert sum("1 evaluation computed by other code revisions (0123456789ab: 1;" in x for x in lines) == 1, lines
+    with StudyStore(out / "study.sqlite", create=False) as s:
+        warnings = analyse(collect(s))["warnings"]
+    assert any("computed by 2 code revisions" in w and "0123456789ab: 1" in w for w in warnings), warnings
+
+
 def test_mode_conditioned_equals_srl_gym_evaluate_of_the_saved_policy(studies):
     _, res = studies["conditioned"]
     with StudyStore(res.store_path, create=False) as s:
