@@ -34,7 +34,7 @@ from design_loop.rank_stats import (
     top_k_chance,
     top_k_overlap,
 )
-from design_loop.store import StoreError, StudyStore
+from design_loop.store import StoreError, StudyStore, code_revision_counts
 from design_loop.tasks import score_label
 from srl_gym.design import PRESETS
 
@@ -102,12 +102,10 @@ def collect(store: StudyStore, study: str | None = None) -> dict:
             refs[name] = {"x": list(xk), "phi": None if s is None else s["score"], "learned": y, "status": st,
                           "scratch": learned("scratch", xk)[0]}
     by_mode: dict[str, int] = {}
-    revisions: dict[str, int] = {}  # the srl-gym code revision of each stored learned evaluation
     for r in rows:
         if r["mode"] != "static":
             by_mode[r["mode"]] = by_mode.get(r["mode"], 0) + 1
-            rev = (r["provenance"].get("versions") or {}).get("srl-gym revision", "not recorded")
-            revisions[rev] = revisions.get(rev, 0) + 1
+    revisions = code_revision_counts(rows)
     return {"study": study, "store": str(store.path), "config": cfg, "mode": mode, "score_label": score_label(mode),
             "designs": designs, "references": refs, "n_proposed": len(proposed), "code_revisions": revisions,
             "n_inner_evaluations": sum(by_mode.values()), "n_inner_by_mode": by_mode,

@@ -30,7 +30,7 @@ from design_loop.cli import ArgumentParser, run_main
 from design_loop.executor import make_executor
 from design_loop.inner import InnerJob, file_sha256, pretrain, run_inner_job
 from design_loop.problems.objectives import Objective
-from design_loop.store import StoreError, StudyStore, package_versions
+from design_loop.store import StoreError, StudyStore, code_revision_counts, package_versions
 from design_loop.study import run_config, run_stored
 from design_loop.tasks import get_task, score_label
 from srl_gym.config import resolve_config_path
@@ -177,16 +177,11 @@ class BilevelStudy:
         """Say when the store holds this study's evaluations computed by another srl-gym code revision: a continued
         study replays and reuses them (their key holds the design, mode, seeds and budgets, not the code)."""
         now = package_versions()["srl-gym revision"]
-        other: dict[str, int] = {}
-        for r in self.store.inner_rows(self.cfg.study):
-            if r["mode"] != "static":
-                rev = (r["provenance"].get("versions") or {}).get("srl-gym revision", "not recorded")
-                if rev != now:
-                    other[rev] = other.get(rev, 0) + 1
+        other = {k: c for k, c in code_revision_counts(self.store.inner_rows(self.cfg.study)).items() if k != now}
         if other:
             n = sum(other.values())
             self.log(f"note: this store holds {n} evaluation{'s' if n != 1 else ''} computed by other code revisions "
-                     f"({', '.join(f'{k}: {n}' for k, n in sorted(other.items()))}; this is {now}); a continued "
+                     f"({', '.join(f'{k}: {c}' for k, c in sorted(other.items()))}; this is {now}); a continued "
                      f"study reuses them (their key holds the design, mode, seeds and budgets, not the code): run "
                      f"into a new --out to recompute them")
 

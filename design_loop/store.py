@@ -294,6 +294,17 @@ def package_versions() -> dict[str, str]:
     return versions()
 
 
+def code_revision_counts(rows) -> dict[str, int]:
+    """How many of the stored learned-side evaluations ``rows`` (`StudyStore.inner_rows`) each srl-gym code revision
+    computed (``"not recorded"`` for rows written before revisions were recorded); static rows are left out."""
+    out: dict[str, int] = {}
+    for r in rows:
+        if r["mode"] != "static":
+            rev = (r["provenance"].get("versions") or {}).get("srl-gym revision", "not recorded")
+            out[rev] = out.get(rev, 0) + 1
+    return out
+
+
 @dataclass(frozen=True)
 class StoredEval:
     x: np.ndarray
